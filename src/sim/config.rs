@@ -1,0 +1,164 @@
+//! Validated simulation settings, with the physical defaults endonav documents.
+//!
+//! Material: the paper gives Young's modulus "1000" in SOFA scene units; this group's SOFA
+//! scenes use millimetres, kilograms and seconds, in which a pressure unit is 1 kPa, so the
+//! paper's figure reads as E = 1 MPa: a soft medical silicone. Poisson ratio 0.45 as in the
+//! paper, density 1100 kg/m³ (silicone elastomers are 1050–1200). Damping is Rayleigh:
+//! a small mass-proportional part (air drag) and a stiffness-proportional part (material
+//! viscosity, about 3 % of critical at the hanging robot's first swing mode); it is physical,
+//! not a stabiliser, since the integrator is already unconditionally stable.
+
+use serde::{Deserialize, Serialize};
+
+/// Material of the robot body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Material {
+    /// Young's modulus (Pa).
+    pub young_modulus_pa: f64,
+    /// Poisson ratio.
+    pub poisson_ratio: f64,
+    /// Density (kg/m³).
+    pub density_kg_m3: f64,
+    /// Rayleigh damping, mass-proportional coefficient α (1/s).
+    pub rayleigh_mass_per_s: f64,
+    /// Rayleigh damping, stiffness-proportional coefficient β_K (s).
+    pub rayleigh_stiffness_s: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            young_modulus_pa: 1.0e6,
+            poisson_ratio: 0.45,
+            density_kg_m3: 1100.0,
+            rayleigh_mass_per_s: 0.1,
+            rayleigh_stiffness_s: 0.005,
+        }
+    }
+}
+
+/// Pose of the actuation box and the insertion limits (world frame, mm).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BoxPose {
+    /// Centre of the box's exit face (mm). The world origin by default.
+    pub exit_mm: [f64; 3],
+    /// Insertion direction (unit after normalisation): the robot leaves the box along it.
+    pub axis: [f64; 3],
+    /// Direction of tendon 0 in the rest pose (projected perpendicular to `axis`).
+    pub tendon0_dir: [f64; 3],
+    /// Robot length outside the box at insertion 0 (mm).
+    pub free_length_mm: f64,
+    /// Limits of the insertion command (mm); positive pushes the robot out.
+    pub insert_range_mm: [f64; 2],
+    /// Length of the box along its axis, for drawing (mm).
+    pub length_mm: f64,
+    /// Width of the box, for drawing (mm).
+    pub width_mm: f64,
+}
+
+impl Default for BoxPose {
+    fn default() -> Self {
+        Self {
+            exit_mm: [0.0, 0.0, 0.0],
+            axis: [0.0, 0.0, -1.0],
+            tendon0_dir: [1.0, 0.0, 0.0],
+            free_length_mm: 120.0,
+            insert_range_mm: [0.0, 80.0],
+            length_mm: 60.0,
+            width_mm: 30.0,
+        }
+    }
+}
+
+/// Everything that defines a simulated robot besides its mesh.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WorldConfig {
+    /// Body material.
+    pub material: Material,
+    /// Gravity along -z (m/s²); 0 switches it off.
+    pub gravity_m_s2: f64,
+    /// Simulated time of one control step (s).
+    pub control_dt_s: f64,
+    /// Integrator sub-steps per control step.
+    pub substeps: usize,
+
+    /// Tendon distance from the axis (mm).
+    pub tendon_offset_mm: f64,
+    /// Limit of each tendon's accumulated value (mm): values are clamped to [-limit, limit].
+    pub tendon_limit_mm: f64,
+    /// Fastest tendon change per control step (mm); commands beyond it are approached over
+    /// several steps, as a motor would.
+    pub tendon_rate_mm_per_step: f64,
+    /// Fastest insertion change per control step (mm).
+    pub insert_rate_mm_per_step: f64,
+    /// Actuation box and insertion.
+    #[serde(rename = "box")]
+    pub box_pose: BoxPose,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            material: Material::default(),
+            gravity_m_s2: 9.81,
+            control_dt_s: 1.0 / 30.0,
+            substeps: 1,
+
+            tendon_offset_mm: 4.5,
+            tendon_limit_mm: 7.0,
+            tendon_rate_mm_per_step: 1.0,
+            insert_rate_mm_per_step: 5.0,
+            box_pose: BoxPose::default(),
+        }
+    }
+}
+
+impl WorldConfig {
+    /// Checks every value; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), String> {
+        let m = &self.material;
+        let checks: [(&str, f64, f64, f64); 11] = [
+            ("material.young_modulus_pa", m.young_modulus_pa, 1.0, 1e12),
+            ("material.poisson_ratio", m.poisson_ratio, 0.0, 0.4999),
+            ("material.density_kg_m3", m.density_kg_m3, 1.0, 1e5),
+            ("material.rayleigh_mass_per_s", m.rayleigh_mass_per_s, 0.0, 1e3),
+            ("material.rayleigh_stiffness_s", m.rayleigh_stiffness_s, 0.0, 1.0),
+            ("gravity_m_s2", self.gravity_m_s2, -1e3, 1e3),
+            ("control_dt_s", self.control_dt_s, 1e-5, 1.0),
+            ("tendon_offset_mm", self.tendon_offset_mm, 0.0, 1e3),
+            ("tendon_limit_mm", self.tendon_limit_mm, 0.0, 1e3),
+            ("tendon_rate_mm_per_step", self.tendon_rate_mm_per_step, 1e-6, 1e3),
+            ("insert_rate_mm_per_step", self.insert_rate_mm_per_step, 0.0, 1e4),
+        ];
+        for (name, v, lo, hi) in checks {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(format!("{name} = {v} is outside [{lo}, {hi}]"));
+            }
+        }
+        if !(1..=64).contains(&self.substeps) {
+            return Err(format!("substeps = {} is outside 1..=64", self.substeps));
+        }
+        let b = &self.box_pose;
+        let norm = |v: [f64; 3]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
+        if !b.axis.iter().chain(&b.exit_mm).chain(&b.tendon0_dir).all(|c| c.is_finite()) || norm(b.axis) < 1e-9 {
+            return Err("box.axis must be a non-zero vector and box.exit_mm finite".into());
+        }
+        let a = b.axis.map(|c| c / norm(b.axis));
+        let along: f64 = a.iter().zip(&b.tendon0_dir).map(|(x, y)| x * y).sum();
+        let perp = [0, 1, 2].map(|i| b.tendon0_dir[i] - along * a[i]);
+        if norm(perp) < 1e-6 {
+            return Err("box.tendon0_dir must not be parallel to box.axis".into());
+        }
+        let [lo, hi] = b.insert_range_mm;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(format!("box.insert_range_mm [{lo}, {hi}] must be finite with min <= max"));
+        }
+        if !(b.free_length_mm.is_finite() && b.free_length_mm + lo > 0.0) {
+            return Err(format!("box.free_length_mm + insert_range_mm[0] must be positive, got {}", b.free_length_mm + lo));
+        }
+        Ok(())
+    }
+}

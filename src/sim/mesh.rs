@@ -1,0 +1,197 @@
+//! Tetrahedral meshes of the robot in its own *material frame*.
+//!
+//! A [`TetMesh`] holds rest node positions in metres in the robot frame: the robot's axis is
+//! +z, its proximal end (the end held by the actuation box) at z = 0 and its tip at
+//! z = `length_m`. Each tet knows which [`Section`] it belongs to. The world places this frame
+//! in space (see `world`). Construction validates the mesh: indices in range, no degenerate
+//! or inverted tets, and it extracts the outward-oriented boundary triangles used for
+//! rendering and contact.
+
+use nalgebra::Vector3;
+use std::collections::HashMap;
+
+/// The three parts of the robot along its axis (paper, Fig. 2a).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Section {
+    /// The long passive back end (1000 mm in the paper), mostly inside the actuation box.
+    Back,
+    /// The tendon-driven bending section (68 mm).
+    Tendon,
+    /// The rigid-ish front end that would carry a camera (19 mm).
+    Front,
+}
+
+/// Why a mesh was rejected.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum MeshError {
+    /// A tet refers to a node that does not exist.
+    #[error("tet {tet} refers to node {node}, but the mesh has only {nodes} nodes")]
+    BadIndex {
+        /// Index of the offending tet.
+        tet: usize,
+        /// The out-of-range node index.
+        node: usize,
+        /// Number of nodes in the mesh.
+        nodes: usize,
+    },
+    /// A tet has (nearly) zero volume or repeats a node.
+    #[error("tet {tet} is degenerate (volume {volume_mm3:.3e} mm^3)")]
+    Degenerate {
+        /// Index of the offending tet.
+        tet: usize,
+        /// Its signed volume.
+        volume_mm3: f64,
+    },
+    /// A tet's corner order gives a negative volume.
+    #[error("tet {tet} is inverted (signed volume {volume_mm3:.3e} mm^3 < 0)")]
+    Inverted {
+        /// Index of the offending tet.
+        tet: usize,
+        /// Its signed volume.
+        volume_mm3: f64,
+    },
+    /// The mesh is empty or has non-finite coordinates.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// A validated tetrahedral mesh in the robot's material frame (metres).
+#[derive(Clone, Debug)]
+pub struct TetMesh {
+    /// Rest positions of the nodes (m), robot frame.
+    pub nodes: Vec<Vector3<f64>>,
+    /// Corner indices of each tet, positively oriented.
+    pub tets: Vec<[usize; 4]>,
+    /// Section of each tet.
+    pub tet_sections: Vec<Section>,
+    /// Boundary triangles, counter-clockwise seen from outside (outward normals).
+    pub surface: Vec<[usize; 3]>,
+    /// Lengths of the back, tendon and front sections (m), proximal to distal.
+    pub section_lengths_m: [f64; 3],
+    /// Outer radius of the robot (m).
+    pub radius_m: f64,
+    /// Radius of an inner lumen (m); 0 for a solid rod.
+    pub lumen_radius_m: f64,
+}
+
+/// Signed volume of the tet (a, b, c, d): positive when (b-a, c-a, d-a) is right-handed.
+pub fn signed_volume(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
+    (b - a).cross(&(c - a)).dot(&(d - a)) / 6.0
+}
+
+impl TetMesh {
+    /// Validates nodes and tets and extracts the surface.
+    ///
+    /// A tet counts as degenerate when its volume is below 1e-6 of the volume of a regular
+    /// tet with the mesh's mean edge length.
+    pub fn new(
+        nodes: Vec<Vector3<f64>>,
+        tets: Vec<[usize; 4]>,
+        tet_sections: Vec<Section>,
+        section_lengths_m: [f64; 3],
+        radius_m: f64,
+        lumen_radius_m: f64,
+    ) -> Result<Self, MeshError> {
+        if nodes.is_empty() || tets.is_empty() {
+            return Err(MeshError::Invalid("the mesh has no nodes or no tetrahedra".into()));
+        }
+        if tet_sections.len() != tets.len() {
+            return Err(MeshError::Invalid("one section per tet is required".into()));
+        }
+        if let Some(i) = nodes.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(MeshError::Invalid(format!("node {i} has a non-finite coordinate")));
+        }
+        for (t, tet) in tets.iter().enumerate() {
+            if let Some(&node) = tet.iter().find(|&&n| n >= nodes.len()) {
+                return Err(MeshError::BadIndex { tet: t, node, nodes: nodes.len() });
+            }
+        }
+        let mean_edge = mean_edge_length(&nodes, &tets);
+        let min_volume = 1e-6 * mean_edge.powi(3) / (6.0 * std::f64::consts::SQRT_2);
+        for (t, tet) in tets.iter().enumerate() {
+            let [a, b, c, d] = tet.map(|i| nodes[i]);
+            let v = signed_volume(&a, &b, &c, &d);
+            let volume_mm3 = v * 1e9;
+            if v.abs() <= min_volume {
+                return Err(MeshError::Degenerate { tet: t, volume_mm3 });
+            }
+            if v < 0.0 {
+                return Err(MeshError::Inverted { tet: t, volume_mm3 });
+            }
+        }
+        let surface = boundary_triangles(&tets);
+        Ok(Self { nodes, tets, tet_sections, surface, section_lengths_m, radius_m, lumen_radius_m })
+    }
+
+    /// Total length along the axis (m).
+    pub fn length_m(&self) -> f64 {
+        self.section_lengths_m.iter().sum()
+    }
+
+    /// Number of boundary triangles.
+    pub fn surface_triangle_count(&self) -> usize {
+        self.surface.len()
+    }
+}
+
+fn mean_edge_length(nodes: &[Vector3<f64>], tets: &[[usize; 4]]) -> f64 {
+    let sum: f64 = tets
+        .iter()
+        .map(|t| (nodes[t[1]] - nodes[t[0]]).norm() + (nodes[t[2]] - nodes[t[0]]).norm() + (nodes[t[3]] - nodes[t[0]]).norm())
+        .sum();
+    sum / (3 * tets.len()) as f64
+}
+
+/// Faces that belong to exactly one tet, oriented so their normal points away from the tet.
+fn boundary_triangles(tets: &[[usize; 4]]) -> Vec<[usize; 3]> {
+    // Faces of a positively oriented tet (a, b, c, d), each counter-clockwise from outside.
+    const FACES: [[usize; 3]; 4] = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+    let mut count: HashMap<[usize; 3], (u32, [usize; 3])> = HashMap::new();
+    for tet in tets {
+        for f in FACES {
+            let face = [tet[f[0]], tet[f[1]], tet[f[2]]];
+            let mut key = face;
+            key.sort_unstable();
+            count.entry(key).and_modify(|e| e.0 += 1).or_insert((1, face));
+        }
+    }
+    let mut surface: Vec<[usize; 3]> = count.into_values().filter(|(n, _)| *n == 1).map(|(_, f)| f).collect();
+    surface.sort_unstable(); // HashMap order is random: keep output deterministic.
+    surface
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit_tet() -> (Vec<Vector3<f64>>, Vec<[usize; 4]>) {
+        let nodes = vec![Vector3::zeros(), Vector3::x(), Vector3::y(), Vector3::z()];
+        (nodes, vec![[0, 1, 2, 3]])
+    }
+
+    #[test]
+    fn single_tet_surface_points_outward() {
+        let (nodes, tets) = unit_tet();
+        let m = TetMesh::new(nodes.clone(), tets, vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0).unwrap();
+        assert_eq!(m.surface.len(), 4);
+        let centroid = nodes.iter().sum::<Vector3<f64>>() / 4.0;
+        for f in &m.surface {
+            let [a, b, c] = f.map(|i| nodes[i]);
+            let n = (b - a).cross(&(c - a));
+            assert!(n.dot(&(a - centroid)) > 0.0, "face {f:?} points inward");
+        }
+    }
+
+    #[test]
+    fn inverted_and_degenerate_tets_are_rejected() {
+        let (nodes, _) = unit_tet();
+        let inv = TetMesh::new(nodes.clone(), vec![[0, 2, 1, 3]], vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0);
+        assert!(matches!(inv, Err(MeshError::Inverted { tet: 0, .. })));
+        let flat = vec![Vector3::zeros(), Vector3::x(), Vector3::y(), Vector3::new(0.5, 0.5, 0.0)];
+        let deg = TetMesh::new(flat, vec![[0, 1, 2, 3]], vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0);
+        assert!(matches!(deg, Err(MeshError::Degenerate { tet: 0, .. })));
+        let bad = TetMesh::new(nodes, vec![[0, 1, 2, 7]], vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0);
+        assert!(matches!(bad, Err(MeshError::BadIndex { node: 7, .. })));
+    }
+}

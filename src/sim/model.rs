@@ -1,0 +1,292 @@
+//! The immutable part of a simulated robot, shared by every [`World`](super::World) built
+//! from it: nodes renumbered for the prefix solver, elements, lumped masses, cables, material
+//! points for the tip, the placement in the world frame and the factorized system matrix.
+//!
+//! Placement: the mesh's material frame has its axis along +z with the proximal end at 0.
+//! A material point (x_r, y_r, s) sits at `exit + (s - s_exit0) a + x_r e1 + y_r e2` at
+//! insertion 0, where `a` is the box axis, `e1` the direction of tendon 0, `e2 = a × e1`, and
+//! `s_exit0 = length - free_length`. Points with s at or below the exit coordinate
+//! `s_exit0 - insert` are inside the box: they only slide along `a`.
+
+use super::config::WorldConfig;
+use super::fem::{Element, lame};
+use super::mesh::{Section, TetMesh};
+use super::solver::SystemPattern;
+use super::tendon::{Cable, MaterialPoint};
+use nalgebra::Vector3;
+
+/// Why a robot could not be built or stepped.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SimError {
+    /// The configuration is invalid.
+    #[error("invalid configuration: {0}")]
+    Config(String),
+    /// The mesh cannot be used as a robot.
+    #[error("unusable mesh: {0}")]
+    Mesh(String),
+    /// The simulation diverged; the world keeps its last good state.
+    #[error("simulation diverged at step {step}: {reason}")]
+    Diverged {
+        /// Control step at which it happened.
+        step: u64,
+        /// What was detected.
+        reason: String,
+    },
+}
+
+/// Immutable robot data shared by worlds (see the module docs).
+#[derive(Debug)]
+pub struct RobotModel {
+    /// The validated configuration.
+    pub config: WorldConfig,
+    /// Rest positions in the world frame at insertion 0 (m), world node order.
+    pub rest: Vec<Vector3<f64>>,
+    /// Material axial coordinate of each node (m), decreasing with the node index.
+    pub s: Vec<f64>,
+    /// Lumped node masses (kg).
+    pub mass: Vec<f64>,
+    /// Elements sorted by their smallest node index.
+    pub elements: Vec<Element>,
+    /// Smallest node index of each element.
+    pub element_min_node: Vec<usize>,
+    /// Section of each element.
+    pub element_sections: Vec<Section>,
+    /// Node to element adjacency (CSR offsets and element indices).
+    pub node_elements: (Vec<usize>, Vec<usize>),
+    /// Boundary triangles (world node order), outward.
+    pub surface: Vec<[usize; 3]>,
+    /// The four tendons, in order of their angle k·90° from e1 about the axis.
+    pub cables: Vec<Cable>,
+    /// Centre of the distal face.
+    pub tip: MaterialPoint,
+    /// Centre of the cross-section where the front end starts.
+    pub front_base: MaterialPoint,
+    /// Box exit centre (m), axis `a` and lateral frame `e1`, `e2`.
+    pub exit: Vector3<f64>,
+    /// Insertion direction.
+    pub axis: Vector3<f64>,
+    /// Direction of tendon 0.
+    pub e1: Vector3<f64>,
+    /// Direction of tendon 1 (`axis × e1`).
+    pub e2: Vector3<f64>,
+    /// Material coordinate of the exit face at insertion 0 (m).
+    pub s_exit0: f64,
+    /// Total robot length (m).
+    pub length_m: f64,
+    /// Section lengths (m).
+    pub section_lengths_m: [f64; 3],
+    /// Outer radius and lumen radius (m).
+    pub radius_m: f64,
+    /// Lumen radius (m).
+    pub lumen_radius_m: f64,
+    /// Tendon distance from the axis actually used (m).
+    pub tendon_offset_m: f64,
+    /// Lamé parameters (Pa).
+    pub mu: f64,
+    /// Lamé λ (Pa).
+    pub lambda: f64,
+    /// Sub-step length (s) and BDF2 coefficient β = 2h/3.
+    pub h: f64,
+    /// BDF2 coefficient.
+    pub beta: f64,
+    /// Mass coefficient of the system matrix, 1 + βα.
+    pub mass_coef: f64,
+    /// Stiffness coefficient of the system matrix, β β_K + β².
+    pub stiff_coef: f64,
+    /// Gravity acceleration vector (m/s²).
+    pub gravity: Vector3<f64>,
+    /// Nodes that can ever leave the box (the solver's size / 3).
+    pub max_free_nodes: usize,
+    /// Sparsity pattern of the system over the first `max_free_nodes` nodes.
+    pub pattern: SystemPattern,
+}
+
+fn vec3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+impl RobotModel {
+    /// Builds the model: renumbers, places, precomputes and factorizes.
+    pub fn new(config: WorldConfig, mesh: &TetMesh) -> Result<Self, SimError> {
+        config.validate().map_err(SimError::Config)?;
+        let length_m = mesh.length_m();
+        let b = &config.box_pose;
+        let free_max_m = (b.free_length_mm + b.insert_range_mm[1]) * 1e-3;
+        if free_max_m >= length_m - 1e-4 {
+            return Err(SimError::Config(format!(
+                "the robot is {:.1} mm long, but free_length_mm + insert_range_mm[1] = {:.1} mm would push it all out of the box",
+                length_m * 1e3,
+                free_max_m * 1e3
+            )));
+        }
+        let axis = vec3(b.axis).normalize();
+        let t0 = vec3(b.tendon0_dir);
+        let e1 = (t0 - axis * axis.dot(&t0)).normalize();
+        let e2 = axis.cross(&e1);
+        let exit = vec3(b.exit_mm) * 1e-3;
+        let s_exit0 = length_m - b.free_length_mm * 1e-3;
+
+        // Renumber nodes by decreasing axial coordinate: free nodes are then a prefix.
+        let mut order: Vec<usize> = (0..mesh.nodes.len()).collect();
+        order.sort_by(|&i, &j| mesh.nodes[j].z.total_cmp(&mesh.nodes[i].z).then(i.cmp(&j)));
+        let mut new_index = vec![0; order.len()];
+        for (k, &i) in order.iter().enumerate() {
+            new_index[i] = k;
+        }
+        let place = |p: &Vector3<f64>| exit + axis * (p.z - s_exit0) + e1 * p.x + e2 * p.y;
+        let rest: Vec<_> = order.iter().map(|&i| place(&mesh.nodes[i])).collect();
+        let s: Vec<f64> = order.iter().map(|&i| mesh.nodes[i].z).collect();
+        let robot_frame: Vec<_> = order.iter().map(|&i| mesh.nodes[i]).collect();
+
+        let mut elements: Vec<(Element, Section)> = mesh
+            .tets
+            .iter()
+            .zip(&mesh.tet_sections)
+            .map(|(t, &sec)| (Element::new(t.map(|i| new_index[i]), &rest), sec))
+            .collect();
+        elements.sort_by_key(|(e, _)| e.nodes.iter().copied().min().unwrap_or(0));
+        let (elements, element_sections): (Vec<_>, Vec<_>) = elements.into_iter().unzip();
+        let element_min_node: Vec<usize> = elements.iter().map(|e| e.nodes.iter().copied().min().unwrap_or(0)).collect();
+
+        let (mu, lambda) = lame(config.material.young_modulus_pa, config.material.poisson_ratio);
+        let mut mass = vec![0.0; rest.len()];
+        for e in &elements {
+            for &n in &e.nodes {
+                mass[n] += config.material.density_kg_m3 * e.volume / 4.0;
+            }
+        }
+        let node_elements = adjacency(rest.len(), &elements);
+        let surface = mesh.surface.iter().map(|t| t.map(|i| new_index[i])).collect();
+
+        let tendon_offset_m = (config.tendon_offset_mm * 1e-3).min(0.9 * mesh.radius_m);
+        let [back, tendon, front] = mesh.section_lengths_m;
+        let locate_mat = |p: Vector3<f64>| locate(&robot_frame, &elements, p);
+        let mut cables = Vec::new();
+        let n_pts = ((tendon / 1.5e-3).ceil() as usize).max(2);
+        for k in 0..4 {
+            let angle = std::f64::consts::FRAC_PI_2 * k as f64;
+            let (x, y) = (tendon_offset_m * angle.cos(), tendon_offset_m * angle.sin());
+            let points = (0..=n_pts)
+                .map(|j| locate_mat(Vector3::new(x, y, back + tendon * j as f64 / n_pts as f64)))
+                .collect::<Result<Vec<_>, _>>()?;
+            cables.push(Cable::new(points, &rest));
+        }
+        let tip = locate_mat(Vector3::new(0.0, 0.0, back + tendon + front))?;
+        let front_base = locate_mat(Vector3::new(0.0, 0.0, back + tendon))?;
+
+        let h = config.control_dt_s / config.substeps as f64;
+        let beta = 2.0 * h / 3.0;
+        let mass_coef = 1.0 + beta * config.material.rayleigh_mass_per_s;
+        let stiff_coef = beta * config.material.rayleigh_stiffness_s + beta * beta;
+        let s_exit_min = s_exit0 - b.insert_range_mm[1] * 1e-3;
+        let max_free_nodes = s.partition_point(|&si| si > s_exit_min + 1e-9);
+        if max_free_nodes == 0 {
+            return Err(SimError::Config("no node of the robot is ever outside the box".into()));
+        }
+        let element_nodes: Vec<[usize; 4]> = elements.iter().map(|e| e.nodes).collect();
+        let pattern = SystemPattern::new(max_free_nodes, &element_nodes);
+        Ok(Self {
+            gravity: Vector3::new(0.0, 0.0, -config.gravity_m_s2),
+            config,
+            rest,
+            s,
+            mass,
+            elements,
+            element_min_node,
+            element_sections,
+            node_elements,
+            surface,
+            cables,
+            tip,
+            front_base,
+            exit,
+            axis,
+            e1,
+            e2,
+            s_exit0,
+            length_m,
+            section_lengths_m: mesh.section_lengths_m,
+            radius_m: mesh.radius_m,
+            lumen_radius_m: mesh.lumen_radius_m,
+            tendon_offset_m,
+            mu,
+            lambda,
+            h,
+            beta,
+            mass_coef,
+            stiff_coef,
+            max_free_nodes,
+            pattern,
+        })
+    }
+
+    /// Number of nodes outside the box at insertion `insert_mm`.
+    pub fn free_nodes(&self, insert_mm: f64) -> usize {
+        let s_exit = self.s_exit0 - insert_mm * 1e-3;
+        self.s.partition_point(|&si| si > s_exit + 1e-9).min(self.max_free_nodes)
+    }
+
+    /// Number of elements with at least one node among the first `free` nodes.
+    pub fn active_elements(&self, free: usize) -> usize {
+        self.element_min_node.partition_point(|&m| m < free)
+    }
+
+    /// Unit vectors from the axis toward each tendon in the rest pose.
+    pub fn tendon_dirs(&self) -> [Vector3<f64>; 4] {
+        [self.e1, self.e2, -self.e1, -self.e2]
+    }
+}
+
+fn adjacency(n: usize, elements: &[Element]) -> (Vec<usize>, Vec<usize>) {
+    let mut count = vec![0usize; n + 1];
+    for e in elements {
+        for &v in &e.nodes {
+            count[v + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut idx = vec![0; count[n]];
+    for (ei, e) in elements.iter().enumerate() {
+        for &v in &e.nodes {
+            idx[fill[v]] = ei;
+            fill[v] += 1;
+        }
+    }
+    (count, idx)
+}
+
+/// Finds the tet containing material point `p` (robot frame) and its barycentric weights;
+/// a point just outside the faceted surface snaps to the nearest tet.
+fn locate(robot_frame: &[Vector3<f64>], elements: &[Element], p: Vector3<f64>) -> Result<MaterialPoint, SimError> {
+    let mut best: Option<(f64, MaterialPoint)> = None;
+    for e in elements {
+        let c = e.nodes.map(|i| robot_frame[i]);
+        let (zmin, zmax) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.z), b.max(q.z)));
+        if p.z < zmin - 1e-3 || p.z > zmax + 1e-3 {
+            continue;
+        }
+        let m = nalgebra::Matrix3::from_columns(&[c[1] - c[0], c[2] - c[0], c[3] - c[0]]);
+        let Some(inv) = m.try_inverse() else { continue };
+        let l = inv * (p - c[0]);
+        let w = [1.0 - l.x - l.y - l.z, l.x, l.y, l.z];
+        let outside = w.iter().map(|&wi| (-wi).max(0.0)).sum::<f64>();
+        if best.as_ref().is_none_or(|(o, _)| outside < *o) {
+            let clamped = w.map(|wi| wi.max(0.0));
+            let sum: f64 = clamped.iter().sum();
+            best = Some((outside, MaterialPoint { nodes: e.nodes, weights: clamped.map(|wi| wi / sum) }));
+        }
+    }
+    match best {
+        Some((outside, point)) if outside < 0.5 => Ok(point),
+        _ => Err(SimError::Mesh(format!(
+            "no tetrahedron contains the material point ({:.2}, {:.2}, {:.2}) mm (tendon or tip)",
+            p.x * 1e3,
+            p.y * 1e3,
+            p.z * 1e3
+        ))),
+    }
+}
+

@@ -1,0 +1,418 @@
+//! The simulated robot as plain data: [`World::step`] advances one control period.
+//!
+//! Time integration is BDF2 (second order, L-stable: stiff modes are damped, the swing of
+//! the hanging robot is not), linearly implicit like SOFA's Euler solver: one linearisation
+//! of the corotational forces per sub-step with rotations frozen at the start. The linear
+//! system (1 + βα) M + (β β_K + β²) R K Rᵀ is never factorized: it is solved with the
+//! constant rest factorization expressed in per-node frames Q_i (the polar rotation of the
+//! sum of the rotations of the node's elements), P⁻¹ = Q A0⁻¹ Qᵀ, which is accurate because
+//! rotations vary slowly across the slender body. Forces are the exact corotational forces,
+//! so equilibria are exact; `solver_passes` > 1 refines each step toward the exact linearised
+//! solution. Cables enter through their 4×4 compliance W = J P⁻¹ Jᵀ and a complementarity
+//! solve (pull-only), all five right-hand sides sharing one prefix solve.
+
+use super::config::WorldConfig;
+use super::fem::extract_rotation;
+use super::mesh::TetMesh;
+use super::model::{RobotModel, SimError};
+use super::solver::SystemMatrix;
+use super::tendon::{CableGradient, solve_cable_lcp};
+use faer::Mat;
+use nalgebra::{Matrix4, UnitQuaternion, Vector3, Vector4};
+use std::sync::Arc;
+
+/// Commanded absolute actuator values for one control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Controls {
+    /// Accumulated tendon displacement per tendon (mm), clamped to the tendon limit.
+    pub tendon_mm: [f64; 4],
+    /// Insertion (mm), clamped to the insertion range.
+    pub insert_mm: f64,
+}
+
+/// What one control step produced.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StepReport {
+    /// Tip position (mm).
+    pub tip_mm: [f64; 3],
+    /// Unit direction of the front end.
+    pub tip_dir: [f64; 3],
+    /// Accumulated tendon values reached (mm).
+    pub tendon_values_mm: [f64; 4],
+    /// Tendon tensions (N), never negative.
+    pub tendon_tension_n: [f64; 4],
+    /// Insertion reached (mm).
+    pub insert_mm: f64,
+    /// Insertion change in this step (mm): the paper's "last axial motion".
+    pub insert_step_mm: f64,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+}
+
+/// The complete mutable state: cloning it is a snapshot.
+#[derive(Clone, Debug)]
+pub struct WorldState {
+    x: Vec<Vector3<f64>>,
+    x_prev: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    v_prev: Vec<Vector3<f64>>,
+    element_rot: Vec<UnitQuaternion<f64>>,
+    tendon_mm: [f64; 4],
+    tension_n: [f64; 4],
+    insert_mm: f64,
+    insert_step_mm: f64,
+    time_s: f64,
+    steps: u64,
+}
+
+/// Scratch buffers reused every step.
+#[derive(Debug)]
+struct Work {
+    x_hat: Vec<Vector3<f64>>,
+    v_hat: Vec<Vector3<f64>>,
+    v_guess: Vec<Vector3<f64>>,
+    residual: Vec<Vector3<f64>>,
+    matrix: SystemMatrix,
+    rhs: Mat<f64>,
+    grads: [CableGradient; 4],
+    x_new: Vec<Vector3<f64>>,
+    v_new: Vec<Vector3<f64>>,
+    rot_new: Vec<UnitQuaternion<f64>>,
+}
+
+/// A simulated robot (see the module docs). `Send`: many worlds run in one process, sharing
+/// one [`RobotModel`].
+#[derive(Debug)]
+pub struct World {
+    model: Arc<RobotModel>,
+    state: WorldState,
+    initial: WorldState,
+    work: Work,
+}
+
+impl Clone for World {
+    fn clone(&self) -> Self {
+        Self::from_model(self.model.clone()).with_state(self.state.clone())
+    }
+}
+
+impl World {
+    /// Builds a world from a configuration and a mesh (see [`RobotModel::new`]).
+    pub fn new(config: WorldConfig, mesh: &TetMesh) -> Result<Self, SimError> {
+        Ok(Self::from_model(Arc::new(RobotModel::new(config, mesh)?)))
+    }
+
+    /// A world at rest from a shared model.
+    pub fn from_model(model: Arc<RobotModel>) -> Self {
+        let n = model.rest.len();
+        let insert_mm = model.config.box_pose.insert_range_mm[0].max(0.0).min(model.config.box_pose.insert_range_mm[1]);
+        let x: Vec<_> = model.rest.iter().map(|p| p + model.axis * (insert_mm * 1e-3)).collect();
+        let state = WorldState {
+            x_prev: x.clone(),
+            x,
+            v: vec![Vector3::zeros(); n],
+            v_prev: vec![Vector3::zeros(); n],
+            element_rot: vec![UnitQuaternion::identity(); model.elements.len()],
+            tendon_mm: [0.0; 4],
+            tension_n: [0.0; 4],
+            insert_mm,
+            insert_step_mm: 0.0,
+            time_s: 0.0,
+            steps: 0,
+        };
+        let m = model.pattern.max_dim();
+        let work = Work {
+            x_hat: vec![Vector3::zeros(); n],
+            v_hat: vec![Vector3::zeros(); n],
+            v_guess: vec![Vector3::zeros(); n],
+            residual: vec![Vector3::zeros(); n],
+            matrix: SystemMatrix::default(),
+            rhs: Mat::zeros(m, 5),
+            grads: Default::default(),
+            x_new: vec![Vector3::zeros(); n],
+            v_new: vec![Vector3::zeros(); n],
+            rot_new: vec![UnitQuaternion::identity(); model.elements.len()],
+        };
+        Self { model, initial: state.clone(), state, work }
+    }
+
+    fn with_state(mut self, state: WorldState) -> Self {
+        self.state = state;
+        self
+    }
+
+    /// The shared immutable model.
+    pub fn model(&self) -> &Arc<RobotModel> {
+        &self.model
+    }
+
+    /// Back to the initial rest state (no rebuild).
+    pub fn reset(&mut self) {
+        self.state.clone_from(&self.initial);
+    }
+
+    /// A copy of the full state.
+    pub fn snapshot(&self) -> WorldState {
+        self.state.clone()
+    }
+
+    /// Restores a snapshot taken from a world of the same model.
+    pub fn restore(&mut self, state: &WorldState) {
+        self.state.clone_from(state);
+    }
+
+    /// Current node positions (m), world node order.
+    pub fn positions(&self) -> &[Vector3<f64>] {
+        &self.state.x
+    }
+
+    /// Current node velocities (m/s).
+    pub fn velocities(&self) -> &[Vector3<f64>] {
+        &self.state.v
+    }
+
+    /// Tip position (mm).
+    pub fn tip_mm(&self) -> [f64; 3] {
+        (self.model.tip.position(&self.state.x) * 1e3).into()
+    }
+
+    /// Unit direction of the front end: from the centre of its base to the tip.
+    pub fn tip_dir(&self) -> [f64; 3] {
+        let d = self.model.tip.position(&self.state.x) - self.model.front_base.position(&self.state.x);
+        d.try_normalize(1e-12).unwrap_or(self.model.axis).into()
+    }
+
+    /// Accumulated tendon values (mm).
+    pub fn tendon_values_mm(&self) -> [f64; 4] {
+        self.state.tendon_mm
+    }
+
+    /// Tendon tensions of the last step (N).
+    pub fn tendon_tensions_n(&self) -> [f64; 4] {
+        self.state.tension_n
+    }
+
+    /// Measured cable displacements L_rest - L (mm).
+    pub fn cable_displacements_mm(&self) -> [f64; 4] {
+        let c = &self.model.cables;
+        [0, 1, 2, 3].map(|k| (c[k].rest_length_m - c[k].length(&self.state.x)) * 1e3)
+    }
+
+    /// Current insertion (mm).
+    pub fn insert_mm(&self) -> f64 {
+        self.state.insert_mm
+    }
+
+    /// Simulated time (s).
+    pub fn time_s(&self) -> f64 {
+        self.state.time_s
+    }
+
+    /// Control steps taken since the last reset.
+    pub fn steps(&self) -> u64 {
+        self.state.steps
+    }
+
+    /// Boundary triangles indexing [`World::positions`].
+    pub fn surface_triangles(&self) -> &[[usize; 3]] {
+        &self.model.surface
+    }
+
+    /// Surface vertex positions for rendering (mm, f32), indexed like the triangles.
+    pub fn positions_mm_f32(&self) -> Vec<[f32; 3]> {
+        self.state.x.iter().map(|p| [(p.x * 1e3) as f32, (p.y * 1e3) as f32, (p.z * 1e3) as f32]).collect()
+    }
+
+    /// Kinetic and elastic energy (J) of the current state.
+    pub fn energies_j(&self) -> (f64, f64) {
+        let m = &self.model;
+        let kinetic = m.mass.iter().zip(&self.state.v).map(|(mi, v)| 0.5 * mi * v.norm_squared()).sum();
+        let elastic = m
+            .elements
+            .iter()
+            .zip(&self.state.element_rot)
+            .map(|(e, q)| e.energy(&self.state.x, q.to_rotation_matrix().matrix(), m.mu, m.lambda))
+            .sum();
+        (kinetic, elastic)
+    }
+
+    /// The report of the current state.
+    pub fn report(&self) -> StepReport {
+        StepReport {
+            tip_mm: self.tip_mm(),
+            tip_dir: self.tip_dir(),
+            tendon_values_mm: self.state.tendon_mm,
+            tendon_tension_n: self.state.tension_n,
+            insert_mm: self.state.insert_mm,
+            insert_step_mm: self.state.insert_step_mm,
+            sim_time_s: self.state.time_s,
+        }
+    }
+
+    /// Advances one control period toward the commanded values. On divergence the world
+    /// keeps the state it had before the step and returns the reason.
+    pub fn step(&mut self, controls: &Controls) -> Result<StepReport, SimError> {
+        let cfg = &self.model.config;
+        if !controls.tendon_mm.iter().all(|v| v.is_finite()) || !controls.insert_mm.is_finite() {
+            return Err(SimError::Config("controls must be finite numbers".into()));
+        }
+        let limit = cfg.tendon_limit_mm;
+        let rate = cfg.tendon_rate_mm_per_step;
+        let [lo, hi] = cfg.box_pose.insert_range_mm;
+        let start_tendon = self.state.tendon_mm;
+        let start_insert = self.state.insert_mm;
+        let target_tendon =
+            [0, 1, 2, 3].map(|k| start_tendon[k] + (controls.tendon_mm[k].clamp(-limit, limit) - start_tendon[k]).clamp(-rate, rate));
+        let ins_rate = cfg.insert_rate_mm_per_step;
+        let target_insert = start_insert + (controls.insert_mm.clamp(lo, hi) - start_insert).clamp(-ins_rate, ins_rate);
+        let before = self.state.clone();
+        let substeps = cfg.substeps;
+        for j in 1..=substeps {
+            let t = j as f64 / substeps as f64;
+            let tendon = [0, 1, 2, 3].map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
+            let insert = start_insert + (target_insert - start_insert) * t;
+            if let Err(reason) = self.substep(tendon, insert) {
+                self.state = before;
+                return Err(SimError::Diverged { step: self.state.steps, reason });
+            }
+        }
+        self.state.insert_step_mm = target_insert - start_insert;
+        self.state.steps += 1;
+        Ok(self.report())
+    }
+
+    /// One BDF2 sub-step to tendon values `tendon_mm` and insertion `insert_mm`.
+    fn substep(&mut self, tendon_mm: [f64; 4], insert_mm: f64) -> Result<(), String> {
+        let model = self.model.clone();
+        let m = &*model;
+        let n = m.rest.len();
+        let (beta, h) = (m.beta, m.h);
+        let free = m.free_nodes(insert_mm);
+        let active = m.active_elements(free);
+        let box_velocity = m.axis * ((insert_mm - self.state.insert_mm) * 1e-3 / h);
+        let st = &self.state;
+        let w = &mut self.work;
+
+        // Predictors and the prescribed motion of the nodes inside the box.
+        for i in 0..n {
+            w.x_hat[i] = (4.0 * st.x[i] - st.x_prev[i]) / 3.0;
+            w.v_hat[i] = (4.0 * st.v[i] - st.v_prev[i]) / 3.0;
+            if i < free {
+                w.v_guess[i] = st.v[i];
+            } else {
+                let prescribed = m.rest[i] + m.axis * (insert_mm * 1e-3);
+                w.x_new[i] = prescribed;
+                w.v_guess[i] = (prescribed - w.x_hat[i]) / beta;
+                w.v_new[i] = box_velocity;
+            }
+        }
+
+        // Residual of the linearised momentum balance at v_guess, and the system matrix.
+        let dim = 3 * free;
+        w.matrix.begin(&m.pattern, dim, &m.mass, m.mass_coef);
+        for i in 0..free {
+            w.residual[i] = m.mass[i] * (w.v_hat[i] - m.mass_coef * w.v_guess[i]) + m.mass[i] * beta * m.gravity;
+        }
+        for (ei, e) in m.elements[..active].iter().enumerate() {
+            let r = st.element_rot[ei].to_rotation_matrix().into_inner();
+            let rt = r.transpose();
+            let u = [0, 1, 2, 3].map(|k| {
+                let i = e.nodes[k];
+                beta * (rt * w.x_hat[i] - e.rest[k]) + m.stiff_coef * (rt * w.v_guess[i])
+            });
+            let ku = e.apply_rest_stiffness(&u, m.mu, m.lambda);
+            for k in 0..4 {
+                if e.nodes[k] < free {
+                    w.residual[e.nodes[k]] -= r * ku[k];
+                }
+            }
+            w.matrix.add_element(&m.pattern, ei, &e.grads, &r, m.stiff_coef * e.volume, m.mu, m.lambda);
+        }
+        w.matrix.factorize(&m.pattern)?;
+
+        // Cable lengths, Jacobians and linearised targets at the start of the step.
+        let mut g = Vector4::zeros();
+        for (k, cable) in m.cables.iter().enumerate() {
+            let length = cable.length_and_gradient(&st.x, &mut w.grads[k]);
+            let target = cable.rest_length_m - tendon_mm[k] * 1e-3;
+            let predicted: f64 = w.grads[k].iter().map(|(i, d)| d.dot(&(w.x_hat[*i] - st.x[*i] + beta * w.v_guess[*i]))).sum();
+            g[k] = (target - length - predicted) / beta;
+        }
+
+        // One solve for the residual (column 0) and the four cable directions.
+        let mut rhs = w.rhs.as_mut().subrows_mut(0, dim);
+        rhs.fill(0.0);
+        for i in 0..free {
+            for c in 0..3 {
+                rhs[(3 * i + c, 0)] = w.residual[i][c];
+            }
+        }
+        for k in 0..4 {
+            for (i, d) in &w.grads[k] {
+                if *i < free {
+                    for c in 0..3 {
+                        rhs[(3 * i + c, k + 1)] += d[c];
+                    }
+                }
+            }
+        }
+        w.matrix.solve_in_place(rhs.as_mut());
+        let at = |i: usize, j: usize| Vector3::new(rhs[(3 * i, j)], rhs[(3 * i + 1, j)], rhs[(3 * i + 2, j)]);
+        // W = J A⁻¹ Jᵀ and J z, then the pull-only tensions.
+        let mut wmat = Matrix4::zeros();
+        let mut jz = Vector4::zeros();
+        for a in 0..4 {
+            for (i, d) in &w.grads[a] {
+                if *i < free {
+                    jz[a] += d.dot(&at(*i, 0));
+                    for b in 0..4 {
+                        wmat[(a, b)] += d.dot(&at(*i, b + 1));
+                    }
+                }
+            }
+        }
+        let wmat = 0.5 * (wmat + wmat.transpose()) * beta;
+        let lambda = solve_cable_lcp(&wmat, &(g - jz), [true; 4]);
+
+        // New state, checked before it is committed.
+        let mut max_speed: f64 = 0.0;
+        for i in 0..free {
+            let mut dv = at(i, 0);
+            for k in 0..4 {
+                dv -= at(i, k + 1) * (beta * lambda[k]);
+            }
+            w.v_new[i] = w.v_guess[i] + dv;
+            w.x_new[i] = w.x_hat[i] + beta * w.v_new[i];
+            max_speed = max_speed.max(w.v_new[i].norm());
+        }
+        if !max_speed.is_finite() || !lambda.iter().all(|l| l.is_finite()) {
+            return Err("a position, velocity or tension became NaN".into());
+        }
+        if max_speed > 100.0 {
+            return Err(format!("exploding energy: a node moves at {max_speed:.0} m/s"));
+        }
+        let updated = active.max(m.active_elements(m.free_nodes(st.insert_mm)));
+        for (ei, e) in m.elements[..updated].iter().enumerate() {
+            let f = e.deformation_gradient(&w.x_new);
+            let det = f.determinant();
+            if det <= 0.0 {
+                return Err(format!("element {ei} inverted (det F = {det:.3})"));
+            }
+            let mut q = st.element_rot[ei];
+            extract_rotation(&f, &mut q, 4);
+            w.rot_new[ei] = q;
+        }
+
+        let st = &mut self.state;
+        std::mem::swap(&mut st.x_prev, &mut st.x);
+        std::mem::swap(&mut st.x, &mut w.x_new);
+        std::mem::swap(&mut st.v_prev, &mut st.v);
+        std::mem::swap(&mut st.v, &mut w.v_new);
+        st.element_rot[..updated].copy_from_slice(&w.rot_new[..updated]);
+        st.tension_n = lambda.into();
+        st.tendon_mm = tendon_mm;
+        st.insert_mm = insert_mm;
+        st.time_s += h;
+        Ok(())
+    }
+}
