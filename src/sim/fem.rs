@@ -74,6 +74,12 @@ impl Element {
         self.grads.map(|g| s * g)
     }
 
+    /// Dilatation tr(ε) of a local displacement field: Σ_i u_i · g_i.
+    #[inline]
+    pub fn dilatation(&self, u: &[Vector3<f64>; 4]) -> f64 {
+        (0..4).map(|k| u[k].dot(&self.grads[k])).sum()
+    }
+
     /// Corotational elastic energy (J) at positions `x` with rotation `R`.
     pub fn energy(&self, x: &[Vector3<f64>], R: &Matrix3<f64>, mu: f64, lambda: f64) -> f64 {
         let u = self.local_displacement(x, R);

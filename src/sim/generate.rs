@@ -8,7 +8,8 @@
 //! sections and grow geometrically (`growth`, up to `max_spacing_mm`) along the back end, so
 //! the part of the back end that can leave the actuation box stays well resolved while the
 //! part that never leaves it costs few nodes. The default gives 1716 nodes and 4716 tets,
-//! close to the paper's Gmsh mesh (1920 nodes, 4728 tets).
+//! close to the paper's Gmsh mesh (1920 nodes, 4728 tets). Each prism is one volumetric
+//! patch (see [`TetMesh::tet_patches`]).
 
 use super::mesh::{MeshError, Section, TetMesh, signed_volume};
 use nalgebra::Vector3;
@@ -126,6 +127,7 @@ impl RobotGeometry {
         let tendon_end = (self.back_mm + self.tendon_mm) * 1e-3;
         let mut tets = Vec::with_capacity(3 * triangles.len() * (z.len() - 1));
         let mut sections = Vec::with_capacity(tets.capacity());
+        let mut patches = Vec::with_capacity(tets.capacity());
         for l in 0..z.len() - 1 {
             let mid = 0.5 * (z[l] + z[l + 1]);
             let section = if mid < back_end {
@@ -138,14 +140,16 @@ impl RobotGeometry {
             for tri in &triangles {
                 let bottom = tri.map(|i| l * per_layer + i);
                 let top = tri.map(|i| (l + 1) * per_layer + i);
+                let prism = patches.last().map_or(0, |p| p + 1);
                 for tet in split_prism([bottom[0], bottom[1], bottom[2], top[0], top[1], top[2]]) {
                     tets.push(orient(tet, &nodes));
                     sections.push(section);
+                    patches.push(prism);
                 }
             }
         }
         let lengths = [self.back_mm, self.tendon_mm, self.front_mm].map(|v| v * 1e-3);
-        TetMesh::new(nodes, tets, sections, lengths, 0.5e-3 * self.diameter_mm, 0.0)
+        TetMesh::new(nodes, tets, sections, lengths, 0.5e-3 * self.diameter_mm, 0.0)?.with_patches(patches)
     }
 }
 

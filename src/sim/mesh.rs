@@ -73,6 +73,10 @@ pub struct TetMesh {
     pub radius_m: f64,
     /// Radius of an inner lumen (m); 0 for a solid rod.
     pub lumen_radius_m: f64,
+    /// Volumetric patch of each tet: the λ (volumetric) energy is taken on the patch's
+    /// volume-averaged dilatation, which relieves the volumetric locking of linear tets.
+    /// By default every tet is its own patch (the standard element).
+    pub tet_patches: Vec<usize>,
 }
 
 /// Signed volume of the tet (a, b, c, d): positive when (b-a, c-a, d-a) is right-handed.
@@ -121,12 +125,22 @@ impl TetMesh {
             }
         }
         let surface = boundary_triangles(&tets);
-        Ok(Self { nodes, tets, tet_sections, surface, section_lengths_m, radius_m, lumen_radius_m })
+        let tet_patches = (0..tets.len()).collect();
+        Ok(Self { nodes, tets, tet_sections, surface, section_lengths_m, radius_m, lumen_radius_m, tet_patches })
     }
 
     /// Total length along the axis (m).
     pub fn length_m(&self) -> f64 {
         self.section_lengths_m.iter().sum()
+    }
+
+    /// Groups tets into volumetric patches (`patches[t]` is tet t's patch id, dense from 0).
+    pub fn with_patches(mut self, patches: Vec<usize>) -> Result<Self, MeshError> {
+        if patches.len() != self.tets.len() {
+            return Err(MeshError::Invalid("one patch id per tet is required".into()));
+        }
+        self.tet_patches = patches;
+        Ok(self)
     }
 
     /// Number of boundary triangles.

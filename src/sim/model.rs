@@ -34,6 +34,19 @@ pub enum SimError {
     },
 }
 
+/// A group of elements whose volumetric (λ) energy uses their volume-averaged dilatation.
+#[derive(Debug, Clone)]
+pub struct Patch {
+    /// Element indices.
+    pub elements: Vec<usize>,
+    /// Distinct nodes of those elements.
+    pub nodes: Vec<usize>,
+    /// For each element, the position in `nodes` of each of its corners.
+    pub corner_slots: Vec<[usize; 4]>,
+    /// Total rest volume (m³).
+    pub volume: f64,
+}
+
 /// Immutable robot data shared by worlds (see the module docs).
 #[derive(Debug)]
 pub struct RobotModel {
@@ -51,8 +64,10 @@ pub struct RobotModel {
     pub element_min_node: Vec<usize>,
     /// Section of each element.
     pub element_sections: Vec<Section>,
-    /// Node to element adjacency (CSR offsets and element indices).
-    pub node_elements: (Vec<usize>, Vec<usize>),
+    /// Volumetric patches, sorted by their smallest node index.
+    pub patches: Vec<Patch>,
+    /// Smallest node index of each patch.
+    pub patch_min_node: Vec<usize>,
     /// Boundary triangles (world node order), outward.
     pub surface: Vec<[usize; 3]>,
     /// The four tendons, in order of their angle k·90° from e1 about the axis.
@@ -138,14 +153,16 @@ impl RobotModel {
         let s: Vec<f64> = order.iter().map(|&i| mesh.nodes[i].z).collect();
         let robot_frame: Vec<_> = order.iter().map(|&i| mesh.nodes[i]).collect();
 
-        let mut elements: Vec<(Element, Section)> = mesh
+        let mut elements: Vec<(Element, Section, usize)> = mesh
             .tets
             .iter()
             .zip(&mesh.tet_sections)
-            .map(|(t, &sec)| (Element::new(t.map(|i| new_index[i]), &rest), sec))
+            .zip(&mesh.tet_patches)
+            .map(|((t, &sec), &patch)| (Element::new(t.map(|i| new_index[i]), &rest), sec, patch))
             .collect();
-        elements.sort_by_key(|(e, _)| e.nodes.iter().copied().min().unwrap_or(0));
-        let (elements, element_sections): (Vec<_>, Vec<_>) = elements.into_iter().unzip();
+        elements.sort_by_key(|(e, ..)| e.nodes.iter().copied().min().unwrap_or(0));
+        let element_patch: Vec<usize> = elements.iter().map(|(.., p)| *p).collect();
+        let (elements, element_sections): (Vec<_>, Vec<_>) = elements.into_iter().map(|(e, s, _)| (e, s)).unzip();
         let element_min_node: Vec<usize> = elements.iter().map(|e| e.nodes.iter().copied().min().unwrap_or(0)).collect();
 
         let (mu, lambda) = lame(config.material.young_modulus_pa, config.material.poisson_ratio);
@@ -155,12 +172,13 @@ impl RobotModel {
                 mass[n] += config.material.density_kg_m3 * e.volume / 4.0;
             }
         }
-        let node_elements = adjacency(rest.len(), &elements);
+        let patches = build_patches(&elements, &element_patch);
+        let patch_min_node: Vec<usize> = patches.iter().map(|p| p.nodes.iter().copied().min().unwrap_or(0)).collect();
         let surface = mesh.surface.iter().map(|t| t.map(|i| new_index[i])).collect();
 
         let tendon_offset_m = (config.tendon_offset_mm * 1e-3).min(0.9 * mesh.radius_m);
         let [back, tendon, front] = mesh.section_lengths_m;
-        let locate_mat = |p: Vector3<f64>| locate(&robot_frame, &elements, p);
+        let locate_mat = |p: Vector3<f64>| section_point(&robot_frame, &rest, place, p);
         let mut cables = Vec::new();
         let n_pts = ((tendon / 1.5e-3).ceil() as usize).max(2);
         for k in 0..4 {
@@ -183,8 +201,9 @@ impl RobotModel {
         if max_free_nodes == 0 {
             return Err(SimError::Config("no node of the robot is ever outside the box".into()));
         }
-        let element_nodes: Vec<[usize; 4]> = elements.iter().map(|e| e.nodes).collect();
-        let pattern = SystemPattern::new(max_free_nodes, &element_nodes);
+        let stencils: Vec<Vec<usize>> =
+            elements.iter().map(|e| e.nodes.to_vec()).chain(patches.iter().map(|p| p.nodes.clone())).collect();
+        let pattern = SystemPattern::new(max_free_nodes, &stencils);
         Ok(Self {
             gravity: Vector3::new(0.0, 0.0, -config.gravity_m_s2),
             config,
@@ -194,7 +213,8 @@ impl RobotModel {
             elements,
             element_min_node,
             element_sections,
-            node_elements,
+            patches,
+            patch_min_node,
             surface,
             cables,
             tip,
@@ -231,62 +251,61 @@ impl RobotModel {
         self.element_min_node.partition_point(|&m| m < free)
     }
 
+    /// Number of patches (a prefix) with at least one node among the first `free` nodes.
+    pub fn active_patches(&self, free: usize) -> usize {
+        self.patch_min_node.partition_point(|&m| m < free)
+    }
+
     /// Unit vectors from the axis toward each tendon in the rest pose.
     pub fn tendon_dirs(&self) -> [Vector3<f64>; 4] {
         [self.e1, self.e2, -self.e1, -self.e2]
     }
 }
 
-fn adjacency(n: usize, elements: &[Element]) -> (Vec<usize>, Vec<usize>) {
-    let mut count = vec![0usize; n + 1];
-    for e in elements {
-        for &v in &e.nodes {
-            count[v + 1] += 1;
+
+/// Attaches a material point (robot frame `p`) to the cross-section of nodes around its
+/// axial coordinate: the thinnest slab that holds at least 8 nodes (one layer of a
+/// generated mesh), with linear-field-reproducing weights (see [`MaterialPoint::coupling`]).
+fn section_point(robot_frame: &[Vector3<f64>], rest_world: &[Vector3<f64>], place: impl Fn(&Vector3<f64>) -> Vector3<f64>, p: Vector3<f64>) -> Result<MaterialPoint, SimError> {
+    let mut half_width = 0.1e-3;
+    while half_width < 20e-3 {
+        let nodes: Vec<usize> = (0..robot_frame.len()).filter(|&i| (robot_frame[i].z - p.z).abs() <= half_width).collect();
+        let spread = nodes.iter().map(|&i| robot_frame[i].xy().norm()).fold(0.0, f64::max);
+        if nodes.len() >= 8 && spread >= p.xy().norm() {
+            return Ok(MaterialPoint::coupling(nodes, rest_world, &place(&p)));
         }
+        half_width *= 1.5;
     }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let mut fill = count.clone();
-    let mut idx = vec![0; count[n]];
-    for (ei, e) in elements.iter().enumerate() {
-        for &v in &e.nodes {
-            idx[fill[v]] = ei;
-            fill[v] += 1;
-        }
-    }
-    (count, idx)
+    Err(SimError::Mesh(format!(
+        "no cross-section of nodes near the material point ({:.2}, {:.2}, {:.2}) mm (tendon or tip)",
+        p.x * 1e3,
+        p.y * 1e3,
+        p.z * 1e3
+    )))
 }
 
-/// Finds the tet containing material point `p` (robot frame) and its barycentric weights;
-/// a point just outside the faceted surface snaps to the nearest tet.
-fn locate(robot_frame: &[Vector3<f64>], elements: &[Element], p: Vector3<f64>) -> Result<MaterialPoint, SimError> {
-    let mut best: Option<(f64, MaterialPoint)> = None;
-    for e in elements {
-        let c = e.nodes.map(|i| robot_frame[i]);
-        let (zmin, zmax) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.z), b.max(q.z)));
-        if p.z < zmin - 1e-3 || p.z > zmax + 1e-3 {
-            continue;
-        }
-        let m = nalgebra::Matrix3::from_columns(&[c[1] - c[0], c[2] - c[0], c[3] - c[0]]);
-        let Some(inv) = m.try_inverse() else { continue };
-        let l = inv * (p - c[0]);
-        let w = [1.0 - l.x - l.y - l.z, l.x, l.y, l.z];
-        let outside = w.iter().map(|&wi| (-wi).max(0.0)).sum::<f64>();
-        if best.as_ref().is_none_or(|(o, _)| outside < *o) {
-            let clamped = w.map(|wi| wi.max(0.0));
-            let sum: f64 = clamped.iter().sum();
-            best = Some((outside, MaterialPoint { nodes: e.nodes, weights: clamped.map(|wi| wi / sum) }));
-        }
+/// Groups elements by patch id, ordered by each patch's smallest node index.
+fn build_patches(elements: &[Element], element_patch: &[usize]) -> Vec<Patch> {
+    let mut by_id: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    for (e, &p) in element_patch.iter().enumerate() {
+        by_id.entry(p).or_default().push(e);
     }
-    match best {
-        Some((outside, point)) if outside < 0.5 => Ok(point),
-        _ => Err(SimError::Mesh(format!(
-            "no tetrahedron contains the material point ({:.2}, {:.2}, {:.2}) mm (tendon or tip)",
-            p.x * 1e3,
-            p.y * 1e3,
-            p.z * 1e3
-        ))),
-    }
+    let mut patches: Vec<Patch> = by_id
+        .into_values()
+        .map(|members| {
+            let mut nodes: Vec<usize> = members.iter().flat_map(|&e| elements[e].nodes).collect();
+            nodes.sort_unstable();
+            nodes.dedup();
+            let corner_slots = members
+                .iter()
+                .map(|&e| elements[e].nodes.map(|n| nodes.binary_search(&n).unwrap_or(0)))
+                .collect();
+            let volume = members.iter().map(|&e| elements[e].volume).sum();
+            Patch { elements: members, nodes, corner_slots, volume }
+        })
+        .collect();
+    patches.sort_by_key(|p| p.nodes[0]);
+    patches
 }
+
 

@@ -20,56 +20,45 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side, Spec};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 /// Marks an element entry that falls outside the system (a node that never leaves the box).
 const OUTSIDE: u32 = u32::MAX;
 
-/// Upper-triangle entries of one element's 12×12 matrix, as (node a, node b) blocks.
-pub type ElementSlots = [u32; 78];
-
 /// The fixed sparsity pattern of the system over every node that can leave the box, with
-/// each element's scatter positions and cached symbolic factorizations.
+/// each stencil's scatter positions and cached symbolic factorizations. A stencil is a set
+/// of nodes coupled by one term of the energy (an element, a volumetric patch).
 #[derive(Debug)]
 pub struct SystemPattern {
     dim: usize,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
-    /// Position of each node's diagonal entries (3 per node).
+    /// Position of each unknown's diagonal entry.
     diag: Vec<usize>,
-    /// Scatter positions of each element's entries (see [`element_entries`]).
-    slots: Vec<ElementSlots>,
+    /// Per stencil: its node count and the offset of its n×n×9 slot table in `slots`.
+    stencils: Vec<(usize, usize)>,
+    slots: Vec<u32>,
     symbolic: Mutex<HashMap<usize, Arc<SymbolicCholesky<usize>>>>,
 }
 
-/// The 78 upper-triangle (row dof, col dof) pairs of a tet's 12×12 block in a fixed order:
-/// for each corner pair (a, b) with a <= b (by position), the 3×3 block entries.
-pub fn element_entries(nodes: &[usize; 4]) -> impl Iterator<Item = (usize, usize, usize, usize, usize, usize)> + '_ {
-    (0..4).flat_map(move |a| {
-        (a..4).flat_map(move |b| {
-            (0..3).flat_map(move |r| (0..3).map(move |c| (a, b, r, c))).filter_map(move |(a, b, r, c)| {
-                let (i, j) = (3 * nodes[a] + r, 3 * nodes[b] + c);
-                // Diagonal blocks keep r <= c only; off-diagonal blocks all nine entries.
-                if a == b && r > c { None } else { Some((a, b, r, c, i.min(j), i.max(j))) }
-            })
-        })
-    })
-}
-
 impl SystemPattern {
-    /// Builds the pattern for the first `free_nodes` nodes of the given elements.
-    pub fn new(free_nodes: usize, element_nodes: &[[usize; 4]]) -> Self {
+    /// Builds the pattern for the first `free_nodes` nodes coupled by the given stencils.
+    pub fn new(free_nodes: usize, stencils: &[Vec<usize>]) -> Self {
         let dim = 3 * free_nodes;
-        let mut columns: Vec<Vec<usize>> = vec![Vec::new(); dim];
-        for (j, col) in columns.iter_mut().enumerate() {
-            col.push(j);
-        }
-        for nodes in element_nodes {
-            for (.., i, j) in element_entries(nodes) {
-                if j < dim {
-                    columns[j].push(i);
+        let mut columns: Vec<Vec<usize>> = (0..dim).map(|j| vec![j]).collect();
+        for nodes in stencils {
+            for &a in nodes {
+                for &b in nodes {
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            let (i, j) = (3 * a + r, 3 * b + c);
+                            if i <= j && j < dim {
+                                columns[j].push(i);
+                            }
+                        }
+                    }
                 }
             }
         }
@@ -82,6 +71,7 @@ impl SystemPattern {
             col_ptr.push(row_idx.len());
         }
         let find = |i: usize, j: usize| -> u32 {
+            let (i, j) = (i.min(j), i.max(j));
             if j >= dim {
                 return OUTSIDE;
             }
@@ -89,17 +79,21 @@ impl SystemPattern {
             rows.binary_search(&i).map(|p| (col_ptr[j] + p) as u32).unwrap_or(OUTSIDE)
         };
         let diag = (0..dim).map(|j| find(j, j) as usize).collect();
-        let slots = element_nodes
-            .iter()
-            .map(|nodes| {
-                let mut s = [OUTSIDE; 78];
-                for (k, (.., i, j)) in element_entries(nodes).enumerate() {
-                    s[k] = find(i, j);
+        let mut table = Vec::new();
+        let mut slots = Vec::new();
+        for nodes in stencils {
+            table.push((nodes.len(), slots.len()));
+            for &a in nodes {
+                for &b in nodes {
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            slots.push(find(3 * a + r, 3 * b + c));
+                        }
+                    }
                 }
-                s
-            })
-            .collect();
-        Self { dim, col_ptr, row_idx, diag, slots, symbolic: Mutex::new(HashMap::new()) }
+            }
+        }
+        Self { dim, col_ptr, row_idx, diag, stencils: table, slots, symbolic: Mutex::new(HashMap::new()) }
     }
 
     /// Number of stored entries of the block of the first `dim` unknowns.
@@ -153,49 +147,27 @@ impl std::fmt::Debug for SystemMatrix {
 impl SystemMatrix {
     /// Starts an assembly of the leading `dim` block: clears it and adds `mass_coef` M.
     pub fn begin(&mut self, pattern: &SystemPattern, dim: usize, mass: &[f64], mass_coef: f64) {
-        let nnz = pattern.nnz(pattern.max_dim());
-        self.values.resize(nnz, 0.0);
-        self.values[..pattern.nnz(dim)].fill(0.0);
+        self.values.clear();
+        self.values.resize(pattern.nnz(pattern.max_dim()), 0.0);
         for j in 0..dim {
             self.values[pattern.diag[j]] = mass_coef * mass[j / 3];
         }
         self.dim = dim;
     }
 
-    /// Adds `coef` R K_e Rᵀ of element `e`, given its rest gradients g_a, volume and Lamé
-    /// parameters: block (a, b) = V [μ (g_a·g_b) I + μ ĝ_b ĝ_aᵀ + λ ĝ_a ĝ_bᵀ], ĝ = R g.
-    #[allow(clippy::too_many_arguments)]
-    pub fn add_element(
-        &mut self,
-        pattern: &SystemPattern,
-        e: usize,
-        grads: &[Vector3<f64>; 4],
-        rotation: &Matrix3<f64>,
-        coef_volume: f64,
-        mu: f64,
-        lambda: f64,
-    ) {
-        let g_hat = grads.map(|g| rotation * g);
-        let slots = &pattern.slots[e];
-        let mut k = 0;
-        for a in 0..4 {
-            for b in a..4 {
-                let d = mu * grads[a].dot(&grads[b]);
-                let block = g_hat[b] * g_hat[a].transpose() * mu + g_hat[a] * g_hat[b].transpose() * lambda;
-                for r in 0..3 {
-                    for c in 0..3 {
-                        if a == b && r > c {
-                            continue;
-                        }
-                        let slot = slots[k];
-                        k += 1;
-                        if slot != OUTSIDE {
-                            // A is symmetric: entry (3n_a + r, 3n_b + c) is stored at
-                            // (min, max) whichever node index is larger.
-                            let v = block[(r, c)] + if r == c { d } else { 0.0 };
-                            self.values[slot as usize] += coef_volume * v;
-                        }
-                    }
+    /// Adds `block` as the coupling between corners `a` <= `b` of stencil `k` (and, by
+    /// symmetry, its transpose between `b` and `a`). Entries outside the system are skipped.
+    pub fn add_block(&mut self, pattern: &SystemPattern, k: usize, a: usize, b: usize, block: &Matrix3<f64>) {
+        let (n, offset) = pattern.stencils[k];
+        let base = offset + (a * n + b) * 9;
+        for r in 0..3 {
+            for c in 0..3 {
+                if a == b && r > c {
+                    continue;
+                }
+                let slot = pattern.slots[base + r * 3 + c];
+                if slot != OUTSIDE {
+                    self.values[slot as usize] += block[(r, c)];
                 }
             }
         }

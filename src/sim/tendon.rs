@@ -10,20 +10,43 @@
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
-/// A point fixed in the material: barycentric weights in one tet.
+/// A point attached to the material as a weighted combination of nodes.
+///
+/// Cable points and the tip are attached to a whole cross-section with the minimum-norm
+/// weights that reproduce linear displacement fields (a distributing coupling, like
+/// Nastran's RBE3): a cable force then spreads over the section as a force plus a moment,
+/// as through the rigid spacer disks that guide a real endoscope's tendons, instead of
+/// indenting one tet (a point load in a soft 3-D body has no mesh-independent answer).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaterialPoint {
-    /// The tet's corner nodes (world numbering).
-    pub nodes: [usize; 4],
-    /// Barycentric weights (sum to 1).
-    pub weights: [f64; 4],
+    /// Nodes (world numbering).
+    pub nodes: Vec<usize>,
+    /// Weights (sum to 1).
+    pub weights: Vec<f64>,
 }
 
 impl MaterialPoint {
     /// Current position from node positions.
     #[inline]
     pub fn position(&self, x: &[Vector3<f64>]) -> Vector3<f64> {
-        (0..4).map(|k| x[self.nodes[k]] * self.weights[k]).sum()
+        self.nodes.iter().zip(&self.weights).map(|(&n, &w)| x[n] * w).sum()
+    }
+
+    /// Minimum-norm weights over `nodes` (rest positions `rest`) that place the point at
+    /// `p` and reproduce every linear field: Σ w = 1, Σ w X = p.
+    pub fn coupling(nodes: Vec<usize>, rest: &[Vector3<f64>], p: &Vector3<f64>) -> Self {
+        let n = nodes.len() as f64;
+        let mean = nodes.iter().map(|&i| rest[i]).sum::<Vector3<f64>>() / n;
+        let mut m = nalgebra::Matrix3::zeros();
+        for &i in &nodes {
+            let d = rest[i] - mean;
+            m += d * d.transpose();
+        }
+        let scale = m.trace().max(1e-300);
+        let inv = m.pseudo_inverse(1e-9 * scale).unwrap_or_else(|_| nalgebra::Matrix3::zeros());
+        let t = inv * (p - mean);
+        let weights = nodes.iter().map(|&i| 1.0 / n + (rest[i] - mean).dot(&t)).collect();
+        Self { nodes, weights }
     }
 }
 
@@ -70,10 +93,8 @@ impl Cable {
             }
         }
         for (m, g) in self.points.iter().zip(&dl) {
-            for k in 0..4 {
-                if m.weights[k] != 0.0 {
-                    grad.push((m.nodes[k], g * m.weights[k]));
-                }
+            for (&node, &w) in m.nodes.iter().zip(&m.weights) {
+                grad.push((node, g * w));
             }
         }
         length
@@ -138,7 +159,7 @@ mod tests {
     #[test]
     fn cable_gradient_matches_finite_differences() {
         let x = vec![Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.1, 0.02, 1.0), Vector3::new(0.3, -0.1, 2.0), Vector3::new(0.2, 0.4, 2.5)];
-        let pt = |a: usize, b: usize, t: f64| MaterialPoint { nodes: [a, b, 0, 0], weights: [1.0 - t, t, 0.0, 0.0] };
+        let pt = |a: usize, b: usize, t: f64| MaterialPoint { nodes: vec![a, b], weights: vec![1.0 - t, t] };
         let cable = Cable::new(vec![pt(0, 1, 0.2), pt(1, 2, 0.5), pt(2, 3, 0.9)], &x);
         let mut g = Vec::new();
         cable.length_and_gradient(&x, &mut g);

@@ -18,7 +18,7 @@ use super::model::{RobotModel, SimError};
 use super::solver::SystemMatrix;
 use super::tendon::{CableGradient, solve_cable_lcp};
 use faer::Mat;
-use nalgebra::{Matrix4, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
 use std::sync::Arc;
 
 /// Commanded absolute actuator values for one control step.
@@ -73,6 +73,9 @@ struct Work {
     v_guess: Vec<Vector3<f64>>,
     residual: Vec<Vector3<f64>>,
     matrix: SystemMatrix,
+    patch_u: Vec<[Vector3<f64>; 4]>,
+    patch_r: Vec<Matrix3<f64>>,
+    patch_c: Vec<Vector3<f64>>,
     rhs: Mat<f64>,
     grads: [CableGradient; 4],
     x_new: Vec<Vector3<f64>>,
@@ -127,6 +130,9 @@ impl World {
             v_guess: vec![Vector3::zeros(); n],
             residual: vec![Vector3::zeros(); n],
             matrix: SystemMatrix::default(),
+            patch_u: Vec::new(),
+            patch_r: Vec::new(),
+            patch_c: Vec::new(),
             rhs: Mat::zeros(m, 5),
             grads: Default::default(),
             x_new: vec![Vector3::zeros(); n],
@@ -227,12 +233,18 @@ impl World {
     pub fn energies_j(&self) -> (f64, f64) {
         let m = &self.model;
         let kinetic = m.mass.iter().zip(&self.state.v).map(|(mi, v)| 0.5 * mi * v.norm_squared()).sum();
-        let elastic = m
-            .elements
-            .iter()
-            .zip(&self.state.element_rot)
-            .map(|(e, q)| e.energy(&self.state.x, q.to_rotation_matrix().matrix(), m.mu, m.lambda))
-            .sum();
+        let mut elastic = 0.0;
+        for p in &m.patches {
+            let mut theta = 0.0;
+            for &ei in &p.elements {
+                let e = &m.elements[ei];
+                let r = self.state.element_rot[ei].to_rotation_matrix().into_inner();
+                let u = e.local_displacement(&self.state.x, &r);
+                elastic += e.energy(&self.state.x, &r, m.mu, 0.0);
+                theta += e.volume * e.dilatation(&u);
+            }
+            elastic += 0.5 * m.lambda * theta * theta / p.volume;
+        }
         (kinetic, elastic)
     }
 
@@ -313,20 +325,55 @@ impl World {
         for i in 0..free {
             w.residual[i] = m.mass[i] * (w.v_hat[i] - m.mass_coef * w.v_guess[i]) + m.mass[i] * beta * m.gravity;
         }
-        for (ei, e) in m.elements[..active].iter().enumerate() {
-            let r = st.element_rot[ei].to_rotation_matrix().into_inner();
-            let rt = r.transpose();
-            let u = [0, 1, 2, 3].map(|k| {
-                let i = e.nodes[k];
-                beta * (rt * w.x_hat[i] - e.rest[k]) + m.stiff_coef * (rt * w.v_guess[i])
-            });
-            let ku = e.apply_rest_stiffness(&u, m.mu, m.lambda);
-            for k in 0..4 {
-                if e.nodes[k] < free {
-                    w.residual[e.nodes[k]] -= r * ku[k];
+        let n_elements = m.elements.len();
+        for (pi, p) in m.patches[..m.active_patches(free)].iter().enumerate() {
+            // Local displacements, rotations and the patch's mean dilatation.
+            let mut theta = 0.0;
+            w.patch_u.clear();
+            w.patch_r.clear();
+            for &ei in &p.elements {
+                let e = &m.elements[ei];
+                let r = st.element_rot[ei].to_rotation_matrix().into_inner();
+                let rt = r.transpose();
+                let u = [0, 1, 2, 3].map(|k| {
+                    let i = e.nodes[k];
+                    beta * (rt * w.x_hat[i] - e.rest[k]) + m.stiff_coef * (rt * w.v_guess[i])
+                });
+                theta += e.volume * e.dilatation(&u);
+                w.patch_u.push(u);
+                w.patch_r.push(r);
+            }
+            theta /= p.volume;
+            w.patch_c.clear();
+            w.patch_c.resize(p.nodes.len(), Vector3::zeros());
+            for (k, &ei) in p.elements.iter().enumerate() {
+                let e = &m.elements[ei];
+                let r = w.patch_r[k];
+                // Deviatoric-and-shear part per element, volumetric part from the patch.
+                let mut ku = e.apply_rest_stiffness(&w.patch_u[k], m.mu, 0.0);
+                for c in 0..4 {
+                    ku[c] += e.grads[c] * (m.lambda * e.volume * theta);
+                    if e.nodes[c] < free {
+                        w.residual[e.nodes[c]] -= r * ku[c];
+                    }
+                }
+                let g_hat = e.grads.map(|g| r * g);
+                let coef = m.stiff_coef * m.mu * e.volume;
+                for a in 0..4 {
+                    for b in a..4 {
+                        let block = (Matrix3::identity() * e.grads[a].dot(&e.grads[b]) + g_hat[b] * g_hat[a].transpose()) * coef;
+                        w.matrix.add_block(&m.pattern, ei, a, b, &block);
+                    }
+                    w.patch_c[p.corner_slots[k][a]] += g_hat[a] * e.volume;
                 }
             }
-            w.matrix.add_element(&m.pattern, ei, &e.grads, &r, m.stiff_coef * e.volume, m.mu, m.lambda);
+            let coef = m.stiff_coef * m.lambda / p.volume;
+            for a in 0..p.nodes.len() {
+                for b in a..p.nodes.len() {
+                    let block = w.patch_c[a] * w.patch_c[b].transpose() * coef;
+                    w.matrix.add_block(&m.pattern, n_elements + pi, a, b, &block);
+                }
+            }
         }
         w.matrix.factorize(&m.pattern)?;
 
