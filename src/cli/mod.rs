@@ -1,1 +1,75 @@
-//! cli
+//! Headless commands: `endonav sim` and `endonav bench`. Argument errors exit with code 2
+//! and a one-line message naming the problem.
+
+pub mod bench;
+pub mod sim;
+
+use crate::sim::{RobotGeometry, TetMesh, gmsh};
+use std::path::Path;
+
+/// A command failure: the message and the process exit code.
+#[derive(Debug)]
+pub struct CliError {
+    /// What went wrong, in one line.
+    pub message: String,
+    /// Exit code (2 for bad input, 1 for a failure while running).
+    pub code: i32,
+}
+
+impl CliError {
+    /// Bad input from the user (exit code 2).
+    pub fn input(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+            code: 2,
+        }
+    }
+    /// A failure while running (exit code 1).
+    pub fn run(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+            code: 1,
+        }
+    }
+}
+
+/// Loads `--mesh PATH` or builds the default robot.
+pub fn load_mesh(path: Option<&Path>) -> Result<TetMesh, CliError> {
+    match path {
+        Some(p) => {
+            gmsh::load_robot(p).map_err(|e| CliError::input(format!("mesh {}: {e}", p.display())))
+        }
+        None => RobotGeometry::default()
+            .build()
+            .map_err(|e| CliError::run(format!("default mesh: {e}"))),
+    }
+}
+
+/// Parses "a,b,c,d" into four finite numbers.
+pub fn parse_four(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<&str> = s.split(',').map(str::trim).collect();
+    if v.len() != 4 {
+        return Err(format!(
+            "expected 4 comma-separated values, got {} in '{s}'",
+            v.len()
+        ));
+    }
+    let mut out = [0.0; 4];
+    for (o, t) in out.iter_mut().zip(&v) {
+        *o = t
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("'{t}' is not a finite number"))?;
+    }
+    Ok(out)
+}
+
+/// Parses a finite number.
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| format!("'{s}' is not a finite number"))
+}

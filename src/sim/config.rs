@@ -124,14 +124,34 @@ impl WorldConfig {
             ("material.young_modulus_pa", m.young_modulus_pa, 1.0, 1e12),
             ("material.poisson_ratio", m.poisson_ratio, 0.0, 0.4999),
             ("material.density_kg_m3", m.density_kg_m3, 1.0, 1e5),
-            ("material.rayleigh_mass_per_s", m.rayleigh_mass_per_s, 0.0, 1e3),
-            ("material.rayleigh_stiffness_s", m.rayleigh_stiffness_s, 0.0, 1.0),
+            (
+                "material.rayleigh_mass_per_s",
+                m.rayleigh_mass_per_s,
+                0.0,
+                1e3,
+            ),
+            (
+                "material.rayleigh_stiffness_s",
+                m.rayleigh_stiffness_s,
+                0.0,
+                1.0,
+            ),
             ("gravity_m_s2", self.gravity_m_s2, -1e3, 1e3),
             ("control_dt_s", self.control_dt_s, 1e-5, 1.0),
             ("tendon_offset_mm", self.tendon_offset_mm, 0.0, 1e3),
             ("tendon_limit_mm", self.tendon_limit_mm, 0.0, 1e3),
-            ("tendon_rate_mm_per_step", self.tendon_rate_mm_per_step, 1e-6, 1e3),
-            ("insert_rate_mm_per_step", self.insert_rate_mm_per_step, 0.0, 1e4),
+            (
+                "tendon_rate_mm_per_step",
+                self.tendon_rate_mm_per_step,
+                1e-6,
+                1e3,
+            ),
+            (
+                "insert_rate_mm_per_step",
+                self.insert_rate_mm_per_step,
+                0.0,
+                1e4,
+            ),
         ];
         for (name, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
@@ -143,7 +163,14 @@ impl WorldConfig {
         }
         let b = &self.box_pose;
         let norm = |v: [f64; 3]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
-        if !b.axis.iter().chain(&b.exit_mm).chain(&b.tendon0_dir).all(|c| c.is_finite()) || norm(b.axis) < 1e-9 {
+        if !b
+            .axis
+            .iter()
+            .chain(&b.exit_mm)
+            .chain(&b.tendon0_dir)
+            .all(|c| c.is_finite())
+            || norm(b.axis) < 1e-9
+        {
             return Err("box.axis must be a non-zero vector and box.exit_mm finite".into());
         }
         let a = b.axis.map(|c| c / norm(b.axis));
@@ -154,10 +181,15 @@ impl WorldConfig {
         }
         let [lo, hi] = b.insert_range_mm;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-            return Err(format!("box.insert_range_mm [{lo}, {hi}] must be finite with min <= max"));
+            return Err(format!(
+                "box.insert_range_mm [{lo}, {hi}] must be finite with min <= max"
+            ));
         }
         if !(b.free_length_mm.is_finite() && b.free_length_mm + lo > 0.0) {
-            return Err(format!("box.free_length_mm + insert_range_mm[0] must be positive, got {}", b.free_length_mm + lo));
+            return Err(format!(
+                "box.free_length_mm + insert_range_mm[0] must be positive, got {}",
+                b.free_length_mm + lo
+            ));
         }
         Ok(())
     }

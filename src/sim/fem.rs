@@ -16,7 +16,8 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 /// Lamé parameters from Young's modulus and Poisson ratio.
 pub fn lame(young_modulus_pa: f64, poisson_ratio: f64) -> (f64, f64) {
     let mu = young_modulus_pa / (2.0 * (1.0 + poisson_ratio));
-    let lambda = young_modulus_pa * poisson_ratio / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio));
+    let lambda =
+        young_modulus_pa * poisson_ratio / ((1.0 + poisson_ratio) * (1.0 - 2.0 * poisson_ratio));
     (mu, lambda)
 }
 
@@ -44,7 +45,12 @@ impl Element {
         let g2 = Dm_inv.row(1).transpose();
         let g3 = Dm_inv.row(2).transpose();
         let grads = [-(g1 + g2 + g3), g1, g2, g3];
-        Self { nodes, grads, volume, rest }
+        Self {
+            nodes,
+            grads,
+            volume,
+            rest,
+        }
     }
 
     /// Deformation gradient F = Σ x_i ⊗ g_i at the given positions.
@@ -69,7 +75,12 @@ impl Element {
 
     /// Rest stiffness applied to local corner displacements: (K_e u)_i = V σ(u) g_i.
     #[inline]
-    pub fn apply_rest_stiffness(&self, u: &[Vector3<f64>; 4], mu: f64, lambda: f64) -> [Vector3<f64>; 4] {
+    pub fn apply_rest_stiffness(
+        &self,
+        u: &[Vector3<f64>; 4],
+        mu: f64,
+        lambda: f64,
+    ) -> [Vector3<f64>; 4] {
         let s = self.stress(u, mu, lambda) * self.volume;
         self.grads.map(|g| s * g)
     }
@@ -99,7 +110,13 @@ impl Element {
     }
 
     /// Elastic forces on the four corners (N): f_i = -R K_e (Rᵀ x - X).
-    pub fn forces(&self, x: &[Vector3<f64>], R: &Matrix3<f64>, mu: f64, lambda: f64) -> [Vector3<f64>; 4] {
+    pub fn forces(
+        &self,
+        x: &[Vector3<f64>],
+        R: &Matrix3<f64>,
+        mu: f64,
+        lambda: f64,
+    ) -> [Vector3<f64>; 4] {
         let u = self.local_displacement(x, R);
         self.apply_rest_stiffness(&u, mu, lambda).map(|k| -(R * k))
     }
@@ -120,8 +137,8 @@ pub fn extract_rotation(F: &Matrix3<f64>, q: &mut UnitQuaternion<f64>, max_iter:
         }
         let omega = num / (den.abs() + 1e-9 * F.norm() + 1e-300);
         let w = omega.norm();
-        if w < 1e-12 {
-            break;
+        if w < 1e-9 {
+            break; // 1e-9 rad: far below anything the solver resolves
         }
         *q = UnitQuaternion::from_scaled_axis(omega) * *q;
         q.renormalize_fast();
@@ -158,7 +175,8 @@ mod tests {
     fn polar_rotation_matches_svd() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         for _ in 0..50 {
-            let F = Matrix3::from_fn(|_, _| rng.random_range(-1.0..1.0)) + Matrix3::identity() * 1.5;
+            let F =
+                Matrix3::from_fn(|_, _| rng.random_range(-1.0..1.0)) + Matrix3::identity() * 1.5;
             if F.determinant() <= 0.1 {
                 continue;
             }
@@ -176,7 +194,8 @@ mod tests {
         let e = Element::new([0, 1, 2, 3], &rest);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for _ in 0..20 {
-            let rot = Rotation3::from_scaled_axis(Vector3::from_fn(|_, _| rng.random_range(-2.0..2.0)));
+            let rot =
+                Rotation3::from_scaled_axis(Vector3::from_fn(|_, _| rng.random_range(-2.0..2.0)));
             let x: Vec<Vector3<f64>> = rest
                 .iter()
                 .map(|p| rot * p + Vector3::from_fn(|_, _| rng.random_range(-2e-4..2e-4)))
@@ -190,9 +209,14 @@ mod tests {
                     let mut xm = x.clone();
                     xp[k][c] += h;
                     xm[k][c] -= h;
-                    let fd = -(energy_at(&e, &xp, mu, lambda) - energy_at(&e, &xm, mu, lambda)) / (2.0 * h);
+                    let fd = -(energy_at(&e, &xp, mu, lambda) - energy_at(&e, &xm, mu, lambda))
+                        / (2.0 * h);
                     let scale = f.iter().map(|v| v.norm()).fold(0.0, f64::max);
-                    assert!((fd - f[k][c]).abs() < 1e-5 * scale + 1e-9, "corner {k} axis {c}: fd {fd} vs {}", f[k][c]);
+                    assert!(
+                        (fd - f[k][c]).abs() < 1e-5 * scale + 1e-9,
+                        "corner {k} axis {c}: fd {fd} vs {}",
+                        f[k][c]
+                    );
                 }
             }
         }
@@ -225,7 +249,11 @@ mod tests {
                 let scale = col.iter().map(|v| v.norm()).fold(0.0, f64::max);
                 for j in 0..4 {
                     let fd = -(fp[j] - fm[j]) / (2.0 * h);
-                    assert!((fd - col[j]).norm() < 1e-5 * scale, "column ({k},{c}) corner {j}: {fd} vs {}", col[j]);
+                    assert!(
+                        (fd - col[j]).norm() < 1e-5 * scale,
+                        "column ({k},{c}) corner {j}: {fd} vs {}",
+                        col[j]
+                    );
                 }
             }
         }
@@ -237,7 +265,10 @@ mod tests {
         let rest = rest_tet();
         let e = Element::new([0, 1, 2, 3], &rest);
         let rot = Rotation3::from_scaled_axis(Vector3::new(2.5, 0.4, -0.9));
-        let x: Vec<Vector3<f64>> = rest.iter().map(|p| rot * p + Vector3::new(0.1, -0.2, 0.3)).collect();
+        let x: Vec<Vector3<f64>> = rest
+            .iter()
+            .map(|p| rot * p + Vector3::new(0.1, -0.2, 0.3))
+            .collect();
         let R = rotation_of(&e.deformation_gradient(&x));
         let f = e.forces(&x, &R, mu, lambda);
         assert!(f.iter().all(|v| v.norm() < 1e-8));

@@ -47,8 +47,8 @@ impl Default for RobotGeometry {
             diameter_mm: 11.8,
             rings: 1,
             segments: 12,
-            fine_spacing_mm: 1.5,
-            growth: 1.05,
+            fine_spacing_mm: 2.0,
+            growth: 1.04,
             max_spacing_mm: 60.0,
         }
     }
@@ -67,11 +67,16 @@ impl RobotGeometry {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("robot geometry: {name} must be a positive number, got {v}"));
+                return Err(format!(
+                    "robot geometry: {name} must be a positive number, got {v}"
+                ));
             }
         }
         if !(self.growth.is_finite() && self.growth >= 1.0 && self.growth <= 2.0) {
-            return Err(format!("robot geometry: growth must be in [1, 2], got {}", self.growth));
+            return Err(format!(
+                "robot geometry: growth must be in [1, 2], got {}",
+                self.growth
+            ));
         }
         if self.rings == 0 || self.rings > 8 || self.segments < 3 || self.segments > 64 {
             return Err("robot geometry: rings must be 1..=8 and segments 3..=64".into());
@@ -85,7 +90,11 @@ impl RobotGeometry {
         let distal = self.tendon_mm + self.front_mm;
         // Distal sections: uniform, with a layer exactly on the tendon/front boundary.
         let mut distal_z = uniform(back, back + self.tendon_mm, self.fine_spacing_mm);
-        distal_z.extend(uniform(back + self.tendon_mm, back + distal, self.fine_spacing_mm).into_iter().skip(1));
+        distal_z.extend(
+            uniform(back + self.tendon_mm, back + distal, self.fine_spacing_mm)
+                .into_iter()
+                .skip(1),
+        );
         // Back end: grow spacings proximally from the tendon junction, then fit them to length.
         let mut spacings = Vec::new();
         let (mut h, mut total) = (self.fine_spacing_mm, 0.0);
@@ -109,7 +118,11 @@ impl RobotGeometry {
         }
         back_z.reverse();
         back_z.pop(); // the junction layer is the first distal layer
-        back_z.into_iter().chain(distal_z).map(|z| z * 1e-3).collect()
+        back_z
+            .into_iter()
+            .chain(distal_z)
+            .map(|z| z * 1e-3)
+            .collect()
     }
 
     /// Builds the mesh.
@@ -149,7 +162,15 @@ impl RobotGeometry {
             }
         }
         let lengths = [self.back_mm, self.tendon_mm, self.front_mm].map(|v| v * 1e-3);
-        TetMesh::new(nodes, tets, sections, lengths, 0.5e-3 * self.diameter_mm, 0.0)?.with_patches(patches)
+        TetMesh::new(
+            nodes,
+            tets,
+            sections,
+            lengths,
+            0.5e-3 * self.diameter_mm,
+            0.0,
+        )?
+        .with_patches(patches)
     }
 }
 
@@ -217,7 +238,11 @@ fn zip_rings(inner: &[usize], outer: &[usize], tris: &mut Vec<[usize; 3]>) {
 fn split_prism(v: [usize; 6]) -> [[usize; 4]; 3] {
     let min_pos = (0..6).min_by_key(|&i| v[i]).unwrap_or(0);
     // Reorder so that the minimum sits at position 0: flip top/bottom, then rotate.
-    let flipped = if min_pos >= 3 { [v[3], v[4], v[5], v[0], v[1], v[2]] } else { v };
+    let flipped = if min_pos >= 3 {
+        [v[3], v[4], v[5], v[0], v[1], v[2]]
+    } else {
+        v
+    };
     let r = min_pos % 3;
     let p = [
         flipped[r],
@@ -228,9 +253,17 @@ fn split_prism(v: [usize; 6]) -> [[usize; 4]; 3] {
         flipped[3 + (r + 2) % 3],
     ];
     if p[1].min(p[5]) < p[2].min(p[4]) {
-        [[p[0], p[1], p[2], p[5]], [p[0], p[1], p[5], p[4]], [p[0], p[4], p[5], p[3]]]
+        [
+            [p[0], p[1], p[2], p[5]],
+            [p[0], p[1], p[5], p[4]],
+            [p[0], p[4], p[5], p[3]],
+        ]
     } else {
-        [[p[0], p[1], p[2], p[4]], [p[0], p[4], p[2], p[5]], [p[0], p[4], p[5], p[3]]]
+        [
+            [p[0], p[1], p[2], p[4]],
+            [p[0], p[4], p[2], p[5]],
+            [p[0], p[4], p[5], p[3]],
+        ]
     }
 }
 
@@ -250,23 +283,46 @@ mod tests {
     #[test]
     fn default_mesh_is_close_to_the_papers_size() {
         let m = RobotGeometry::default().build().unwrap();
-        assert!((1500..=2500).contains(&m.nodes.len()), "nodes {}", m.nodes.len());
-        assert!((4000..=6000).contains(&m.tets.len()), "tets {}", m.tets.len());
+        assert!(
+            (1500..=2500).contains(&m.nodes.len()),
+            "nodes {}",
+            m.nodes.len()
+        );
+        assert!(
+            (4000..=6000).contains(&m.tets.len()),
+            "tets {}",
+            m.tets.len()
+        );
         let volume: f64 = m
             .tets
             .iter()
-            .map(|t| signed_volume(&m.nodes[t[0]], &m.nodes[t[1]], &m.nodes[t[2]], &m.nodes[t[3]]))
+            .map(|t| {
+                signed_volume(
+                    &m.nodes[t[0]],
+                    &m.nodes[t[1]],
+                    &m.nodes[t[2]],
+                    &m.nodes[t[3]],
+                )
+            })
             .sum();
         // A 12-gon inscribed in the circle: area (n/2) r^2 sin(2 pi / n).
         let r = 5.9e-3;
         let expected = 6.0 * r * r * (std::f64::consts::TAU / 12.0).sin() * 1.087;
-        assert!((volume - expected).abs() < 1e-6 * expected, "{volume} vs {expected}");
+        assert!(
+            (volume - expected).abs() < 1e-6 * expected,
+            "{volume} vs {expected}"
+        );
     }
 
     #[test]
     fn surface_is_closed_and_refined_meshes_build() {
         for (rings, segments) in [(1, 12), (2, 6), (3, 8)] {
-            let g = RobotGeometry { back_mm: 30.0, rings, segments, ..Default::default() };
+            let g = RobotGeometry {
+                back_mm: 30.0,
+                rings,
+                segments,
+                ..Default::default()
+            };
             let m = g.build().unwrap();
             // Closed 2-manifold: every surface edge is shared by exactly two triangles.
             let mut edges = std::collections::HashMap::new();
@@ -276,7 +332,10 @@ mod tests {
                     *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
                 }
             }
-            assert!(edges.values().all(|&c| c == 2), "rings {rings} segments {segments}");
+            assert!(
+                edges.values().all(|&c| c == 2),
+                "rings {rings} segments {segments}"
+            );
         }
     }
 }

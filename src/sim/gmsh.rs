@@ -7,14 +7,13 @@
 //!
 //! A loaded mesh becomes a robot like the generated one ([`robot_from_msh`]):
 //! - Units: the file is in millimetres.
-//! - Axis: with physical volumes named `back`, `tendon`, `front`, the axis runs from the
-//!   centroid of the back to the centroid of the front, and each tet's section is its group.
-//!   Otherwise the axis is the principal axis of the nodes (largest spread), signed so its
-//!   largest component is positive, and the proximal end is at the lowest coordinate along
-//!   it; the front end is the distal 19 mm and the tendon section the 68 mm before it, as in
+//! - Axis: the principal axis of the nodes (largest spread). With physical volumes named
+//!   `back`, `tendon`, `front`, it points from the back to the front and each tet's section
+//!   is its group. Otherwise it is signed so its largest component is positive, the
+//!   proximal end is at the lowest coordinate along it, the front end is the distal 19 mm and the tendon section the 68 mm before it, as in
 //!   the paper (scaled down proportionally for meshes shorter than 1.5 × 87 mm).
 //! - Lateral frame: tendon 0 points along the file's +x projected off the axis (+y when the
-//!   axis is close to x).
+//!   axis is close to x); the axis passes through the centre of the lateral bounding box.
 
 use super::mesh::{MeshError, Section, TetMesh};
 use nalgebra::{Matrix3, Vector3};
@@ -62,7 +61,10 @@ struct Lines<'a> {
 
 impl<'a> Lines<'a> {
     fn err<T>(&self, message: impl Into<String>) -> Result<T, MshError> {
-        Err(MshError::Format { line: self.pos.max(1), message: message.into() })
+        Err(MshError::Format {
+            line: self.pos.max(1),
+            message: message.into(),
+        })
     }
     fn next(&mut self, what: &str) -> Result<&'a str, MshError> {
         match self.lines.get(self.pos) {
@@ -82,17 +84,31 @@ impl<'a> Lines<'a> {
     }
     fn expect(&mut self, tag: &str) -> Result<(), MshError> {
         let line = self.next(tag)?;
-        if line != tag { self.err(format!("expected {tag}, found '{line}'")) } else { Ok(()) }
+        if line != tag {
+            self.err(format!("expected {tag}, found '{line}'"))
+        } else {
+            Ok(())
+        }
     }
 }
 
 fn need(v: &[usize], n: usize, l: &Lines, what: &str) -> Result<(), MshError> {
-    if v.len() < n { l.err(format!("{what}: expected at least {n} values, found {}", v.len())) } else { Ok(()) }
+    if v.len() < n {
+        l.err(format!(
+            "{what}: expected at least {n} values, found {}",
+            v.len()
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 /// Parses MSH 4.1 ASCII text.
 pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
-    let mut l = Lines { lines: text.lines().collect(), pos: 0 };
+    let mut l = Lines {
+        lines: text.lines().collect(),
+        pos: 0,
+    };
     let mut names: HashMap<(i32, i32), String> = HashMap::new();
     let mut volume_groups: HashMap<i32, Vec<i32>> = HashMap::new();
     let mut node_index: HashMap<usize, usize> = HashMap::new();
@@ -128,7 +144,8 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
                 for _ in 0..n[0] {
                     let entry = l.next("a physical name")?;
                     let mut parts = entry.splitn(3, char::is_whitespace);
-                    let (Some(d), Some(t), Some(name)) = (parts.next(), parts.next(), parts.next()) else {
+                    let (Some(d), Some(t), Some(name)) = (parts.next(), parts.next(), parts.next())
+                    else {
                         return l.err(format!("malformed physical name '{entry}'"));
                     };
                     let (Ok(d), Ok(t)) = (d.parse::<i32>(), t.parse::<i32>()) else {
@@ -154,7 +171,13 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
                             return l.err("entity line lists fewer physical tags than it declares");
                         }
                         if dim == 3 {
-                            volume_groups.insert(v[0] as i32, v[at + 1..at + 1 + n_phys].iter().map(|&t| t as i32).collect());
+                            volume_groups.insert(
+                                v[0] as i32,
+                                v[at + 1..at + 1 + n_phys]
+                                    .iter()
+                                    .map(|&t| t as i32)
+                                    .collect(),
+                            );
                         }
                     }
                 }
@@ -169,7 +192,9 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
                     if b[2] != 0 {
                         return l.err("parametric node coordinates are not supported");
                     }
-                    let tags = (0..b[3]).map(|_| l.numbers::<usize>("node tags")).collect::<Result<Vec<_>, _>>()?;
+                    let tags = (0..b[3])
+                        .map(|_| l.numbers::<usize>("node tags"))
+                        .collect::<Result<Vec<_>, _>>()?;
                     for t in tags {
                         need(&t, 1, &l, "node tag")?;
                         let c = l.numbers::<f64>("node coordinates")?;
@@ -203,7 +228,13 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
                         for k in 0..4 {
                             match node_index.get(&e[k + 1]) {
                                 Some(&i) => tet[k] = i,
-                                None => return l.err(format!("element {} refers to node {}, which is not in $Nodes", e[0], e[k + 1])),
+                                None => {
+                                    return l.err(format!(
+                                        "element {} refers to node {}, which is not in $Nodes",
+                                        e[0],
+                                        e[k + 1]
+                                    ));
+                                }
                             }
                         }
                         tets.push(tet);
@@ -221,60 +252,123 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
             other => return l.err(format!("unexpected line '{other}'")),
         }
     }
-    for (seen, what) in [(seen_format, "$MeshFormat"), (seen_nodes, "$Nodes"), (seen_elements, "$Elements")] {
+    for (seen, what) in [
+        (seen_format, "$MeshFormat"),
+        (seen_nodes, "$Nodes"),
+        (seen_elements, "$Elements"),
+    ] {
         if !seen {
-            return Err(MshError::Format { line: l.lines.len(), message: format!("the file has no {what} section") });
+            return Err(MshError::Format {
+                line: l.lines.len(),
+                message: format!("the file has no {what} section"),
+            });
         }
     }
     if tets.is_empty() {
-        return Err(MshError::Format { line: l.lines.len(), message: "the file has no tetrahedra (element type 4)".into() });
+        return Err(MshError::Format {
+            line: l.lines.len(),
+            message: "the file has no tetrahedra (element type 4)".into(),
+        });
     }
     let tet_groups = tet_entity
         .iter()
         .map(|ent| {
-            volume_groups.get(ent).map(|tags| tags.iter().filter_map(|t| names.get(&(3, *t)).cloned()).collect()).unwrap_or_default()
+            volume_groups
+                .get(ent)
+                .map(|tags| {
+                    tags.iter()
+                        .filter_map(|t| names.get(&(3, *t)).cloned())
+                        .collect()
+                })
+                .unwrap_or_default()
         })
         .collect();
-    Ok(MshFile { nodes, tets, tet_groups })
+    Ok(MshFile {
+        nodes,
+        tets,
+        tet_groups,
+    })
 }
 
 /// Reads and parses a file.
 pub fn read_msh(path: &std::path::Path) -> Result<MshFile, MshError> {
-    let text = std::fs::read_to_string(path).map_err(|source| MshError::Io { path: path.display().to_string(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| MshError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
     parse_msh(&text)
 }
 
 fn section_of(groups: &[String]) -> Option<Section> {
-    groups.iter().find_map(|g| match g.to_ascii_lowercase().as_str() {
-        "back" => Some(Section::Back),
-        "tendon" => Some(Section::Tendon),
-        "front" => Some(Section::Front),
-        _ => None,
-    })
+    groups
+        .iter()
+        .find_map(|g| match g.to_ascii_lowercase().as_str() {
+            "back" => Some(Section::Back),
+            "tendon" => Some(Section::Tendon),
+            "front" => Some(Section::Front),
+            _ => None,
+        })
 }
 
 /// Turns a parsed file into a robot mesh in the material frame (see the module docs).
 pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
-    let sections: Vec<Option<Section>> = msh.tets.iter().zip(&msh.tet_groups).map(|(_, g)| section_of(g)).collect();
+    let sections: Vec<Option<Section>> = msh
+        .tets
+        .iter()
+        .zip(&msh.tet_groups)
+        .map(|(_, g)| section_of(g))
+        .collect();
     let grouped = sections.iter().all(|s| s.is_some());
     let pts: Vec<Vector3<f64>> = msh.nodes.iter().map(|p| p * 1e-3).collect();
     let centroid = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
     let tet_centroid = |t: &[usize; 4]| t.iter().map(|&i| pts[i]).sum::<Vector3<f64>>() / 4.0;
     let mean_of = |s: Section| {
-        let c: Vec<_> = msh.tets.iter().zip(&sections).filter(|(_, x)| **x == Some(s)).map(|(t, _)| tet_centroid(t)).collect();
+        let c: Vec<_> = msh
+            .tets
+            .iter()
+            .zip(&sections)
+            .filter(|(_, x)| **x == Some(s))
+            .map(|(t, _)| tet_centroid(t))
+            .collect();
         (!c.is_empty()).then(|| c.iter().sum::<Vector3<f64>>() / c.len() as f64)
     };
-    let axis = match (grouped, mean_of(Section::Back), mean_of(Section::Front)) {
-        (true, Some(b), Some(f)) if (f - b).norm() > 1e-9 => (f - b).normalize(),
-        _ => principal_axis(&pts, &centroid),
+    // Direction: the principal axis; with groups, signed to point from the back to the front.
+    let mut axis = principal_axis(&pts, &centroid);
+    if let (true, Some(b), Some(f)) = (grouped, mean_of(Section::Back), mean_of(Section::Front)) {
+        if (f - b).dot(&axis) < 0.0 {
+            axis = -axis;
+        }
+    }
+    let reference = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
     };
-    let reference = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
     let e1 = (reference - axis * axis.dot(&reference)).normalize();
     let e2 = axis.cross(&e1);
     let along: Vec<f64> = pts.iter().map(|p| (p - centroid).dot(&axis)).collect();
     let s0 = along.iter().copied().fold(f64::INFINITY, f64::min);
-    let nodes: Vec<Vector3<f64>> =
-        pts.iter().zip(&along).map(|(p, a)| Vector3::new((p - centroid).dot(&e1), (p - centroid).dot(&e2), a - s0)).collect();
+    // Centre the axis on the lateral bounding box (the node centroid of an unstructured
+    // mesh sits slightly off a cylinder's axis).
+    let lateral: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| ((p - centroid).dot(&e1), (p - centroid).dot(&e2)))
+        .collect();
+    let mid = |f: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = lateral
+            .iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        0.5 * (lo + hi)
+    };
+    let (cx, cy) = (mid(|l| l.0), mid(|l| l.1));
+    let nodes: Vec<Vector3<f64>> = lateral
+        .iter()
+        .zip(&along)
+        .map(|(l, a)| Vector3::new(l.0 - cx, l.1 - cy, a - s0))
+        .collect();
     let length = nodes.iter().map(|p| p.z).fold(0.0, f64::max);
     let radial: Vec<f64> = nodes.iter().map(|p| p.xy().norm()).collect();
     let radius = radial.iter().copied().fold(0.0, f64::max);
@@ -283,14 +377,29 @@ pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
 
     let (tet_sections, lengths) = if grouped {
         let max_z = |s: Section| {
-            msh.tets.iter().zip(&sections).filter(|(_, x)| **x == Some(s)).flat_map(|(t, _)| t.iter().map(|&i| nodes[i].z)).fold(0.0, f64::max)
+            msh.tets
+                .iter()
+                .zip(&sections)
+                .filter(|(_, x)| **x == Some(s))
+                .flat_map(|(t, _)| t.iter().map(|&i| nodes[i].z))
+                .fold(0.0, f64::max)
         };
         let back = max_z(Section::Back);
         let tendon = max_z(Section::Tendon) - back;
-        (sections.into_iter().map(|s| s.unwrap_or(Section::Back)).collect(), [back, tendon, length - back - tendon])
+        (
+            sections
+                .into_iter()
+                .map(|s| s.unwrap_or(Section::Back))
+                .collect(),
+            [back, tendon, length - back - tendon],
+        )
     } else {
         let paper = 0.087;
-        let scale = if length < 1.5 * paper { length / (1.5 * paper) } else { 1.0 };
+        let scale = if length < 1.5 * paper {
+            length / (1.5 * paper)
+        } else {
+            1.0
+        };
         let (front, tendon) = (0.019 * scale, 0.068 * scale);
         let back = length - front - tendon;
         let secs = msh
@@ -318,7 +427,14 @@ pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
         ))
         .into());
     }
-    Ok(TetMesh::new(nodes, msh.tets.clone(), tet_sections, lengths, radius, lumen_radius)?)
+    Ok(TetMesh::new(
+        nodes,
+        msh.tets.clone(),
+        tet_sections,
+        lengths,
+        radius,
+        lumen_radius,
+    )?)
 }
 
 fn principal_axis(pts: &[Vector3<f64>], c: &Vector3<f64>) -> Vector3<f64> {

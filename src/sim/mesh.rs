@@ -80,7 +80,12 @@ pub struct TetMesh {
 }
 
 /// Signed volume of the tet (a, b, c, d): positive when (b-a, c-a, d-a) is right-handed.
-pub fn signed_volume(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
+pub fn signed_volume(
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+    c: &Vector3<f64>,
+    d: &Vector3<f64>,
+) -> f64 {
     (b - a).cross(&(c - a)).dot(&(d - a)) / 6.0
 }
 
@@ -98,17 +103,25 @@ impl TetMesh {
         lumen_radius_m: f64,
     ) -> Result<Self, MeshError> {
         if nodes.is_empty() || tets.is_empty() {
-            return Err(MeshError::Invalid("the mesh has no nodes or no tetrahedra".into()));
+            return Err(MeshError::Invalid(
+                "the mesh has no nodes or no tetrahedra".into(),
+            ));
         }
         if tet_sections.len() != tets.len() {
             return Err(MeshError::Invalid("one section per tet is required".into()));
         }
         if let Some(i) = nodes.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Err(MeshError::Invalid(format!("node {i} has a non-finite coordinate")));
+            return Err(MeshError::Invalid(format!(
+                "node {i} has a non-finite coordinate"
+            )));
         }
         for (t, tet) in tets.iter().enumerate() {
             if let Some(&node) = tet.iter().find(|&&n| n >= nodes.len()) {
-                return Err(MeshError::BadIndex { tet: t, node, nodes: nodes.len() });
+                return Err(MeshError::BadIndex {
+                    tet: t,
+                    node,
+                    nodes: nodes.len(),
+                });
             }
         }
         let mean_edge = mean_edge_length(&nodes, &tets);
@@ -126,7 +139,16 @@ impl TetMesh {
         }
         let surface = boundary_triangles(&tets);
         let tet_patches = (0..tets.len()).collect();
-        Ok(Self { nodes, tets, tet_sections, surface, section_lengths_m, radius_m, lumen_radius_m, tet_patches })
+        Ok(Self {
+            nodes,
+            tets,
+            tet_sections,
+            surface,
+            section_lengths_m,
+            radius_m,
+            lumen_radius_m,
+            tet_patches,
+        })
     }
 
     /// Total length along the axis (m).
@@ -137,7 +159,9 @@ impl TetMesh {
     /// Groups tets into volumetric patches (`patches[t]` is tet t's patch id, dense from 0).
     pub fn with_patches(mut self, patches: Vec<usize>) -> Result<Self, MeshError> {
         if patches.len() != self.tets.len() {
-            return Err(MeshError::Invalid("one patch id per tet is required".into()));
+            return Err(MeshError::Invalid(
+                "one patch id per tet is required".into(),
+            ));
         }
         self.tet_patches = patches;
         Ok(self)
@@ -152,7 +176,11 @@ impl TetMesh {
 fn mean_edge_length(nodes: &[Vector3<f64>], tets: &[[usize; 4]]) -> f64 {
     let sum: f64 = tets
         .iter()
-        .map(|t| (nodes[t[1]] - nodes[t[0]]).norm() + (nodes[t[2]] - nodes[t[0]]).norm() + (nodes[t[3]] - nodes[t[0]]).norm())
+        .map(|t| {
+            (nodes[t[1]] - nodes[t[0]]).norm()
+                + (nodes[t[2]] - nodes[t[0]]).norm()
+                + (nodes[t[3]] - nodes[t[0]]).norm()
+        })
         .sum();
     sum / (3 * tets.len()) as f64
 }
@@ -167,10 +195,17 @@ fn boundary_triangles(tets: &[[usize; 4]]) -> Vec<[usize; 3]> {
             let face = [tet[f[0]], tet[f[1]], tet[f[2]]];
             let mut key = face;
             key.sort_unstable();
-            count.entry(key).and_modify(|e| e.0 += 1).or_insert((1, face));
+            count
+                .entry(key)
+                .and_modify(|e| e.0 += 1)
+                .or_insert((1, face));
         }
     }
-    let mut surface: Vec<[usize; 3]> = count.into_values().filter(|(n, _)| *n == 1).map(|(_, f)| f).collect();
+    let mut surface: Vec<[usize; 3]> = count
+        .into_values()
+        .filter(|(n, _)| *n == 1)
+        .map(|(_, f)| f)
+        .collect();
     surface.sort_unstable(); // HashMap order is random: keep output deterministic.
     surface
 }
@@ -187,7 +222,15 @@ mod tests {
     #[test]
     fn single_tet_surface_points_outward() {
         let (nodes, tets) = unit_tet();
-        let m = TetMesh::new(nodes.clone(), tets, vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0).unwrap();
+        let m = TetMesh::new(
+            nodes.clone(),
+            tets,
+            vec![Section::Back],
+            [1.0, 0.0, 0.0],
+            1.0,
+            0.0,
+        )
+        .unwrap();
         assert_eq!(m.surface.len(), 4);
         let centroid = nodes.iter().sum::<Vector3<f64>>() / 4.0;
         for f in &m.surface {
@@ -200,12 +243,38 @@ mod tests {
     #[test]
     fn inverted_and_degenerate_tets_are_rejected() {
         let (nodes, _) = unit_tet();
-        let inv = TetMesh::new(nodes.clone(), vec![[0, 2, 1, 3]], vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0);
+        let inv = TetMesh::new(
+            nodes.clone(),
+            vec![[0, 2, 1, 3]],
+            vec![Section::Back],
+            [1.0, 0.0, 0.0],
+            1.0,
+            0.0,
+        );
         assert!(matches!(inv, Err(MeshError::Inverted { tet: 0, .. })));
-        let flat = vec![Vector3::zeros(), Vector3::x(), Vector3::y(), Vector3::new(0.5, 0.5, 0.0)];
-        let deg = TetMesh::new(flat, vec![[0, 1, 2, 3]], vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0);
+        let flat = vec![
+            Vector3::zeros(),
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::new(0.5, 0.5, 0.0),
+        ];
+        let deg = TetMesh::new(
+            flat,
+            vec![[0, 1, 2, 3]],
+            vec![Section::Back],
+            [1.0, 0.0, 0.0],
+            1.0,
+            0.0,
+        );
         assert!(matches!(deg, Err(MeshError::Degenerate { tet: 0, .. })));
-        let bad = TetMesh::new(nodes, vec![[0, 1, 2, 7]], vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0);
+        let bad = TetMesh::new(
+            nodes,
+            vec![[0, 1, 2, 7]],
+            vec![Section::Back],
+            [1.0, 0.0, 0.0],
+            1.0,
+            0.0,
+        );
         assert!(matches!(bad, Err(MeshError::BadIndex { node: 7, .. })));
     }
 }

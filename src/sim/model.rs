@@ -100,9 +100,9 @@ pub struct RobotModel {
     pub mu: f64,
     /// Lamé λ (Pa).
     pub lambda: f64,
-    /// Sub-step length (s) and BDF2 coefficient β = 2h/3.
+    /// Sub-step length (s).
     pub h: f64,
-    /// BDF2 coefficient.
+    /// Implicit coefficient β of x_{n+1} = x̂ + β v_{n+1} (β = h for backward Euler).
     pub beta: f64,
     /// Mass coefficient of the system matrix, 1 + βα.
     pub mass_coef: f64,
@@ -162,10 +162,17 @@ impl RobotModel {
             .collect();
         elements.sort_by_key(|(e, ..)| e.nodes.iter().copied().min().unwrap_or(0));
         let element_patch: Vec<usize> = elements.iter().map(|(.., p)| *p).collect();
-        let (elements, element_sections): (Vec<_>, Vec<_>) = elements.into_iter().map(|(e, s, _)| (e, s)).unzip();
-        let element_min_node: Vec<usize> = elements.iter().map(|e| e.nodes.iter().copied().min().unwrap_or(0)).collect();
+        let (elements, element_sections): (Vec<_>, Vec<_>) =
+            elements.into_iter().map(|(e, s, _)| (e, s)).unzip();
+        let element_min_node: Vec<usize> = elements
+            .iter()
+            .map(|e| e.nodes.iter().copied().min().unwrap_or(0))
+            .collect();
 
-        let (mu, lambda) = lame(config.material.young_modulus_pa, config.material.poisson_ratio);
+        let (mu, lambda) = lame(
+            config.material.young_modulus_pa,
+            config.material.poisson_ratio,
+        );
         let mut mass = vec![0.0; rest.len()];
         for e in &elements {
             for &n in &e.nodes {
@@ -173,8 +180,15 @@ impl RobotModel {
             }
         }
         let patches = build_patches(&elements, &element_patch);
-        let patch_min_node: Vec<usize> = patches.iter().map(|p| p.nodes.iter().copied().min().unwrap_or(0)).collect();
-        let surface = mesh.surface.iter().map(|t| t.map(|i| new_index[i])).collect();
+        let patch_min_node: Vec<usize> = patches
+            .iter()
+            .map(|p| p.nodes.iter().copied().min().unwrap_or(0))
+            .collect();
+        let surface = mesh
+            .surface
+            .iter()
+            .map(|t| t.map(|i| new_index[i]))
+            .collect();
 
         let tendon_offset_m = (config.tendon_offset_mm * 1e-3).min(0.9 * mesh.radius_m);
         let [back, tendon, front] = mesh.section_lengths_m;
@@ -193,16 +207,21 @@ impl RobotModel {
         let front_base = locate_mat(Vector3::new(0.0, 0.0, back + tendon))?;
 
         let h = config.control_dt_s / config.substeps as f64;
-        let beta = 2.0 * h / 3.0;
+        let beta = h;
         let mass_coef = 1.0 + beta * config.material.rayleigh_mass_per_s;
         let stiff_coef = beta * config.material.rayleigh_stiffness_s + beta * beta;
         let s_exit_min = s_exit0 - b.insert_range_mm[1] * 1e-3;
         let max_free_nodes = s.partition_point(|&si| si > s_exit_min + 1e-9);
         if max_free_nodes == 0 {
-            return Err(SimError::Config("no node of the robot is ever outside the box".into()));
+            return Err(SimError::Config(
+                "no node of the robot is ever outside the box".into(),
+            ));
         }
-        let stencils: Vec<Vec<usize>> =
-            elements.iter().map(|e| e.nodes.to_vec()).chain(patches.iter().map(|p| p.nodes.clone())).collect();
+        let stencils: Vec<Vec<usize>> = elements
+            .iter()
+            .map(|e| e.nodes.to_vec())
+            .chain(patches.iter().map(|p| p.nodes.clone()))
+            .collect();
         let pattern = SystemPattern::new(max_free_nodes, &stencils);
         Ok(Self {
             gravity: Vector3::new(0.0, 0.0, -config.gravity_m_s2),
@@ -243,7 +262,9 @@ impl RobotModel {
     /// Number of nodes outside the box at insertion `insert_mm`.
     pub fn free_nodes(&self, insert_mm: f64) -> usize {
         let s_exit = self.s_exit0 - insert_mm * 1e-3;
-        self.s.partition_point(|&si| si > s_exit + 1e-9).min(self.max_free_nodes)
+        self.s
+            .partition_point(|&si| si > s_exit + 1e-9)
+            .min(self.max_free_nodes)
     }
 
     /// Number of elements with at least one node among the first `free` nodes.
@@ -262,15 +283,24 @@ impl RobotModel {
     }
 }
 
-
 /// Attaches a material point (robot frame `p`) to the cross-section of nodes around its
 /// axial coordinate: the thinnest slab that holds at least 8 nodes (one layer of a
 /// generated mesh), with linear-field-reproducing weights (see [`MaterialPoint::coupling`]).
-fn section_point(robot_frame: &[Vector3<f64>], rest_world: &[Vector3<f64>], place: impl Fn(&Vector3<f64>) -> Vector3<f64>, p: Vector3<f64>) -> Result<MaterialPoint, SimError> {
+fn section_point(
+    robot_frame: &[Vector3<f64>],
+    rest_world: &[Vector3<f64>],
+    place: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+    p: Vector3<f64>,
+) -> Result<MaterialPoint, SimError> {
     let mut half_width = 0.1e-3;
     while half_width < 20e-3 {
-        let nodes: Vec<usize> = (0..robot_frame.len()).filter(|&i| (robot_frame[i].z - p.z).abs() <= half_width).collect();
-        let spread = nodes.iter().map(|&i| robot_frame[i].xy().norm()).fold(0.0, f64::max);
+        let nodes: Vec<usize> = (0..robot_frame.len())
+            .filter(|&i| (robot_frame[i].z - p.z).abs() <= half_width)
+            .collect();
+        let spread = nodes
+            .iter()
+            .map(|&i| robot_frame[i].xy().norm())
+            .fold(0.0, f64::max);
         if nodes.len() >= 8 && spread >= p.xy().norm() {
             return Ok(MaterialPoint::coupling(nodes, rest_world, &place(&p)));
         }
@@ -286,7 +316,8 @@ fn section_point(robot_frame: &[Vector3<f64>], rest_world: &[Vector3<f64>], plac
 
 /// Groups elements by patch id, ordered by each patch's smallest node index.
 fn build_patches(elements: &[Element], element_patch: &[usize]) -> Vec<Patch> {
-    let mut by_id: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    let mut by_id: std::collections::BTreeMap<usize, Vec<usize>> =
+        std::collections::BTreeMap::new();
     for (e, &p) in element_patch.iter().enumerate() {
         by_id.entry(p).or_default().push(e);
     }
@@ -298,14 +329,21 @@ fn build_patches(elements: &[Element], element_patch: &[usize]) -> Vec<Patch> {
             nodes.dedup();
             let corner_slots = members
                 .iter()
-                .map(|&e| elements[e].nodes.map(|n| nodes.binary_search(&n).unwrap_or(0)))
+                .map(|&e| {
+                    elements[e]
+                        .nodes
+                        .map(|n| nodes.binary_search(&n).unwrap_or(0))
+                })
                 .collect();
             let volume = members.iter().map(|&e| elements[e].volume).sum();
-            Patch { elements: members, nodes, corner_slots, volume }
+            Patch {
+                elements: members,
+                nodes,
+                corner_slots,
+                volume,
+            }
         })
         .collect();
     patches.sort_by_key(|p| p.nodes[0]);
     patches
 }
-
-

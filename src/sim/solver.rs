@@ -8,8 +8,9 @@
 //! refactorized; the factorization is cheap because the body is slender and its nodes are
 //! numbered along the axis.
 //!
-//! Nodes are numbered by decreasing distance from the proximal end, so the nodes outside the
-//! box are always a prefix and the system for any insertion is a leading principal block of
+//! Nodes are numbered by decreasing distance from the proximal end (no fill-reducing
+//! reordering: for a slender body that numbering is already banded, and it measured faster
+//! than AMD here), so the nodes outside the box are always a prefix and the system for any insertion is a leading principal block of
 //! one fixed upper-triangular CSC pattern: column j holds rows <= j only, so the first m
 //! columns are exactly the m×m block. Symbolic analyses are cached per block size and shared
 //! by all worlds of a model.
@@ -17,7 +18,10 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::linalg::cholesky::{CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky};
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side, Spec};
 use nalgebra::Matrix3;
@@ -76,7 +80,9 @@ impl SystemPattern {
                 return OUTSIDE;
             }
             let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
-            rows.binary_search(&i).map(|p| (col_ptr[j] + p) as u32).unwrap_or(OUTSIDE)
+            rows.binary_search(&i)
+                .map(|p| (col_ptr[j] + p) as u32)
+                .unwrap_or(OUTSIDE)
         };
         let diag = (0..dim).map(|j| find(j, j) as usize).collect();
         let mut table = Vec::new();
@@ -93,7 +99,15 @@ impl SystemPattern {
                 }
             }
         }
-        Self { dim, col_ptr, row_idx, diag, stencils: table, slots, symbolic: Mutex::new(HashMap::new()) }
+        Self {
+            dim,
+            col_ptr,
+            row_idx,
+            diag,
+            stencils: table,
+            slots,
+            symbolic: Mutex::new(HashMap::new()),
+        }
     }
 
     /// Number of stored entries of the block of the first `dim` unknowns.
@@ -107,7 +121,13 @@ impl SystemPattern {
     }
 
     fn block(&self, dim: usize) -> SymbolicSparseColMatRef<'_, usize> {
-        SymbolicSparseColMatRef::new_checked(dim, dim, &self.col_ptr[..=dim], None, &self.row_idx[..self.col_ptr[dim]])
+        SymbolicSparseColMatRef::new_checked(
+            dim,
+            dim,
+            &self.col_ptr[..=dim],
+            None,
+            &self.row_idx[..self.col_ptr[dim]],
+        )
     }
 
     /// The symbolic factorization of the leading `dim` block (computed once, then cached).
@@ -120,8 +140,13 @@ impl SystemPattern {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let s = factorize_symbolic_cholesky(self.block(dim), Side::Upper, SymmetricOrdering::Amd, params)
-            .map_err(|e| format!("symbolic Cholesky failed: {e:?}"))?;
+        let s = factorize_symbolic_cholesky(
+            self.block(dim),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            params,
+        )
+        .map_err(|e| format!("symbolic Cholesky failed: {e:?}"))?;
         let s = Arc::new(s);
         cache.insert(dim, s.clone());
         Ok(s)
@@ -140,7 +165,10 @@ pub struct SystemMatrix {
 
 impl std::fmt::Debug for SystemMatrix {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SystemMatrix").field("dim", &self.dim).field("factor_nnz", &self.factor.len()).finish()
+        f.debug_struct("SystemMatrix")
+            .field("dim", &self.dim)
+            .field("factor_nnz", &self.factor.len())
+            .finish()
     }
 }
 
@@ -157,7 +185,14 @@ impl SystemMatrix {
 
     /// Adds `block` as the coupling between corners `a` <= `b` of stencil `k` (and, by
     /// symmetry, its transpose between `b` and `a`). Entries outside the system are skipped.
-    pub fn add_block(&mut self, pattern: &SystemPattern, k: usize, a: usize, b: usize, block: &Matrix3<f64>) {
+    pub fn add_block(
+        &mut self,
+        pattern: &SystemPattern,
+        k: usize,
+        a: usize,
+        b: usize,
+        block: &Matrix3<f64>,
+    ) {
         let (n, offset) = pattern.stencils[k];
         let base = offset + (a * n + b) * 9;
         for r in 0..3 {
@@ -187,7 +222,15 @@ impl SystemMatrix {
             *mem = MemBuffer::new(req);
         }
         symbolic
-            .factorize_numeric_llt(&mut self.factor, a, Side::Upper, LltRegularization::default(), Par::Seq, MemStack::new(mem), Spec::default())
+            .factorize_numeric_llt(
+                &mut self.factor,
+                a,
+                Side::Upper,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(mem),
+                Spec::default(),
+            )
             .map_err(|e| format!("the system matrix is not positive definite ({e:?})"))?;
         self.symbolic = Some(symbolic);
         Ok(())
@@ -195,9 +238,10 @@ impl SystemMatrix {
 
     /// Solves A X = B in place with the last factorization.
     pub fn solve_in_place(&mut self, rhs: MatMut<'_, f64>) {
-        let (Some(symbolic), Some(mem)) = (&self.symbolic, &mut self.mem) else { return };
+        let (Some(symbolic), Some(mem)) = (&self.symbolic, &mut self.mem) else {
+            return;
+        };
         let llt = LltRef::new(symbolic, &self.factor);
         llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(mem));
     }
 }
-

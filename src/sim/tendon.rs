@@ -29,7 +29,11 @@ impl MaterialPoint {
     /// Current position from node positions.
     #[inline]
     pub fn position(&self, x: &[Vector3<f64>]) -> Vector3<f64> {
-        self.nodes.iter().zip(&self.weights).map(|(&n, &w)| x[n] * w).sum()
+        self.nodes
+            .iter()
+            .zip(&self.weights)
+            .map(|(&n, &w)| x[n] * w)
+            .sum()
     }
 
     /// Minimum-norm weights over `nodes` (rest positions `rest`) that place the point at
@@ -43,9 +47,14 @@ impl MaterialPoint {
             m += d * d.transpose();
         }
         let scale = m.trace().max(1e-300);
-        let inv = m.pseudo_inverse(1e-9 * scale).unwrap_or_else(|_| nalgebra::Matrix3::zeros());
+        let inv = m
+            .pseudo_inverse(1e-9 * scale)
+            .unwrap_or_else(|_| nalgebra::Matrix3::zeros());
         let t = inv * (p - mean);
-        let weights = nodes.iter().map(|&i| 1.0 / n + (rest[i] - mean).dot(&t)).collect();
+        let weights = nodes
+            .iter()
+            .map(|&i| 1.0 / n + (rest[i] - mean).dot(&t))
+            .collect();
         Self { nodes, weights }
     }
 }
@@ -65,7 +74,10 @@ pub type CableGradient = Vec<(usize, Vector3<f64>)>;
 impl Cable {
     /// Builds a cable and measures its rest length.
     pub fn new(points: Vec<MaterialPoint>, rest: &[Vector3<f64>]) -> Self {
-        let mut c = Self { points, rest_length_m: 0.0 };
+        let mut c = Self {
+            points,
+            rest_length_m: 0.0,
+        };
         c.rest_length_m = c.length(rest);
         c
     }
@@ -123,10 +135,18 @@ pub fn solve_cable_lcp(w: &Matrix4<f64>, q: &Vector4<f64>, active: [bool; 4]) ->
                 }
             }
         }
-        let Some(lambda) = m.lu().solve(&rhs) else { continue };
+        let Some(lambda) = m.lu().solve(&rhs) else {
+            continue;
+        };
         let slack = q + w * lambda;
         let violation = (0..4)
-            .map(|k| if set(k) { (-lambda[k]).max(0.0) } else { (-slack[k]).max(0.0) })
+            .map(|k| {
+                if set(k) {
+                    (-lambda[k]).max(0.0)
+                } else {
+                    (-slack[k]).max(0.0)
+                }
+            })
             .fold(0.0, f64::max);
         if violation <= tol {
             return lambda;
@@ -145,32 +165,52 @@ mod tests {
 
     #[test]
     fn lcp_pulls_only_cables_that_need_it() {
-        let w = Matrix4::new(2.0, 0.5, 0.0, -0.5, 0.5, 2.0, 0.5, 0.0, 0.0, 0.5, 2.0, 0.5, -0.5, 0.0, 0.5, 2.0);
+        let w = Matrix4::new(
+            2.0, 0.5, 0.0, -0.5, 0.5, 2.0, 0.5, 0.0, 0.0, 0.5, 2.0, 0.5, -0.5, 0.0, 0.5, 2.0,
+        );
         // Cable 0 must shorten (q < 0), cable 2 is already short enough (q > 0).
         let q = Vector4::new(-1.0, 0.2, 0.3, 0.1);
         let l = solve_cable_lcp(&w, &q, [true; 4]);
         let s = q + w * l;
         for k in 0..4 {
-            assert!(l[k] >= 0.0 && s[k] >= -1e-12 && (l[k] * s[k]).abs() < 1e-12, "{l} {s}");
+            assert!(
+                l[k] >= 0.0 && s[k] >= -1e-12 && (l[k] * s[k]).abs() < 1e-12,
+                "{l} {s}"
+            );
         }
         assert!(l[0] > 0.0 && l[2] == 0.0);
     }
 
     #[test]
     fn cable_gradient_matches_finite_differences() {
-        let x = vec![Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.1, 0.02, 1.0), Vector3::new(0.3, -0.1, 2.0), Vector3::new(0.2, 0.4, 2.5)];
-        let pt = |a: usize, b: usize, t: f64| MaterialPoint { nodes: vec![a, b], weights: vec![1.0 - t, t] };
+        let x = vec![
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.1, 0.02, 1.0),
+            Vector3::new(0.3, -0.1, 2.0),
+            Vector3::new(0.2, 0.4, 2.5),
+        ];
+        let pt = |a: usize, b: usize, t: f64| MaterialPoint {
+            nodes: vec![a, b],
+            weights: vec![1.0 - t, t],
+        };
         let cable = Cable::new(vec![pt(0, 1, 0.2), pt(1, 2, 0.5), pt(2, 3, 0.9)], &x);
         let mut g = Vec::new();
         cable.length_and_gradient(&x, &mut g);
         for node in 0..4 {
             for c in 0..3 {
-                let analytic: f64 = g.iter().filter(|(n, _)| *n == node).map(|(_, v)| v[c]).sum();
+                let analytic: f64 = g
+                    .iter()
+                    .filter(|(n, _)| *n == node)
+                    .map(|(_, v)| v[c])
+                    .sum();
                 let (mut xp, mut xm) = (x.clone(), x.clone());
                 xp[node][c] += 1e-7;
                 xm[node][c] -= 1e-7;
                 let fd = (cable.length(&xp) - cable.length(&xm)) / 2e-7;
-                assert!((fd - analytic).abs() < 1e-6, "node {node} c {c}: {fd} vs {analytic}");
+                assert!(
+                    (fd - analytic).abs() < 1e-6,
+                    "node {node} c {c}: {fd} vs {analytic}"
+                );
             }
         }
     }

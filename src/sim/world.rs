@@ -1,8 +1,10 @@
 //! The simulated robot as plain data: [`World::step`] advances one control period.
 //!
-//! Time integration is BDF2 (second order, L-stable: stiff modes are damped, the swing of
-//! the hanging robot is not), linearly implicit like SOFA's Euler solver: one linearisation
-//! of the corotational forces per sub-step with rotations frozen at the start. The linear
+//! Time integration is backward Euler, linearly implicit like SOFA's Euler solver: one
+//! linearisation of the corotational forces per sub-step with rotations frozen at the start.
+//! (BDF2 was tried: with frozen rotations the stress-dependent part of the stiffness is
+//! effectively explicit, and the free swing of the hanging robot gained energy until it
+//! diverged; backward Euler's numerical damping keeps it stable.) The linear
 //! system (1 + βα) M + (β β_K + β²) R K Rᵀ is never factorized: it is solved with the
 //! constant rest factorization expressed in per-node frames Q_i (the polar rotation of the
 //! sum of the rotations of the node's elements), P⁻¹ = Q A0⁻¹ Qᵀ, which is accurate because
@@ -108,8 +110,14 @@ impl World {
     /// A world at rest from a shared model.
     pub fn from_model(model: Arc<RobotModel>) -> Self {
         let n = model.rest.len();
-        let insert_mm = model.config.box_pose.insert_range_mm[0].max(0.0).min(model.config.box_pose.insert_range_mm[1]);
-        let x: Vec<_> = model.rest.iter().map(|p| p + model.axis * (insert_mm * 1e-3)).collect();
+        let insert_mm = model.config.box_pose.insert_range_mm[0]
+            .max(0.0)
+            .min(model.config.box_pose.insert_range_mm[1]);
+        let x: Vec<_> = model
+            .rest
+            .iter()
+            .map(|p| p + model.axis * (insert_mm * 1e-3))
+            .collect();
         let state = WorldState {
             x_prev: x.clone(),
             x,
@@ -139,7 +147,12 @@ impl World {
             v_new: vec![Vector3::zeros(); n],
             rot_new: vec![UnitQuaternion::identity(); model.elements.len()],
         };
-        Self { model, initial: state.clone(), state, work }
+        Self {
+            model,
+            initial: state.clone(),
+            state,
+            work,
+        }
     }
 
     fn with_state(mut self, state: WorldState) -> Self {
@@ -184,7 +197,8 @@ impl World {
 
     /// Unit direction of the front end: from the centre of its base to the tip.
     pub fn tip_dir(&self) -> [f64; 3] {
-        let d = self.model.tip.position(&self.state.x) - self.model.front_base.position(&self.state.x);
+        let d =
+            self.model.tip.position(&self.state.x) - self.model.front_base.position(&self.state.x);
         d.try_normalize(1e-12).unwrap_or(self.model.axis).into()
     }
 
@@ -226,13 +240,22 @@ impl World {
 
     /// Surface vertex positions for rendering (mm, f32), indexed like the triangles.
     pub fn positions_mm_f32(&self) -> Vec<[f32; 3]> {
-        self.state.x.iter().map(|p| [(p.x * 1e3) as f32, (p.y * 1e3) as f32, (p.z * 1e3) as f32]).collect()
+        self.state
+            .x
+            .iter()
+            .map(|p| [(p.x * 1e3) as f32, (p.y * 1e3) as f32, (p.z * 1e3) as f32])
+            .collect()
     }
 
     /// Kinetic and elastic energy (J) of the current state.
     pub fn energies_j(&self) -> (f64, f64) {
         let m = &self.model;
-        let kinetic = m.mass.iter().zip(&self.state.v).map(|(mi, v)| 0.5 * mi * v.norm_squared()).sum();
+        let kinetic = m
+            .mass
+            .iter()
+            .zip(&self.state.v)
+            .map(|(mi, v)| 0.5 * mi * v.norm_squared())
+            .sum();
         let mut elastic = 0.0;
         for p in &m.patches {
             let mut theta = 0.0;
@@ -273,19 +296,26 @@ impl World {
         let [lo, hi] = cfg.box_pose.insert_range_mm;
         let start_tendon = self.state.tendon_mm;
         let start_insert = self.state.insert_mm;
-        let target_tendon =
-            [0, 1, 2, 3].map(|k| start_tendon[k] + (controls.tendon_mm[k].clamp(-limit, limit) - start_tendon[k]).clamp(-rate, rate));
+        let target_tendon = [0, 1, 2, 3].map(|k| {
+            start_tendon[k]
+                + (controls.tendon_mm[k].clamp(-limit, limit) - start_tendon[k]).clamp(-rate, rate)
+        });
         let ins_rate = cfg.insert_rate_mm_per_step;
-        let target_insert = start_insert + (controls.insert_mm.clamp(lo, hi) - start_insert).clamp(-ins_rate, ins_rate);
+        let target_insert = start_insert
+            + (controls.insert_mm.clamp(lo, hi) - start_insert).clamp(-ins_rate, ins_rate);
         let before = self.state.clone();
         let substeps = cfg.substeps;
         for j in 1..=substeps {
             let t = j as f64 / substeps as f64;
-            let tendon = [0, 1, 2, 3].map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
+            let tendon =
+                [0, 1, 2, 3].map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
             let insert = start_insert + (target_insert - start_insert) * t;
             if let Err(reason) = self.substep(tendon, insert) {
                 self.state = before;
-                return Err(SimError::Diverged { step: self.state.steps, reason });
+                return Err(SimError::Diverged {
+                    step: self.state.steps,
+                    reason,
+                });
             }
         }
         self.state.insert_step_mm = target_insert - start_insert;
@@ -293,7 +323,7 @@ impl World {
         Ok(self.report())
     }
 
-    /// One BDF2 sub-step to tendon values `tendon_mm` and insertion `insert_mm`.
+    /// One backward-Euler sub-step to tendon values `tendon_mm` and insertion `insert_mm`.
     fn substep(&mut self, tendon_mm: [f64; 4], insert_mm: f64) -> Result<(), String> {
         let model = self.model.clone();
         let m = &*model;
@@ -307,8 +337,8 @@ impl World {
 
         // Predictors and the prescribed motion of the nodes inside the box.
         for i in 0..n {
-            w.x_hat[i] = (4.0 * st.x[i] - st.x_prev[i]) / 3.0;
-            w.v_hat[i] = (4.0 * st.v[i] - st.v_prev[i]) / 3.0;
+            w.x_hat[i] = st.x[i];
+            w.v_hat[i] = st.v[i];
             if i < free {
                 w.v_guess[i] = st.v[i];
             } else {
@@ -323,7 +353,8 @@ impl World {
         let dim = 3 * free;
         w.matrix.begin(&m.pattern, dim, &m.mass, m.mass_coef);
         for i in 0..free {
-            w.residual[i] = m.mass[i] * (w.v_hat[i] - m.mass_coef * w.v_guess[i]) + m.mass[i] * beta * m.gravity;
+            w.residual[i] = m.mass[i] * (w.v_hat[i] - m.mass_coef * w.v_guess[i])
+                + m.mass[i] * beta * m.gravity;
         }
         let n_elements = m.elements.len();
         for (pi, p) in m.patches[..m.active_patches(free)].iter().enumerate() {
@@ -361,7 +392,9 @@ impl World {
                 let coef = m.stiff_coef * m.mu * e.volume;
                 for a in 0..4 {
                     for b in a..4 {
-                        let block = (Matrix3::identity() * e.grads[a].dot(&e.grads[b]) + g_hat[b] * g_hat[a].transpose()) * coef;
+                        let block = (Matrix3::identity() * e.grads[a].dot(&e.grads[b])
+                            + g_hat[b] * g_hat[a].transpose())
+                            * coef;
                         w.matrix.add_block(&m.pattern, ei, a, b, &block);
                     }
                     w.patch_c[p.corner_slots[k][a]] += g_hat[a] * e.volume;
@@ -371,7 +404,8 @@ impl World {
             for a in 0..p.nodes.len() {
                 for b in a..p.nodes.len() {
                     let block = w.patch_c[a] * w.patch_c[b].transpose() * coef;
-                    w.matrix.add_block(&m.pattern, n_elements + pi, a, b, &block);
+                    w.matrix
+                        .add_block(&m.pattern, n_elements + pi, a, b, &block);
                 }
             }
         }
@@ -382,7 +416,10 @@ impl World {
         for (k, cable) in m.cables.iter().enumerate() {
             let length = cable.length_and_gradient(&st.x, &mut w.grads[k]);
             let target = cable.rest_length_m - tendon_mm[k] * 1e-3;
-            let predicted: f64 = w.grads[k].iter().map(|(i, d)| d.dot(&(w.x_hat[*i] - st.x[*i] + beta * w.v_guess[*i]))).sum();
+            let predicted: f64 = w.grads[k]
+                .iter()
+                .map(|(i, d)| d.dot(&(w.x_hat[*i] - st.x[*i] + beta * w.v_guess[*i])))
+                .sum();
             g[k] = (target - length - predicted) / beta;
         }
 
@@ -404,7 +441,9 @@ impl World {
             }
         }
         w.matrix.solve_in_place(rhs.as_mut());
-        let at = |i: usize, j: usize| Vector3::new(rhs[(3 * i, j)], rhs[(3 * i + 1, j)], rhs[(3 * i + 2, j)]);
+        let at = |i: usize, j: usize| {
+            Vector3::new(rhs[(3 * i, j)], rhs[(3 * i + 1, j)], rhs[(3 * i + 2, j)])
+        };
         // W = J A⁻¹ Jᵀ and J z, then the pull-only tensions.
         let mut wmat = Matrix4::zeros();
         let mut jz = Vector4::zeros();
@@ -436,7 +475,9 @@ impl World {
             return Err("a position, velocity or tension became NaN".into());
         }
         if max_speed > 100.0 {
-            return Err(format!("exploding energy: a node moves at {max_speed:.0} m/s"));
+            return Err(format!(
+                "exploding energy: a node moves at {max_speed:.0} m/s"
+            ));
         }
         let updated = active.max(m.active_elements(m.free_nodes(st.insert_mm)));
         for (ei, e) in m.elements[..updated].iter().enumerate() {

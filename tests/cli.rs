@@ -1,0 +1,112 @@
+//! The headless CLI as a user drives it: JSON fields, and clear errors with exit code 2.
+
+use std::process::Command;
+
+fn endonav(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_endonav"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn sim_json_reports_the_documented_fields() {
+    let (code, out, err) = endonav(&[
+        "sim", "--cables", "2,0,0,0", "--insert", "10", "--steps", "20", "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    for key in [
+        "tip_mm",
+        "tip_dir",
+        "axis",
+        "tendon_dirs",
+        "tendon_offset_mm",
+        "lumen_diameter_mm",
+        "tendon_values_mm",
+        "tendon_tension_n",
+        "section_lengths_mm",
+        "insert_mm",
+        "insert_range_mm",
+        "free_length_mm",
+        "young_modulus_pa",
+        "poisson_ratio",
+        "density_kg_m3",
+        "damping",
+        "nodes",
+        "tets",
+        "steps",
+        "sim_time_s",
+        "wall_time_s",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["insert_mm"], 10.0);
+    assert_eq!(v["tendon_values_mm"][0], 2.0);
+    assert_eq!(v["axis"], serde_json::json!([0.0, 0.0, -1.0]));
+}
+
+#[test]
+fn sim_reports_a_loaded_meshs_size() {
+    let (code, out, err) = endonav(&[
+        "sim",
+        "--mesh",
+        "tests/fixtures/gmsh_robot_groups.msh",
+        "--steps",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(
+        (v["nodes"].as_u64(), v["tets"].as_u64()),
+        (Some(1073), Some(3345))
+    );
+}
+
+#[test]
+fn bad_values_exit_with_code_2_and_a_message() {
+    for (args, expected) in [
+        (vec!["sim", "--cables", "1,2,3"], "4 comma-separated"),
+        (vec!["sim", "--cables", "a,0,0,0"], "not a finite number"),
+        (vec!["sim", "--insert", "nan"], "not a finite number"),
+        (vec!["sim", "--steps", "-3"], "-3"),
+        (vec!["sim", "--steps", "0"], "at least 1"),
+        (vec!["sim", "--mesh", "nope.msh"], "cannot read"),
+        (
+            vec!["sim", "--mesh", "tests/fixtures/bad_version.msh"],
+            "MSH version 5.0",
+        ),
+        (vec!["sim", "--gravity", "1e9"], "gravity"),
+    ] {
+        let (code, _, err) = endonav(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains(expected),
+            "{args:?}: '{err}' lacks '{expected}'"
+        );
+        assert!(!err.contains("panicked"), "{args:?} panicked");
+    }
+}
+
+#[test]
+fn bench_json_smoke() {
+    let (code, out, err) = endonav(&["bench", "--json", "--steps", "20"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    for key in [
+        "step_ms_median",
+        "step_ms_p95",
+        "steps_per_s",
+        "nodes",
+        "tets",
+    ] {
+        assert!(v[key].as_f64().is_some(), "missing {key}");
+    }
+}

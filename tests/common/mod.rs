@@ -1,0 +1,38 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use endonav::sim::{Controls, RobotGeometry, World, WorldConfig};
+
+/// The default robot with the given configuration.
+pub fn default_world(config: WorldConfig) -> World {
+    let mesh = RobotGeometry::default().build().expect("default mesh");
+    World::new(config, &mesh).expect("default world")
+}
+
+/// Steps `n` times with fixed controls.
+pub fn hold(world: &mut World, controls: Controls, n: usize) {
+    for _ in 0..n {
+        world.step(&controls).expect("step");
+    }
+}
+
+/// Area (m²) and second moment about a diameter (m⁴) of a regular n-gon of circumradius r,
+/// from its triangles (the cross-section the generator actually meshes).
+pub fn polygon_section(n: usize, r: f64) -> (f64, f64) {
+    let (mut a, mut i) = (0.0, 0.0);
+    for k in 0..n {
+        let (t0, t1) = (
+            std::f64::consts::TAU * k as f64 / n as f64,
+            std::f64::consts::TAU * (k + 1) as f64 / n as f64,
+        );
+        let (x1, y1, x2, y2) = (r * t0.cos(), r * t0.sin(), r * t1.cos(), r * t1.sin());
+        let at = 0.5 * (x1 * y2 - x2 * y1);
+        a += at;
+        i += at / 6.0 * (x1 * x1 + x2 * x2 + x1 * x2);
+    }
+    (a, i)
+}
+
+pub fn dot(a: [f64; 3], b: nalgebra::Vector3<f64>) -> f64 {
+    a[0] * b.x + a[1] * b.y + a[2] * b.z
+}
