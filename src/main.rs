@@ -12,7 +12,7 @@ use std::path::PathBuf;
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
@@ -54,7 +54,13 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let Some(command) = cli.command else {
+        // The interactive app is not built yet: show what the headless commands do.
+        use clap::CommandFactory;
+        let _ = Cli::command().print_help();
+        return;
+    };
+    let result = match command {
         Command::Sim {
             cables,
             insert,
