@@ -51,18 +51,26 @@ fn gmsh_robot_with_physical_groups_becomes_a_robot() {
         "radius {} mm",
         mesh.radius_m * 1e3
     );
-    // Known issue (see the README): on this file the tendon bends the robot far less than on
-    // the generated mesh or the ungrouped Gmsh rod; until that is understood only building
-    // and stepping are asserted here.
     let mut world = World::new(WorldConfig::default(), &mesh).unwrap();
-    for _ in 0..10 {
+    let dir = world.model().tendon_dirs()[0];
+    for k in 1..=150 {
+        let t = (k as f64 / 60.0).min(1.0);
         world
             .step(&Controls {
-                tendon_mm: [2.0, -7.0, -7.0, -7.0],
+                tendon_mm: [4.0 * t, -7.0, -7.0, -7.0],
                 insert_mm: 0.0,
             })
             .unwrap();
     }
+    let tip = world.tip_mm();
+    let lateral = tip[0] * dir.x + tip[1] * dir.y + tip[2] * dir.z;
+    println!("Gmsh robot: tip {tip:?}, {lateral:.2} mm toward tendon 0");
+    assert!(
+        lateral > 10.0,
+        "tendon 0 does not bend the robot toward it: {lateral} mm"
+    );
+    // A taut cable meets its commanded displacement.
+    assert!((world.cable_displacements_mm()[0] - 4.0).abs() < 0.05);
 }
 
 #[test]

@@ -192,7 +192,7 @@ impl RobotModel {
 
         let tendon_offset_m = (config.tendon_offset_mm * 1e-3).min(0.9 * mesh.radius_m);
         let [back, tendon, front] = mesh.section_lengths_m;
-        let locate_mat = |p: Vector3<f64>| section_point(&robot_frame, &rest, place, p);
+        let locate_mat = |p: Vector3<f64>| section_point(&robot_frame, mesh.radius_m, p);
         let mut cables = Vec::new();
         let n_pts = ((tendon / 1.5e-3).ceil() as usize).max(2);
         for k in 0..4 {
@@ -288,8 +288,7 @@ impl RobotModel {
 /// generated mesh), with linear-field-reproducing weights (see [`MaterialPoint::coupling`]).
 fn section_point(
     robot_frame: &[Vector3<f64>],
-    rest_world: &[Vector3<f64>],
-    place: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+    radius: f64,
     p: Vector3<f64>,
 ) -> Result<MaterialPoint, SimError> {
     let mut half_width = 0.1e-3;
@@ -297,12 +296,9 @@ fn section_point(
         let nodes: Vec<usize> = (0..robot_frame.len())
             .filter(|&i| (robot_frame[i].z - p.z).abs() <= half_width)
             .collect();
-        let spread = nodes
-            .iter()
-            .map(|&i| robot_frame[i].xy().norm())
-            .fold(0.0, f64::max);
-        if nodes.len() >= 8 && spread >= p.xy().norm() {
-            return Ok(MaterialPoint::coupling(nodes, rest_world, &place(&p)));
+        // Enough nodes, spread around the whole section (a disk of radius R has R/2).
+        if nodes.len() >= 8 && MaterialPoint::section_spread(&nodes, robot_frame) >= 0.3 * radius {
+            return Ok(MaterialPoint::coupling(nodes, robot_frame, &p));
         }
         half_width *= 1.5;
     }

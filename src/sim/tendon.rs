@@ -36,26 +36,44 @@ impl MaterialPoint {
             .sum()
     }
 
-    /// Minimum-norm weights over `nodes` (rest positions `rest`) that place the point at
-    /// `p` and reproduce every linear field: Σ w = 1, Σ w X = p.
-    pub fn coupling(nodes: Vec<usize>, rest: &[Vector3<f64>], p: &Vector3<f64>) -> Self {
+    /// Minimum-norm weights over the cross-section `nodes` (robot-frame rest positions
+    /// `section`, axis +z) that place the point at the lateral position `p` of the section
+    /// and reproduce every linear field across it: Σ w = 1, Σ w (x, y) = (p.x, p.y). Only the
+    /// in-plane spread enters, so a thin slab of an unstructured mesh stays well conditioned.
+    pub fn coupling(nodes: Vec<usize>, section: &[Vector3<f64>], p: &Vector3<f64>) -> Self {
         let n = nodes.len() as f64;
-        let mean = nodes.iter().map(|&i| rest[i]).sum::<Vector3<f64>>() / n;
-        let mut m = nalgebra::Matrix3::zeros();
+        let mean = nodes
+            .iter()
+            .map(|&i| section[i].xy())
+            .sum::<nalgebra::Vector2<f64>>()
+            / n;
+        let mut m = nalgebra::Matrix2::zeros();
         for &i in &nodes {
-            let d = rest[i] - mean;
+            let d = section[i].xy() - mean;
             m += d * d.transpose();
         }
-        let scale = m.trace().max(1e-300);
-        let inv = m
-            .pseudo_inverse(1e-9 * scale)
-            .unwrap_or_else(|_| nalgebra::Matrix3::zeros());
-        let t = inv * (p - mean);
+        let t = m.try_inverse().unwrap_or_else(nalgebra::Matrix2::zeros) * (p.xy() - mean);
         let weights = nodes
             .iter()
-            .map(|&i| 1.0 / n + (rest[i] - mean).dot(&t))
+            .map(|&i| 1.0 / n + (section[i].xy() - mean).dot(&t))
             .collect();
         Self { nodes, weights }
+    }
+
+    /// Smallest in-plane spread (m) of a cross-section: √(λ_min / n) of its second moment.
+    pub fn section_spread(nodes: &[usize], section: &[Vector3<f64>]) -> f64 {
+        let n = nodes.len().max(1) as f64;
+        let mean = nodes
+            .iter()
+            .map(|&i| section[i].xy())
+            .sum::<nalgebra::Vector2<f64>>()
+            / n;
+        let mut m = nalgebra::Matrix2::zeros();
+        for &i in nodes {
+            let d = section[i].xy() - mean;
+            m += d * d.transpose();
+        }
+        (m.symmetric_eigenvalues().min().max(0.0) / n).sqrt()
     }
 }
 
