@@ -199,7 +199,7 @@ fn random_commands_stay_stable() {
         }
     }
     println!("10 000 random steps: largest kinetic + elastic energy {max_energy:.4} J");
-    assert!(max_energy < 5.0, "energy grew to {max_energy} J");
+    assert!(max_energy < 0.5, "energy grew to {max_energy} J");
 }
 
 /// 5. Insertion moves a straight robot's tip along the axis; nodes inside the box stay on it.

@@ -34,6 +34,17 @@ pub enum SimError {
     },
 }
 
+/// One segment of a cable as a stencil of the system matrix (for its geometric stiffness).
+#[derive(Debug, Clone)]
+pub struct CableSegment {
+    /// Stencil index in the system pattern.
+    pub stencil: usize,
+    /// The stencil's nodes.
+    pub nodes: Vec<usize>,
+    /// Weight of each node in p_{j+1} - p_j.
+    pub weights: Vec<f64>,
+}
+
 /// A group of elements whose volumetric (λ) energy uses their volume-averaged dilatation.
 #[derive(Debug, Clone)]
 pub struct Patch {
@@ -72,6 +83,9 @@ pub struct RobotModel {
     pub surface: Vec<[usize; 3]>,
     /// The four tendons, in order of their angle k·90° from e1 about the axis.
     pub cables: Vec<Cable>,
+    /// Per cable, per segment: the system stencil and the weights c with which the segment
+    /// vector p_{j+1} - p_j = Σ c_a x_a combines the stencil's nodes.
+    pub cable_segments: Vec<Vec<CableSegment>>,
     /// Centre of the distal face.
     pub tip: MaterialPoint,
     /// Centre of the cross-section where the front end starts.
@@ -217,10 +231,38 @@ impl RobotModel {
                 "no node of the robot is ever outside the box".into(),
             ));
         }
-        let stencils: Vec<Vec<usize>> = elements
+        let mut stencils: Vec<Vec<usize>> = elements
             .iter()
             .map(|e| e.nodes.to_vec())
             .chain(patches.iter().map(|p| p.nodes.clone()))
+            .collect();
+        let cable_segments = cables
+            .iter()
+            .map(|cable| {
+                cable
+                    .points
+                    .windows(2)
+                    .map(|pair| {
+                        let mut nodes: Vec<usize> =
+                            pair.iter().flat_map(|p| p.nodes.iter().copied()).collect();
+                        nodes.sort_unstable();
+                        nodes.dedup();
+                        let mut weights = vec![0.0; nodes.len()];
+                        for (sign, point) in [(-1.0, &pair[0]), (1.0, &pair[1])] {
+                            for (n, w) in point.nodes.iter().zip(&point.weights) {
+                                let a = nodes.binary_search(n).unwrap_or(0);
+                                weights[a] += sign * w;
+                            }
+                        }
+                        stencils.push(nodes.clone());
+                        CableSegment {
+                            stencil: stencils.len() - 1,
+                            nodes,
+                            weights,
+                        }
+                    })
+                    .collect()
+            })
             .collect();
         let pattern = SystemPattern::new(max_free_nodes, &stencils);
         Ok(Self {
@@ -236,6 +278,7 @@ impl RobotModel {
             patch_min_node,
             surface,
             cables,
+            cable_segments,
             tip,
             front_base,
             exit,

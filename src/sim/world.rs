@@ -409,6 +409,37 @@ impl World {
                 }
             }
         }
+        // Geometric stiffness of the taut cables, with last step's tensions: each segment
+        // pulls its ends together along its current direction, so a lateral motion of the
+        // cable rotates that force (λ/ℓ (I - u uᵀ)). Without it in the implicit matrix, a
+        // hard-pulled tendon section flip-flops from step to step.
+        for (k, segments) in m.cable_segments.iter().enumerate() {
+            let tension = st.tension_n[k];
+            if tension <= 0.0 {
+                continue;
+            }
+            for seg in segments {
+                let d: Vector3<f64> = seg
+                    .nodes
+                    .iter()
+                    .zip(&seg.weights)
+                    .map(|(&n, &c)| st.x[n] * c)
+                    .sum();
+                let length = d.norm();
+                if length < 1e-9 {
+                    continue;
+                }
+                let u = d / length;
+                let h_seg =
+                    (Matrix3::identity() - u * u.transpose()) * (beta * beta * tension / length);
+                for a in 0..seg.nodes.len() {
+                    for b in a..seg.nodes.len() {
+                        let block = h_seg * (seg.weights[a] * seg.weights[b]);
+                        w.matrix.add_block(&m.pattern, seg.stencil, a, b, &block);
+                    }
+                }
+            }
+        }
         w.matrix.factorize(&m.pattern)?;
 
         // Cable lengths, Jacobians and linearised targets at the start of the step.
