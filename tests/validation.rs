@@ -11,8 +11,8 @@ fn tip_angle(world: &World) -> f64 {
     dot(world.tip_dir(), axis).clamp(-1.0, 1.0).acos()
 }
 
-/// 1. One tendon shortened by Δ (the others released, so they stay slack) bends the tendon
-/// section toward it, in its plane, by θ = Δ / (r + I / (A r)).
+/// Validation 1. One tendon shortened by Δ (the others released, so they stay slack) bends
+/// the tendon section toward it, in its plane, by θ = Δ / (r + I / (A r)).
 #[test]
 fn tendon_bending_matches_the_elastic_rod() {
     let config = WorldConfig {
@@ -51,7 +51,7 @@ fn tendon_bending_matches_the_elastic_rod() {
     }
 }
 
-/// 2. A cantilever under its own weight converges toward Euler–Bernoulli from above (stiff)
+/// Validation 2. A cantilever under its own weight converges toward Euler–Bernoulli from above (stiff)
 /// under refinement, within 10 % at the finest mesh.
 #[test]
 fn cantilever_converges_to_euler_bernoulli() {
@@ -114,7 +114,7 @@ fn cantilever_converges_to_euler_bernoulli() {
     );
 }
 
-/// 3. Equal pulls on opposite tendons do not bend; tendons k and k+2 give mirror images.
+/// Validation 3. Equal pulls on opposite tendons do not bend; tendons k and k+2 give mirror images.
 #[test]
 fn opposite_tendons_are_symmetric() {
     let mut world = default_world(WorldConfig::default());
@@ -130,32 +130,25 @@ fn opposite_tendons_are_symmetric() {
     println!("equal pulls on tendons 0 and 2: tip angle {theta:.2e} rad");
     assert!(theta < 1e-3);
     let dirs = world.model().tendon_dirs();
-    for k in 0..2 {
+    // From rest, pull one tendon by 4 mm (the others released) and hold.
+    let tip_after_pull = |world: &mut World, tendon: usize| {
         let mut pull = [-7.0; 4];
-        pull[k] = 4.0;
+        pull[tendon] = 4.0;
         world.reset();
         hold(
-            &mut world,
+            world,
             Controls {
                 tendon_mm: pull,
                 insert_mm: 0.0,
             },
             120,
         );
-        let a = world.tip_mm();
-        pull[k] = -7.0;
-        pull[k + 2] = 4.0;
-        world.reset();
-        hold(
-            &mut world,
-            Controls {
-                tendon_mm: pull,
-                insert_mm: 0.0,
-            },
-            120,
-        );
-        let b = world.tip_mm();
-        let (la, lb) = (dot(a, dirs[k]), dot(b, dirs[k]));
+        world.tip_mm()
+    };
+    for (k, dir) in dirs.iter().enumerate().take(2) {
+        let a = tip_after_pull(&mut world, k);
+        let b = tip_after_pull(&mut world, k + 2);
+        let (la, lb) = (dot(a, *dir), dot(b, *dir));
         println!(
             "tendon {k}: {la:.3} mm, tendon {}: {lb:.3} mm along tendon {k}'s direction",
             k + 2
@@ -168,7 +161,7 @@ fn opposite_tendons_are_symmetric() {
     }
 }
 
-/// 4. Ten thousand random commands, extremes included, without NaN or error; energy bounded.
+/// Validation 4. Ten thousand random commands, extremes included, without NaN or error; energy bounded.
 #[test]
 fn random_commands_stay_stable() {
     use rand::{Rng, SeedableRng};
@@ -202,7 +195,7 @@ fn random_commands_stay_stable() {
     assert!(max_energy < 0.5, "energy grew to {max_energy} J");
 }
 
-/// 5. Insertion moves a straight robot's tip along the axis; nodes inside the box stay on it.
+/// Validation 5. Insertion moves a straight robot's tip along the axis; nodes inside the box stay on it.
 #[test]
 fn insertion_moves_the_tip_along_the_axis() {
     let mut world = default_world(WorldConfig::default());

@@ -65,10 +65,11 @@ impl Element {
     /// Stress σ (Pa) of a small local displacement field `u` (corner displacements, m).
     #[inline]
     fn stress(&self, u: &[Vector3<f64>; 4], mu: f64, lambda: f64) -> Matrix3<f64> {
-        let mut H = Matrix3::zeros();
-        for k in 0..4 {
-            H += u[k] * self.grads[k].transpose();
-        }
+        let H: Matrix3<f64> = u
+            .iter()
+            .zip(&self.grads)
+            .map(|(uk, g)| uk * g.transpose())
+            .sum();
         let eps = 0.5 * (H + H.transpose());
         eps * (2.0 * mu) + Matrix3::identity() * (lambda * eps.trace())
     }
@@ -94,10 +95,11 @@ impl Element {
     /// Corotational elastic energy (J) at positions `x` with rotation `R`.
     pub fn energy(&self, x: &[Vector3<f64>], R: &Matrix3<f64>, mu: f64, lambda: f64) -> f64 {
         let u = self.local_displacement(x, R);
-        let mut H = Matrix3::zeros();
-        for k in 0..4 {
-            H += u[k] * self.grads[k].transpose();
-        }
+        let H: Matrix3<f64> = u
+            .iter()
+            .zip(&self.grads)
+            .map(|(uk, g)| uk * g.transpose())
+            .sum();
         let eps = 0.5 * (H + H.transpose());
         self.volume * (mu * eps.norm_squared() + 0.5 * lambda * eps.trace().powi(2))
     }

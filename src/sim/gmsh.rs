@@ -158,8 +158,8 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
             "$Entities" => {
                 let counts = l.numbers::<usize>("$Entities")?;
                 need(&counts, 4, &l, "$Entities")?;
-                for dim in 0..4 {
-                    for _ in 0..counts[dim] {
+                for (dim, &count) in counts.iter().take(4).enumerate() {
+                    for _ in 0..count {
                         let v = l.numbers::<f64>("an entity")?;
                         // Points: tag x y z nPhys phys...; others: tag 6 bbox values nPhys phys...
                         let at = if dim == 0 { 4 } else { 7 };
@@ -334,10 +334,10 @@ pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
     };
     // Direction: the principal axis; with groups, signed to point from the back to the front.
     let mut axis = principal_axis(&pts, &centroid);
-    if let (true, Some(b), Some(f)) = (grouped, mean_of(Section::Back), mean_of(Section::Front)) {
-        if (f - b).dot(&axis) < 0.0 {
-            axis = -axis;
-        }
+    if let (true, Some(b), Some(f)) = (grouped, mean_of(Section::Back), mean_of(Section::Front))
+        && (f - b).dot(&axis) < 0.0
+    {
+        axis = -axis;
     }
     let reference = if axis.x.abs() < 0.9 {
         Vector3::x()

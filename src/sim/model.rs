@@ -116,7 +116,7 @@ pub struct RobotModel {
     pub lambda: f64,
     /// Sub-step length (s).
     pub h: f64,
-    /// Implicit coefficient β of x_{n+1} = x̂ + β v_{n+1} (β = h for backward Euler).
+    /// Implicit coefficient β of x_{n+1} = x_n + β v_{n+1} (β = h: backward Euler).
     pub beta: f64,
     /// Mass coefficient of the system matrix, 1 + βα.
     pub mass_coef: f64,

@@ -55,9 +55,7 @@ pub struct StepReport {
 #[derive(Clone, Debug)]
 pub struct WorldState {
     x: Vec<Vector3<f64>>,
-    x_prev: Vec<Vector3<f64>>,
     v: Vec<Vector3<f64>>,
-    v_prev: Vec<Vector3<f64>>,
     element_rot: Vec<UnitQuaternion<f64>>,
     tendon_mm: [f64; 4],
     tension_n: [f64; 4],
@@ -70,8 +68,6 @@ pub struct WorldState {
 /// Scratch buffers reused every step.
 #[derive(Debug)]
 struct Work {
-    x_hat: Vec<Vector3<f64>>,
-    v_hat: Vec<Vector3<f64>>,
     v_guess: Vec<Vector3<f64>>,
     residual: Vec<Vector3<f64>>,
     matrix: SystemMatrix,
@@ -119,10 +115,8 @@ impl World {
             .map(|p| p + model.axis * (insert_mm * 1e-3))
             .collect();
         let state = WorldState {
-            x_prev: x.clone(),
             x,
             v: vec![Vector3::zeros(); n],
-            v_prev: vec![Vector3::zeros(); n],
             element_rot: vec![UnitQuaternion::identity(); model.elements.len()],
             tendon_mm: [0.0; 4],
             tension_n: [0.0; 4],
@@ -133,8 +127,6 @@ impl World {
         };
         let m = model.pattern.max_dim();
         let work = Work {
-            x_hat: vec![Vector3::zeros(); n],
-            v_hat: vec![Vector3::zeros(); n],
             v_guess: vec![Vector3::zeros(); n],
             residual: vec![Vector3::zeros(); n],
             matrix: SystemMatrix::default(),
@@ -335,16 +327,14 @@ impl World {
         let st = &self.state;
         let w = &mut self.work;
 
-        // Predictors and the prescribed motion of the nodes inside the box.
+        // Velocity guess, and the prescribed motion of the nodes inside the box.
         for i in 0..n {
-            w.x_hat[i] = st.x[i];
-            w.v_hat[i] = st.v[i];
             if i < free {
                 w.v_guess[i] = st.v[i];
             } else {
                 let prescribed = m.rest[i] + m.axis * (insert_mm * 1e-3);
                 w.x_new[i] = prescribed;
-                w.v_guess[i] = (prescribed - w.x_hat[i]) / beta;
+                w.v_guess[i] = (prescribed - st.x[i]) / beta;
                 w.v_new[i] = box_velocity;
             }
         }
@@ -353,8 +343,8 @@ impl World {
         let dim = 3 * free;
         w.matrix.begin(&m.pattern, dim, &m.mass, m.mass_coef);
         for i in 0..free {
-            w.residual[i] = m.mass[i] * (w.v_hat[i] - m.mass_coef * w.v_guess[i])
-                + m.mass[i] * beta * m.gravity;
+            w.residual[i] =
+                m.mass[i] * (st.v[i] - m.mass_coef * w.v_guess[i]) + m.mass[i] * beta * m.gravity;
         }
         let n_elements = m.elements.len();
         for (pi, p) in m.patches[..m.active_patches(free)].iter().enumerate() {
@@ -368,7 +358,7 @@ impl World {
                 let rt = r.transpose();
                 let u = [0, 1, 2, 3].map(|k| {
                     let i = e.nodes[k];
-                    beta * (rt * w.x_hat[i] - e.rest[k]) + m.stiff_coef * (rt * w.v_guess[i])
+                    beta * (rt * st.x[i] - e.rest[k]) + m.stiff_coef * (rt * w.v_guess[i])
                 });
                 theta += e.volume * e.dilatation(&u);
                 w.patch_u.push(u);
@@ -381,11 +371,10 @@ impl World {
                 let e = &m.elements[ei];
                 let r = w.patch_r[k];
                 // Deviatoric-and-shear part per element, volumetric part from the patch.
-                let mut ku = e.apply_rest_stiffness(&w.patch_u[k], m.mu, 0.0);
-                for c in 0..4 {
-                    ku[c] += e.grads[c] * (m.lambda * e.volume * theta);
-                    if e.nodes[c] < free {
-                        w.residual[e.nodes[c]] -= r * ku[c];
+                let ku = e.apply_rest_stiffness(&w.patch_u[k], m.mu, 0.0);
+                for ((&node, kuc), g) in e.nodes.iter().zip(ku).zip(&e.grads) {
+                    if node < free {
+                        w.residual[node] -= r * (kuc + g * (m.lambda * e.volume * theta));
                     }
                 }
                 let g_hat = e.grads.map(|g| r * g);
@@ -449,7 +438,7 @@ impl World {
             let target = cable.rest_length_m - tendon_mm[k] * 1e-3;
             let predicted: f64 = w.grads[k]
                 .iter()
-                .map(|(i, d)| d.dot(&(w.x_hat[*i] - st.x[*i] + beta * w.v_guess[*i])))
+                .map(|(i, d)| beta * d.dot(&w.v_guess[*i]))
                 .sum();
             g[k] = (target - length - predicted) / beta;
         }
@@ -499,7 +488,7 @@ impl World {
                 dv -= at(i, k + 1) * (beta * lambda[k]);
             }
             w.v_new[i] = w.v_guess[i] + dv;
-            w.x_new[i] = w.x_hat[i] + beta * w.v_new[i];
+            w.x_new[i] = st.x[i] + beta * w.v_new[i];
             max_speed = max_speed.max(w.v_new[i].norm());
         }
         if !max_speed.is_finite() || !lambda.iter().all(|l| l.is_finite()) {
@@ -523,9 +512,7 @@ impl World {
         }
 
         let st = &mut self.state;
-        std::mem::swap(&mut st.x_prev, &mut st.x);
         std::mem::swap(&mut st.x, &mut w.x_new);
-        std::mem::swap(&mut st.v_prev, &mut st.v);
         std::mem::swap(&mut st.v, &mut w.v_new);
         st.element_rot[..updated].copy_from_slice(&w.rot_new[..updated]);
         st.tension_n = lambda.into();
