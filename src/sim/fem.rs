@@ -142,8 +142,15 @@ pub fn extract_rotation(F: &Matrix3<f64>, q: &mut UnitQuaternion<f64>, max_iter:
         if w < 1e-9 {
             break; // 1e-9 rad: far below anything the solver resolves
         }
-        *q = UnitQuaternion::from_scaled_axis(omega) * *q;
-        q.renormalize_fast();
+        if w < 0.1 {
+            // exp(ω/2) to first order: no trigonometry on the common, warm-started path.
+            let dq = nalgebra::Quaternion::new(0.0, 0.5 * omega.x, 0.5 * omega.y, 0.5 * omega.z)
+                * q.into_inner();
+            *q = UnitQuaternion::from_quaternion(q.into_inner() + dq);
+        } else {
+            *q = UnitQuaternion::from_scaled_axis(omega) * *q;
+            q.renormalize_fast();
+        }
     }
 }
 

@@ -208,7 +208,12 @@ impl RobotModel {
         let [back, tendon, front] = mesh.section_lengths_m;
         let locate_mat = |p: Vector3<f64>| section_point(&robot_frame, mesh.radius_m, p);
         let mut cables = Vec::new();
-        let n_pts = ((tendon / 1.5e-3).ceil() as usize).max(2);
+        // One cable point per axial element length of the tendon section (the layers of a
+        // generated mesh): finer points would couple to two layers at once for no gain.
+        let spacing =
+            median_axial_extent(&robot_frame, &elements, &element_sections, Section::Tendon)
+                .max(0.5e-3);
+        let n_pts = ((tendon / spacing - 1e-6).ceil() as usize).max(2);
         for k in 0..4 {
             let angle = std::f64::consts::FRAC_PI_2 * k as f64;
             let (x, y) = (tendon_offset_m * angle.cos(), tendon_offset_m * angle.sin());
@@ -351,6 +356,30 @@ fn section_point(
         p.y * 1e3,
         p.z * 1e3
     )))
+}
+
+/// Median extent along the axis of the tets of one section (m).
+fn median_axial_extent(
+    robot_frame: &[Vector3<f64>],
+    elements: &[Element],
+    sections: &[Section],
+    section: Section,
+) -> f64 {
+    let mut extents: Vec<f64> = elements
+        .iter()
+        .zip(sections)
+        .filter(|(_, s)| **s == section)
+        .map(|(e, _)| {
+            let z = e.nodes.map(|n| robot_frame[n].z);
+            z.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - z.iter().copied().fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    if extents.is_empty() {
+        return 1.5e-3;
+    }
+    extents.sort_by(f64::total_cmp);
+    extents[extents.len() / 2]
 }
 
 /// Groups elements by patch id, ordered by each patch's smallest node index.

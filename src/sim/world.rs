@@ -74,6 +74,7 @@ struct Work {
     patch_u: Vec<[Vector3<f64>; 4]>,
     patch_r: Vec<Matrix3<f64>>,
     patch_c: Vec<Vector3<f64>>,
+    patch_blocks: Vec<Matrix3<f64>>,
     rhs: Mat<f64>,
     grads: [CableGradient; 4],
     x_new: Vec<Vector3<f64>>,
@@ -133,6 +134,7 @@ impl World {
             patch_u: Vec::new(),
             patch_r: Vec::new(),
             patch_c: Vec::new(),
+            patch_blocks: Vec::new(),
             rhs: Mat::zeros(m, 5),
             grads: Default::default(),
             x_new: vec![Vector3::zeros(); n],
@@ -365,8 +367,11 @@ impl World {
                 w.patch_r.push(r);
             }
             theta /= p.volume;
+            let n_patch = p.nodes.len();
             w.patch_c.clear();
-            w.patch_c.resize(p.nodes.len(), Vector3::zeros());
+            w.patch_c.resize(n_patch, Vector3::zeros());
+            w.patch_blocks.clear();
+            w.patch_blocks.resize(n_patch * n_patch, Matrix3::zeros());
             for (k, &ei) in p.elements.iter().enumerate() {
                 let e = &m.elements[ei];
                 let r = w.patch_r[k];
@@ -379,20 +384,29 @@ impl World {
                 }
                 let g_hat = e.grads.map(|g| r * g);
                 let coef = m.stiff_coef * m.mu * e.volume;
+                let slots = p.corner_slots[k];
                 for a in 0..4 {
                     for b in a..4 {
                         let block = (Matrix3::identity() * e.grads[a].dot(&e.grads[b])
                             + g_hat[b] * g_hat[a].transpose())
                             * coef;
-                        w.matrix.add_block(&m.pattern, ei, a, b, &block);
+                        // Accumulate in the patch's upper block triangle (transposed when the
+                        // corners' patch order is reversed), scattered once per patch below.
+                        let (ia, ib) = (slots[a], slots[b]);
+                        if ia <= ib {
+                            w.patch_blocks[ia * n_patch + ib] += block;
+                        } else {
+                            w.patch_blocks[ib * n_patch + ia] += block.transpose();
+                        }
                     }
-                    w.patch_c[p.corner_slots[k][a]] += g_hat[a] * e.volume;
+                    w.patch_c[slots[a]] += g_hat[a] * e.volume;
                 }
             }
             let coef = m.stiff_coef * m.lambda / p.volume;
-            for a in 0..p.nodes.len() {
-                for b in a..p.nodes.len() {
-                    let block = w.patch_c[a] * w.patch_c[b].transpose() * coef;
+            for a in 0..n_patch {
+                for b in a..n_patch {
+                    let block = w.patch_blocks[a * n_patch + b]
+                        + w.patch_c[a] * w.patch_c[b].transpose() * coef;
                     w.matrix
                         .add_block(&m.pattern, n_elements + pi, a, b, &block);
                 }
