@@ -226,11 +226,10 @@ fn insertion_moves_the_tip_along_the_axis() {
     }
 }
 
-/// The robot is dynamic: bent by a tendon, then released, it swings about its hanging pose
-/// with a measurable period and decay (reported in the README).
-#[test]
-fn released_robot_swings() {
-    let mut world = default_world(WorldConfig::default());
+/// Bends the robot with tendon 0 at full insertion, releases it, and returns the swing's
+/// period (s) and the amplitude ratio over one period, from the tip's lateral motion.
+fn release_swing(config: WorldConfig) -> (f64, f64) {
+    let mut world = default_world(config);
     for k in 1..=90 {
         let t = (k as f64 / 45.0).min(1.0);
         world
@@ -258,12 +257,10 @@ fn released_robot_swings() {
         .map(|k| k as f64 - (lateral[k] - mean) / (lateral[k] - lateral[k - 1]))
         .collect();
     assert!(
-        crossings.len() >= 4,
+        crossings.len() >= 6,
         "the released robot does not swing: {} crossings",
         crossings.len()
     );
-    let dt = world.model().config.control_dt_s;
-    let period = 2.0 * (crossings[3] - crossings[1]) / 2.0 * dt;
     let peak = |a: f64, b: f64| {
         let (a, b) = (
             a.max(0.0) as usize,
@@ -274,18 +271,39 @@ fn released_robot_swings() {
             .map(|v| (v - mean).abs())
             .fold(0.0, f64::max)
     };
+    let dt = world.model().config.control_dt_s;
+    let period = (crossings[5] - crossings[1]) / 2.0 * dt;
+    let ratio = peak(crossings[3], crossings[4]) / peak(crossings[1], crossings[2]);
+    (period, ratio)
+}
+
+/// The robot is dynamic: bent by a tendon, then released, it swings about its hanging pose.
+/// Its decay is physical: at the control period it matches a time-converged reference (8
+/// sub-steps, θ = 0.55, nearly free of numerical damping) within 0.1 per period, where
+/// backward Euler at the control period loses about half the amplitude per period.
+#[test]
+fn released_robot_swings_with_physical_damping() {
+    let (period, ratio) = release_swing(WorldConfig::default());
+    let reference = WorldConfig {
+        substeps: 8,
+        theta: 0.55,
+        ..WorldConfig::default()
+    };
+    let (ref_period, ref_ratio) = release_swing(reference);
+    let (be_period, be_ratio) = release_swing(WorldConfig {
+        theta: 1.0,
+        ..WorldConfig::default()
+    });
     println!(
-        "crossings at steps {:?}",
-        &crossings[..crossings.len().min(6)]
+        "released swing (free length 200 mm): default period {period:.3} s, amplitude ratio per period {ratio:.2}; reference {ref_period:.3} s, {ref_ratio:.2}; backward Euler {be_period:.3} s, {be_ratio:.2}"
     );
-    let (p1, p2) = (
-        peak(crossings[0], crossings[1]),
-        peak(crossings[2], crossings[3]),
+    assert!(ratio < 1.0, "the swing does not decay");
+    assert!(
+        (ratio - ref_ratio).abs() < 0.1,
+        "decay {ratio:.2} vs reference {ref_ratio:.2}"
     );
-    println!(
-        "released swing (free length 200 mm): period {period:.3} s, amplitude {p1:.2} -> {p2:.2} mm after one period (ratio {:.2})",
-        p2 / p1
+    assert!(
+        (period / ref_period - 1.0).abs() < 0.15,
+        "period {period:.3} vs reference {ref_period:.3}"
     );
-    assert!(p2 < p1, "the swing does not decay");
-    assert!(p2 > 0.2 * p1, "the swing is overdamped");
 }

@@ -6,7 +6,7 @@
 //! paper, density 1100 kg/m³ (silicone elastomers are 1050–1200). Damping is Rayleigh:
 //! a small mass-proportional part (air drag) and a stiffness-proportional part (material
 //! viscosity, about 3 % of critical at the hanging robot's first swing mode); it is physical,
-//! not a stabiliser, since the integrator is already unconditionally stable.
+//! not a stabiliser. The θ-method's θ = 0.65 keeps the integrator's own damping below it.
 
 use serde::{Deserialize, Serialize};
 
@@ -84,6 +84,9 @@ pub struct WorldConfig {
     pub control_dt_s: f64,
     /// Integrator sub-steps per control step.
     pub substeps: usize,
+    /// Implicitness θ of the θ-method in [0.5, 1]: 1 is backward Euler (robust, strongly
+    /// dissipative), lower values damp less (see `world`).
+    pub theta: f64,
 
     /// Tendon distance from the axis (mm).
     pub tendon_offset_mm: f64,
@@ -106,6 +109,7 @@ impl Default for WorldConfig {
             gravity_m_s2: 9.81,
             control_dt_s: 1.0 / 30.0,
             substeps: 1,
+            theta: 0.65,
 
             tendon_offset_mm: 4.5,
             tendon_limit_mm: 7.0,
@@ -120,7 +124,7 @@ impl WorldConfig {
     /// Checks every value; the error names the first bad one.
     pub fn validate(&self) -> Result<(), String> {
         let m = &self.material;
-        let checks: [(&str, f64, f64, f64); 11] = [
+        let checks: [(&str, f64, f64, f64); 12] = [
             ("material.young_modulus_pa", m.young_modulus_pa, 1.0, 1e12),
             ("material.poisson_ratio", m.poisson_ratio, 0.0, 0.4999),
             ("material.density_kg_m3", m.density_kg_m3, 1.0, 1e5),
@@ -138,6 +142,7 @@ impl WorldConfig {
             ),
             ("gravity_m_s2", self.gravity_m_s2, -1e3, 1e3),
             ("control_dt_s", self.control_dt_s, 1e-5, 1.0),
+            ("theta", self.theta, 0.5, 1.0),
             ("tendon_offset_mm", self.tendon_offset_mm, 0.0, 1e3),
             ("tendon_limit_mm", self.tendon_limit_mm, 0.0, 1e3),
             (

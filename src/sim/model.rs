@@ -116,7 +116,7 @@ pub struct RobotModel {
     pub lambda: f64,
     /// Sub-step length (s).
     pub h: f64,
-    /// Implicit coefficient β of x_{n+1} = x_n + β v_{n+1} (β = h: backward Euler).
+    /// Implicit coefficient β = θh of x_{n+1} = x_n + h(1 - θ) v_n + β v_{n+1}.
     pub beta: f64,
     /// Mass coefficient of the system matrix, 1 + βα.
     pub mass_coef: f64,
@@ -226,7 +226,7 @@ impl RobotModel {
         let front_base = locate_mat(Vector3::new(0.0, 0.0, back + tendon))?;
 
         let h = config.control_dt_s / config.substeps as f64;
-        let beta = h;
+        let beta = config.theta * h;
         let mass_coef = 1.0 + beta * config.material.rayleigh_mass_per_s;
         let stiff_coef = beta * config.material.rayleigh_stiffness_s + beta * beta;
         let s_exit_min = s_exit0 - b.insert_range_mm[1] * 1e-3;

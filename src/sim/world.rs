@@ -1,17 +1,18 @@
 //! The simulated robot as plain data: [`World::step`] advances one control period.
 //!
-//! Time integration is backward Euler, linearly implicit like SOFA's Euler solver: one
-//! linearisation of the corotational forces per sub-step with rotations frozen at the start.
-//! (BDF2 was tried: with frozen rotations the stress-dependent part of the stiffness is
-//! effectively explicit, and the free swing of the hanging robot gained energy until it
-//! diverged; backward Euler's numerical damping keeps it stable.) The linear
-//! system (1 + βα) M + (β β_K + β²) R K Rᵀ is never factorized: it is solved with the
-//! constant rest factorization expressed in per-node frames Q_i (the polar rotation of the
-//! sum of the rotations of the node's elements), P⁻¹ = Q A0⁻¹ Qᵀ, which is accurate because
-//! rotations vary slowly across the slender body. Forces are the exact corotational forces,
-//! so equilibria are exact; `solver_passes` > 1 refines each step toward the exact linearised
-//! solution. Cables enter through their 4×4 compliance W = J P⁻¹ Jᵀ and a complementarity
-//! solve (pull-only), all five right-hand sides sharing one prefix solve.
+//! Time integration is the θ-method (default θ = 0.65), linearly implicit like SOFA's Euler
+//! solver: forces are weighted θ at the end of the step, linearised once with the element
+//! rotations frozen at the start, and 1 - θ at the start. Backward Euler (θ = 1) damps the
+//! hanging robot's swing numerically by about half its amplitude per period at 1/30 s; at
+//! θ = 0.65 the decay matches a time-converged reference (see `tests/validation.rs`), so the
+//! damping that remains is the material's. BDF2 was tried and diverged: with frozen
+//! rotations the stress-dependent stiffness is effectively explicit.
+//!
+//! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
+//! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
+//! exact corotational forces, so equilibria are exact. Cables enter through their 4×4
+//! compliance W = J A⁻¹ Jᵀ and a pull-only complementarity solve, the residual and the
+//! four cable directions sharing one five-column solve.
 
 use super::config::WorldConfig;
 use super::fem::extract_rotation;
@@ -68,6 +69,7 @@ pub struct WorldState {
 /// Scratch buffers reused every step.
 #[derive(Debug)]
 struct Work {
+    x_hat: Vec<Vector3<f64>>,
     v_guess: Vec<Vector3<f64>>,
     residual: Vec<Vector3<f64>>,
     matrix: SystemMatrix,
@@ -128,6 +130,7 @@ impl World {
         };
         let m = model.pattern.max_dim();
         let work = Work {
+            x_hat: vec![Vector3::zeros(); n],
             v_guess: vec![Vector3::zeros(); n],
             residual: vec![Vector3::zeros(); n],
             matrix: SystemMatrix::default(),
@@ -323,6 +326,10 @@ impl World {
         let m = &*model;
         let n = m.rest.len();
         let (beta, h) = (m.beta, m.h);
+        // θ-method: x_{n+1} = x̂ + β v_{n+1} with x̂ = x_n + h(1-θ) v_n, β = θh, and the
+        // forces weighted θ at n+1 (linearised, rotations frozen) and 1-θ at n.
+        let explicit = h * (1.0 - m.config.theta);
+        let beta_k = m.config.material.rayleigh_stiffness_s;
         let free = m.free_nodes(insert_mm);
         let active = m.active_elements(free);
         let box_velocity = m.axis * ((insert_mm - self.state.insert_mm) * 1e-3 / h);
@@ -331,12 +338,13 @@ impl World {
 
         // Velocity guess, and the prescribed motion of the nodes inside the box.
         for i in 0..n {
+            w.x_hat[i] = st.x[i] + st.v[i] * explicit;
             if i < free {
                 w.v_guess[i] = st.v[i];
             } else {
                 let prescribed = m.rest[i] + m.axis * (insert_mm * 1e-3);
                 w.x_new[i] = prescribed;
-                w.v_guess[i] = (prescribed - st.x[i]) / beta;
+                w.v_guess[i] = (prescribed - w.x_hat[i]) / beta;
                 w.v_new[i] = box_velocity;
             }
         }
@@ -345,8 +353,10 @@ impl World {
         let dim = 3 * free;
         w.matrix.begin(&m.pattern, dim, &m.mass, m.mass_coef);
         for i in 0..free {
-            w.residual[i] =
-                m.mass[i] * (st.v[i] - m.mass_coef * w.v_guess[i]) + m.mass[i] * beta * m.gravity;
+            w.residual[i] = m.mass[i]
+                * (st.v[i] * (1.0 - explicit * m.config.material.rayleigh_mass_per_s)
+                    - m.mass_coef * w.v_guess[i]
+                    + h * m.gravity);
         }
         let n_elements = m.elements.len();
         for (pi, p) in m.patches[..m.active_patches(free)].iter().enumerate() {
@@ -360,7 +370,14 @@ impl World {
                 let rt = r.transpose();
                 let u = [0, 1, 2, 3].map(|k| {
                     let i = e.nodes[k];
-                    beta * (rt * st.x[i] - e.rest[k]) + m.stiff_coef * (rt * w.v_guess[i])
+                    let now = if explicit > 0.0 {
+                        (rt * st.x[i] - e.rest[k]) + rt * st.v[i] * beta_k
+                    } else {
+                        Vector3::zeros()
+                    };
+                    beta * (rt * w.x_hat[i] - e.rest[k])
+                        + m.stiff_coef * (rt * w.v_guess[i])
+                        + now * explicit
                 });
                 theta += e.volume * e.dilatation(&u);
                 w.patch_u.push(u);
@@ -452,9 +469,18 @@ impl World {
             let target = cable.rest_length_m - tendon_mm[k] * 1e-3;
             let predicted: f64 = w.grads[k]
                 .iter()
-                .map(|(i, d)| beta * d.dot(&w.v_guess[*i]))
+                .map(|(i, d)| d.dot(&(w.x_hat[*i] - st.x[*i] + beta * w.v_guess[*i])))
                 .sum();
             g[k] = (target - length - predicted) / beta;
+        }
+        if explicit > 0.0 {
+            for k in 0..4 {
+                for (i, d) in &w.grads[k] {
+                    if *i < free {
+                        w.residual[*i] -= d * (explicit * st.tension_n[k]);
+                    }
+                }
+            }
         }
 
         // One solve for the residual (column 0) and the four cable directions.
@@ -502,7 +528,7 @@ impl World {
                 dv -= at(i, k + 1) * (beta * lambda[k]);
             }
             w.v_new[i] = w.v_guess[i] + dv;
-            w.x_new[i] = st.x[i] + beta * w.v_new[i];
+            w.x_new[i] = w.x_hat[i] + beta * w.v_new[i];
             max_speed = max_speed.max(w.v_new[i].norm());
         }
         if !max_speed.is_finite() || !lambda.iter().all(|l| l.is_finite()) {
