@@ -12,10 +12,12 @@
 //!   is its group. Otherwise it is signed so its largest component is positive, the
 //!   proximal end is at the lowest coordinate along it, the front end is the distal 19 mm and the tendon section the 68 mm before it, as in
 //!   the paper (scaled down proportionally for meshes shorter than 1.5 × 87 mm).
+//! - Volumetric patches: groups of three face-adjacent tets (`face_adjacent_patches`), the
+//!   counterpart of the generated mesh's prisms against volumetric locking.
 //! - Lateral frame: tendon 0 points along the file's +x projected off the axis (+y when the
 //!   axis is close to x); the axis passes through the centre of the lateral bounding box.
 
-use super::mesh::{MeshError, Section, TetMesh};
+use super::mesh::{MeshError, Section, TetMesh, face_adjacent_patches};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 
@@ -427,14 +429,16 @@ pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
         ))
         .into());
     }
-    Ok(TetMesh::new(
+    let mesh = TetMesh::new(
         nodes,
         msh.tets.clone(),
         tet_sections,
         lengths,
         radius,
         lumen_radius,
-    )?)
+    )?;
+    let patches = face_adjacent_patches(&mesh.tets, 3);
+    Ok(mesh.with_patches(patches)?)
 }
 
 fn principal_axis(pts: &[Vector3<f64>], c: &Vector3<f64>) -> Vector3<f64> {

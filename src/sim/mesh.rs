@@ -173,6 +173,56 @@ impl TetMesh {
     }
 }
 
+/// Groups tets into volumetric patches of up to `size` face-adjacent tets, greedily in tet
+/// order (deterministic). Used for meshes that have no natural prisms (Gmsh files): a patch
+/// of three tets removes two of every three volumetric constraints, as the prisms do.
+pub fn face_adjacent_patches(tets: &[[usize; 4]], size: usize) -> Vec<usize> {
+    let mut faces: HashMap<[usize; 3], Vec<usize>> = HashMap::new();
+    for (t, tet) in tets.iter().enumerate() {
+        for skip in 0..4 {
+            let mut f = [0; 3];
+            let mut k = 0;
+            for (c, &n) in tet.iter().enumerate() {
+                if c != skip {
+                    f[k] = n;
+                    k += 1;
+                }
+            }
+            f.sort_unstable();
+            faces.entry(f).or_default().push(t);
+        }
+    }
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); tets.len()];
+    for shared in faces.values().filter(|v| v.len() == 2) {
+        neighbours[shared[0]].push(shared[1]);
+        neighbours[shared[1]].push(shared[0]);
+    }
+    for n in &mut neighbours {
+        n.sort_unstable(); // HashMap order is random: keep the grouping deterministic.
+    }
+    let mut patch = vec![usize::MAX; tets.len()];
+    let mut next = 0;
+    for start in 0..tets.len() {
+        if patch[start] != usize::MAX {
+            continue;
+        }
+        let mut members = vec![start];
+        patch[start] = next;
+        let mut k = 0;
+        while members.len() < size && k < members.len() {
+            for &n in &neighbours[members[k]] {
+                if members.len() < size && patch[n] == usize::MAX {
+                    patch[n] = next;
+                    members.push(n);
+                }
+            }
+            k += 1;
+        }
+        next += 1;
+    }
+    patch
+}
+
 fn mean_edge_length(nodes: &[Vector3<f64>], tets: &[[usize; 4]]) -> f64 {
     let sum: f64 = tets
         .iter()
@@ -276,5 +326,36 @@ mod tests {
             0.0,
         );
         assert!(matches!(bad, Err(MeshError::BadIndex { node: 7, .. })));
+    }
+
+    #[test]
+    fn face_adjacent_patches_group_neighbours() {
+        let m = crate::sim::RobotGeometry {
+            back_mm: 20.0,
+            ..Default::default()
+        }
+        .build()
+        .unwrap();
+        let patches = face_adjacent_patches(&m.tets, 3);
+        let count = patches.iter().max().unwrap() + 1;
+        let mut members = vec![Vec::new(); count];
+        for (t, &p) in patches.iter().enumerate() {
+            members[p].push(t);
+        }
+        assert!(members.iter().all(|g| (1..=3).contains(&g.len())));
+        assert!(
+            count < m.tets.len() / 2,
+            "{count} patches for {} tets",
+            m.tets.len()
+        );
+        for g in members.iter().filter(|g| g.len() > 1) {
+            // Each member shares a face (three nodes) with another member.
+            for &a in g {
+                let shares = g.iter().any(|&b| {
+                    b != a && m.tets[a].iter().filter(|n| m.tets[b].contains(n)).count() == 3
+                });
+                assert!(shares, "tet {a} is not face-adjacent to its patch");
+            }
+        }
     }
 }
