@@ -161,6 +161,8 @@ pub struct SystemMatrix {
     mem: Option<MemBuffer>,
     symbolic: Option<Arc<SymbolicCholesky<usize>>>,
     dim: usize,
+    /// Stored entries of the leading block being assembled.
+    used: usize,
 }
 
 impl std::fmt::Debug for SystemMatrix {
@@ -175,8 +177,11 @@ impl std::fmt::Debug for SystemMatrix {
 impl SystemMatrix {
     /// Starts an assembly of the leading `dim` block: clears it and adds `mass_coef` M.
     pub fn begin(&mut self, pattern: &SystemPattern, dim: usize, mass: &[f64], mass_coef: f64) {
-        self.values.clear();
+        // Only the leading block is assembled and factorized: entries of columns >= dim
+        // (nodes inside the box) are neither cleared nor written.
         self.values.resize(pattern.nnz(pattern.max_dim()), 0.0);
+        self.used = pattern.nnz(dim);
+        self.values[..self.used].fill(0.0);
         for j in 0..dim {
             self.values[pattern.diag[j]] = mass_coef * mass[j / 3];
         }
@@ -200,9 +205,10 @@ impl SystemMatrix {
                 if a == b && r > c {
                     continue;
                 }
-                let slot = pattern.slots[base + r * 3 + c];
-                if slot != OUTSIDE {
-                    self.values[slot as usize] += block[(r, c)];
+                // OUTSIDE (u32::MAX) and slots past the leading block both fail this test.
+                let slot = pattern.slots[base + r * 3 + c] as usize;
+                if slot < self.used {
+                    self.values[slot] += block[(r, c)];
                 }
             }
         }
