@@ -53,7 +53,7 @@ pub fn run(args: &SimArgs) -> Result<String, CliError> {
     let r = world.report();
     let m = &config.material;
     let b = &config.box_pose;
-    let round = |v: f64| (v * 1e6).round() / 1e6;
+    let round = |v: f64| (v * 1e6).round() / 1e6 + 0.0; // + 0.0: no "-0.0" in reports
     let v3 = |v: nalgebra::Vector3<f64>| [round(v.x), round(v.y), round(v.z)];
     let out = serde_json::json!({
         "tip_mm": r.tip_mm.map(round),
@@ -74,6 +74,7 @@ pub fn run(args: &SimArgs) -> Result<String, CliError> {
         "poisson_ratio": m.poisson_ratio,
         "density_kg_m3": m.density_kg_m3,
         "damping": {"rayleigh_mass_per_s": m.rayleigh_mass_per_s, "rayleigh_stiffness_s": m.rayleigh_stiffness_s},
+        "integrator": {"method": "theta", "theta": config.theta, "substeps": config.substeps},
         "gravity_m_s2": config.gravity_m_s2,
         "control_dt_s": config.control_dt_s,
         "nodes": model.rest.len(),
