@@ -53,7 +53,20 @@ enum Command {
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        Err(e) => {
+            // One line naming the problem, as for every other bad input.
+            let text = e.to_string();
+            let line = text
+                .lines()
+                .find(|l| !l.trim().is_empty())
+                .unwrap_or("invalid arguments");
+            eprintln!("endonav: {}", line.trim_start_matches("error: "));
+            std::process::exit(2);
+        }
+    };
     let Some(command) = cli.command else {
         // The interactive app is not built yet: show what the headless commands do.
         use clap::CommandFactory;

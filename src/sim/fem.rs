@@ -139,8 +139,8 @@ pub fn extract_rotation(F: &Matrix3<f64>, q: &mut UnitQuaternion<f64>, max_iter:
         }
         let omega = num / (den.abs() + 1e-9 * F.norm() + 1e-300);
         let w = omega.norm();
-        if w < 1e-7 {
-            break; // 1e-7 rad: far below anything the solver resolves
+        if w < 1e-9 {
+            break; // 1e-9 rad: far below anything the solver resolves
         }
         if w < 0.1 {
             // exp(ω/2) to first order: no trigonometry on the common, warm-started path.
