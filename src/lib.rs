@@ -1,9 +1,11 @@
 //! endonav: a tendon-driven flexible robotic endoscope simulated with real FEM.
 //!
 //! Layers (each depends only on those before it): [`sim`] is the simulator (FEM, tendons,
-//! insertion; no GPU, UI or learning crate), [`cli`] holds the headless commands.
+//! insertion; no GPU, UI or learning crate), [`rl`] the navigation environments on it,
+//! [`cli`] the headless commands.
 #![warn(missing_docs)]
 
+pub mod rl;
 pub mod sim;
 
 #[cfg(not(target_arch = "wasm32"))]

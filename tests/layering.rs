@@ -1,10 +1,8 @@
-//! The simulator must not depend on GPU, window, UI or learning crates, so that it builds
-//! for wasm32 and tests fast.
+//! Layers: the simulator depends on no GPU, window, UI or learning crate (so it builds for
+//! wasm32 and tests fast); the RL layer on no GPU or UI crate.
 
-#[test]
-fn sim_uses_no_gpu_ui_or_learning_crate() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/sim");
-    let forbidden = ["wgpu", "winit", "egui", "eframe", "burn"];
+fn check_layer(layer: &str, forbidden: &[&str], min_files: usize) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(layer);
     let mut checked = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
@@ -20,5 +18,18 @@ fn sim_uses_no_gpu_ui_or_learning_crate() {
             checked += 1;
         }
     }
-    assert!(checked >= 8, "only {checked} files found in src/sim");
+    assert!(
+        checked >= min_files,
+        "only {checked} files found in {layer}"
+    );
+}
+
+#[test]
+fn sim_uses_no_gpu_ui_or_learning_crate() {
+    check_layer("src/sim", &["wgpu", "winit", "egui", "eframe", "burn"], 8);
+}
+
+#[test]
+fn rl_uses_no_gpu_or_ui_crate() {
+    check_layer("src/rl", &["wgpu", "winit", "egui", "eframe"], 2);
 }

@@ -1,0 +1,356 @@
+//! The navigation MDP of the paper (Section III-B), Gymnasium-shaped.
+//!
+//! - Observation (Eq. 5, 12 values): tip position (mm), the four accumulated tendon values
+//!   (mm), the last axial motion (mm), the target position (mm), and the step count.
+//! - Action (Eq. 6, 5 values in [-1, 1]): four tendon increments and one axial increment,
+//!   scaled by `tendon_step_mm` and `insert_step_mm` per step. Accumulated tendon values are
+//!   clamped to [-7, 7] mm and the insertion to its range.
+//! - Reward (Eq. 7): R = Rf·[reached] - μ1·Rd - μ2·Re with Rd the tip-target distance (mm)
+//!   and Re the step count in the episode (1 at the first step): "the more steps are taken,
+//!   the more negative". Rf = 1000, μ1 = 8, μ2 = 1.
+//! - Reaching the target within the tolerance terminates the episode; the step limit (128)
+//!   truncates it; a simulation error truncates it too, with the reason, and counts as a
+//!   failure.
+//!
+//! Target regions (world frame, mm), from the robot's measured workspace (`endonav sim
+//! --cables 7,-7,-7,-7 --insert X` gives a static lateral reach of 42 mm at insertion 0 and
+//! 35.5 mm at 80; a 25 mm lateral bend puts the tip at z = -113 mm at insertion 0 and -192 mm
+//! at 80):
+//! - `free-cylinder` (E_f1): the side of the vertical cylinder of radius 25 mm about the
+//!   insertion axis, z in [-190, -115] mm: reachable by bending alone (radius below the
+//!   smallest static reach, above half the largest) over the insertion range.
+//! - `free-sphere` (E_f2): the ball of radius 55 mm centred at (0, 0, -150) mm. It contains
+//!   the Fig. 8 circle (radius 50 mm, horizontal, centred on the axis at z = -150 mm), which
+//!   lies beyond the static reach: the policy must swing the robot.
+
+use crate::sim::{Controls, SimError, World};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Observation vector (Eq. 5).
+pub type Observation = [f32; 12];
+/// Action vector (Eq. 6), each component in [-1, 1].
+pub type Action = [f32; 5];
+
+/// Where targets are drawn (world frame, mm).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+pub enum TargetRegion {
+    /// The side surface of a vertical cylinder about the world z axis.
+    CylinderSide {
+        /// Radius (mm).
+        radius_mm: f64,
+        /// Lowest and highest z (mm).
+        z_range_mm: [f64; 2],
+    },
+    /// A solid ball.
+    Ball {
+        /// Centre (mm).
+        center_mm: [f64; 3],
+        /// Radius (mm).
+        radius_mm: f64,
+    },
+}
+
+impl TargetRegion {
+    /// E_f1 (see the module docs).
+    pub fn free_cylinder() -> Self {
+        Self::CylinderSide {
+            radius_mm: 25.0,
+            z_range_mm: [-190.0, -115.0],
+        }
+    }
+
+    /// E_f2 (see the module docs).
+    pub fn free_sphere() -> Self {
+        Self::Ball {
+            center_mm: [0.0, 0.0, -150.0],
+            radius_mm: 55.0,
+        }
+    }
+
+    /// A uniformly distributed target (uniform in area on the cylinder side, in volume in
+    /// the ball).
+    pub fn sample(&self, rng: &mut ChaCha8Rng) -> [f64; 3] {
+        match *self {
+            Self::CylinderSide {
+                radius_mm,
+                z_range_mm: [lo, hi],
+            } => {
+                let phi = rng.random_range(0.0..std::f64::consts::TAU);
+                [
+                    radius_mm * phi.cos(),
+                    radius_mm * phi.sin(),
+                    rng.random_range(lo..=hi),
+                ]
+            }
+            Self::Ball {
+                center_mm: c,
+                radius_mm,
+            } => loop {
+                let p = [0, 1, 2].map(|_| rng.random_range(-1.0..=1.0));
+                if p.iter().map(|v| v * v).sum::<f64>() <= 1.0 {
+                    break [0, 1, 2].map(|k| c[k] + radius_mm * p[k]);
+                }
+            },
+        }
+    }
+
+    /// Whether a point lies in the region (on the side surface within 1e-6 mm).
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        match *self {
+            Self::CylinderSide {
+                radius_mm,
+                z_range_mm: [lo, hi],
+            } => {
+                ((p[0] * p[0] + p[1] * p[1]).sqrt() - radius_mm).abs() < 1e-6
+                    && p[2] >= lo
+                    && p[2] <= hi
+            }
+            Self::Ball {
+                center_mm: c,
+                radius_mm,
+            } => (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>().sqrt() <= radius_mm + 1e-9,
+        }
+    }
+}
+
+/// Settings of the MDP.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvConfig {
+    /// Success tolerance (mm).
+    pub tolerance_mm: f64,
+    /// Episode step limit (truncation).
+    pub max_steps: u32,
+    /// Tendon increment at action ±1 (mm per step).
+    pub tendon_step_mm: f64,
+    /// Insertion increment at action ±1 (mm per step).
+    pub insert_step_mm: f64,
+    /// Reward for reaching the target, Rf.
+    pub reach_reward: f64,
+    /// Weight of the distance (mm), μ1.
+    pub distance_weight: f64,
+    /// Weight of the step count, μ2.
+    pub step_weight: f64,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            tolerance_mm: 3.0,
+            max_steps: 128,
+            tendon_step_mm: 0.5,
+            insert_step_mm: 2.0,
+            reach_reward: 1000.0,
+            distance_weight: 8.0,
+            step_weight: 1.0,
+        }
+    }
+}
+
+/// What one step returned.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepResult {
+    /// Observation after the step.
+    pub observation: Observation,
+    /// Reward of the step.
+    pub reward: f64,
+    /// The target was reached (the episode ends; do not bootstrap).
+    pub terminated: bool,
+    /// The episode was cut (step limit or simulation error).
+    pub truncated: bool,
+    /// Tip-target distance after the step (mm).
+    pub distance_mm: f64,
+    /// Whether the episode succeeded.
+    pub success: bool,
+    /// A simulation error that ended the episode (a failure, not to be bootstrapped from).
+    pub error: Option<String>,
+}
+
+/// One navigation environment: a world, a target region and the episode's bookkeeping.
+#[derive(Debug, Clone)]
+pub struct NavEnv {
+    world: World,
+    region: TargetRegion,
+    config: EnvConfig,
+    rng: ChaCha8Rng,
+    target_mm: [f64; 3],
+    tendon_mm: [f64; 4],
+    insert_mm: f64,
+    last_axial_mm: f64,
+    steps: u32,
+}
+
+impl NavEnv {
+    /// An environment over `world` (reset to rest at every episode).
+    pub fn new(world: World, region: TargetRegion, config: EnvConfig) -> Self {
+        let insert_mm = world.insert_mm();
+        Self {
+            world,
+            region,
+            config,
+            rng: ChaCha8Rng::seed_from_u64(0),
+            target_mm: [0.0; 3],
+            tendon_mm: [0.0; 4],
+            insert_mm,
+            last_axial_mm: 0.0,
+            steps: 0,
+        }
+    }
+
+    /// Starts an episode: the robot at rest, a fresh target drawn with `seed`.
+    pub fn reset(&mut self, seed: u64) -> Observation {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.world.reset();
+        self.target_mm = self.region.sample(&mut self.rng);
+        self.tendon_mm = [0.0; 4];
+        self.insert_mm = self.world.insert_mm();
+        self.last_axial_mm = 0.0;
+        self.steps = 0;
+        self.observation()
+    }
+
+    /// Sets the target (mm) of the running episode, e.g. for a clicked point.
+    pub fn set_target(&mut self, target_mm: [f64; 3]) {
+        self.target_mm = target_mm;
+    }
+
+    /// The current target (mm).
+    pub fn target_mm(&self) -> [f64; 3] {
+        self.target_mm
+    }
+
+    /// The simulated world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The target region.
+    pub fn region(&self) -> &TargetRegion {
+        &self.region
+    }
+
+    /// The MDP settings.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// Eq. (5).
+    pub fn observation(&self) -> Observation {
+        let tip = self.world.tip_mm();
+        let t = self.tendon_mm;
+        let g = self.target_mm;
+        [
+            tip[0],
+            tip[1],
+            tip[2],
+            t[0],
+            t[1],
+            t[2],
+            t[3],
+            self.last_axial_mm,
+            g[0],
+            g[1],
+            g[2],
+            self.steps as f64,
+        ]
+        .map(|v| v as f32)
+    }
+
+    fn distance_mm(&self) -> f64 {
+        let tip = self.world.tip_mm();
+        (0..3)
+            .map(|k| (tip[k] - self.target_mm[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// Applies one action (components clipped to [-1, 1]).
+    pub fn step(&mut self, action: &Action) -> StepResult {
+        let a = action.map(|v| {
+            if v.is_finite() {
+                f64::from(v).clamp(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        });
+        let model = self.world.model().clone();
+        let limit = model.config.tendon_limit_mm;
+        let [lo, hi] = model.config.box_pose.insert_range_mm;
+        for (t, ak) in self.tendon_mm.iter_mut().zip(a) {
+            *t = (*t + ak * self.config.tendon_step_mm).clamp(-limit, limit);
+        }
+        let before = self.insert_mm;
+        self.insert_mm = (self.insert_mm + a[4] * self.config.insert_step_mm).clamp(lo, hi);
+        self.last_axial_mm = self.insert_mm - before;
+        self.steps += 1;
+        let outcome = self.world.step(&Controls {
+            tendon_mm: self.tendon_mm,
+            insert_mm: self.insert_mm,
+        });
+        let distance_mm = self.distance_mm();
+        let cfg = &self.config;
+        let penalty = cfg.distance_weight * distance_mm + cfg.step_weight * f64::from(self.steps);
+        match outcome {
+            Err(e) => StepResult {
+                observation: self.observation(),
+                reward: -penalty,
+                terminated: false,
+                truncated: true,
+                distance_mm,
+                success: false,
+                error: Some(match e {
+                    SimError::Diverged { reason, .. } => reason,
+                    other => other.to_string(),
+                }),
+            },
+            Ok(_) => {
+                let success = distance_mm <= cfg.tolerance_mm;
+                StepResult {
+                    observation: self.observation(),
+                    reward: if success { cfg.reach_reward } else { 0.0 } - penalty,
+                    terminated: success,
+                    truncated: !success && self.steps >= cfg.max_steps,
+                    distance_mm,
+                    success,
+                    error: None,
+                }
+            }
+        }
+    }
+}
+
+/// Steps every environment with its action, in parallel on up to `threads` threads (one
+/// thread steps in place, as on the web). Each environment is independent, so results do
+/// not depend on the thread count or schedule.
+pub fn step_all(envs: &mut [NavEnv], actions: &[Action], threads: usize) -> Vec<StepResult> {
+    assert_eq!(envs.len(), actions.len(), "one action per environment");
+    if threads <= 1 {
+        return envs
+            .iter_mut()
+            .zip(actions)
+            .map(|(e, a)| e.step(a))
+            .collect();
+    }
+    let threads = threads.max(1).min(envs.len().max(1));
+    let chunk = envs.len().div_ceil(threads).max(1);
+    let mut results: Vec<Option<StepResult>> = vec![None; envs.len()];
+    std::thread::scope(|scope| {
+        for ((envs, actions), out) in envs
+            .chunks_mut(chunk)
+            .zip(actions.chunks(chunk))
+            .zip(results.chunks_mut(chunk))
+        {
+            scope.spawn(move || {
+                for ((env, action), slot) in envs.iter_mut().zip(actions).zip(out) {
+                    *slot = Some(env.step(action));
+                }
+            });
+        }
+    });
+    results
+        .into_iter()
+        .map(|r| r.expect("every environment was stepped"))
+        .collect()
+}

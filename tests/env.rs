@@ -1,0 +1,148 @@
+//! The navigation MDP (Eqs. 5–7): observation layout, action scaling, reward, episode ends,
+//! target regions and deterministic parallel stepping.
+
+mod common;
+use common::default_world;
+use endonav::rl::{EnvConfig, NavEnv, TargetRegion, step_all};
+use endonav::sim::{Controls, RobotGeometry, World, WorldConfig};
+
+fn env(region: TargetRegion) -> NavEnv {
+    NavEnv::new(
+        default_world(WorldConfig::default()),
+        region,
+        EnvConfig::default(),
+    )
+}
+
+#[test]
+fn observation_is_eq5_and_actions_are_scaled_and_clamped() {
+    let mut e = env(TargetRegion::free_cylinder());
+    let obs = e.reset(7);
+    assert!(
+        (obs[2] + 120.0).abs() < 0.1 && obs[0].abs() < 1e-3,
+        "tip {obs:?}"
+    );
+    assert!(obs[3..8].iter().all(|&v| v == 0.0) && obs[11] == 0.0);
+    assert!(e.region().contains(e.target_mm()));
+    assert_eq!([obs[8], obs[9], obs[10]], e.target_mm().map(|v| v as f32));
+    let mut last = None;
+    for _ in 0..20 {
+        last = Some(e.step(&[1.0, -3.0, 0.0, 0.25, 1.0]));
+    }
+    let obs = last.unwrap().observation;
+    assert_eq!(
+        obs[3], 7.0,
+        "tendon 0 accumulates 0.5 mm per step and clamps at 7"
+    );
+    assert_eq!(obs[4], -7.0, "actions are clipped to [-1, 1]");
+    assert_eq!(obs[6], 2.5);
+    assert_eq!(obs[7], 2.0, "last axial motion (mm)");
+    assert_eq!(obs[11], 20.0);
+    assert_eq!(e.world().insert_mm(), 40.0);
+}
+
+#[test]
+fn reward_is_eq7_and_success_terminates() {
+    let mut e = env(TargetRegion::free_cylinder());
+    e.reset(1);
+    let r = e.step(&[0.0; 5]);
+    assert!(!r.terminated && !r.success);
+    assert!(
+        (r.reward - (-8.0 * r.distance_mm - 1.0)).abs() < 1e-9,
+        "{r:?}"
+    );
+    // A target at the tip is reached at once: Rf - μ1 d - μ2 Re.
+    e.set_target(e.world().tip_mm());
+    let r = e.step(&[0.0; 5]);
+    assert!(r.terminated && r.success && !r.truncated);
+    assert!((r.reward - (1000.0 - 8.0 * r.distance_mm - 2.0)).abs() < 1e-9);
+}
+
+#[test]
+fn step_limit_truncates() {
+    let mut e = env(TargetRegion::free_sphere());
+    e.reset(3);
+    e.set_target([500.0, 0.0, 0.0]); // unreachable
+    for k in 1..=128 {
+        let r = e.step(&[0.0; 5]);
+        assert_eq!(r.truncated, k == 128, "step {k}");
+        assert!(!r.terminated);
+    }
+}
+
+#[test]
+fn regions_match_the_workspace() {
+    // Static lateral reach at full pull, at both insertion limits.
+    let mut reach = Vec::new();
+    for insert in [0.0, 80.0] {
+        let mut w = default_world(WorldConfig::default());
+        for k in 1..=160 {
+            let t = (k as f64 / 80.0).min(1.0);
+            w.step(&Controls {
+                tendon_mm: [7.0 * t, -7.0, -7.0, -7.0],
+                insert_mm: insert * t,
+            })
+            .unwrap();
+        }
+        let tip = w.tip_mm();
+        reach.push((tip[0] * tip[0] + tip[1] * tip[1]).sqrt());
+    }
+    println!("static lateral reach at full pull: {reach:?} mm");
+    let TargetRegion::CylinderSide { radius_mm, .. } = TargetRegion::free_cylinder() else {
+        unreachable!()
+    };
+    assert!(radius_mm >= 0.5 * reach[0].max(reach[1]) && radius_mm <= reach[0].min(reach[1]));
+    let sphere = TargetRegion::free_sphere();
+    for k in 0..20 {
+        let a = std::f64::consts::TAU * k as f64 / 20.0;
+        assert!(
+            sphere.contains([50.0 * a.cos(), 50.0 * a.sin(), -150.0]),
+            "Fig. 8 circle point {k}"
+        );
+    }
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+    for region in [TargetRegion::free_cylinder(), sphere] {
+        for _ in 0..200 {
+            assert!(region.contains(region.sample(&mut rng)));
+        }
+    }
+}
+
+#[test]
+fn parallel_stepping_is_deterministic() {
+    let base = env(TargetRegion::free_cylinder());
+    let run = |threads: usize| {
+        let mut envs: Vec<NavEnv> = (0..4).map(|_| base.clone()).collect();
+        for (i, e) in envs.iter_mut().enumerate() {
+            e.reset(100 + i as u64);
+        }
+        let mut out = Vec::new();
+        for s in 0..15 {
+            let actions: Vec<_> = (0..4)
+                .map(|i| [((i + s) % 3) as f32 - 1.0, 0.5, -0.5, 0.2, 1.0])
+                .collect();
+            out.push(step_all(&mut envs, &actions, threads));
+        }
+        out
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn a_simulation_error_truncates_with_its_reason() {
+    let mut config = WorldConfig::default();
+    config.material.young_modulus_pa = 5.0;
+    config.gravity_m_s2 = 981.0;
+    let world = World::new(config, &RobotGeometry::default().build().unwrap()).unwrap();
+    let mut e = NavEnv::new(world, TargetRegion::free_cylinder(), EnvConfig::default());
+    e.reset(0);
+    for _ in 0..128 {
+        let r = e.step(&[1.0, -1.0, 1.0, -1.0, 1.0]);
+        if let Some(reason) = &r.error {
+            assert!(r.truncated && !r.terminated && !r.success);
+            println!("episode truncated: {reason}");
+            return;
+        }
+    }
+    panic!("the absurd material did not diverge");
+}
