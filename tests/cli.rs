@@ -15,13 +15,18 @@ fn endonav(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// Runs a command that must succeed and print one JSON object.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = endonav(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(out.trim()).unwrap()
+}
+
 #[test]
 fn sim_json_reports_the_documented_fields() {
-    let (code, out, err) = endonav(&[
+    let v = json_of(&[
         "sim", "--cables", "2,0,0,0", "--insert", "10", "--steps", "20", "--json",
     ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     for key in [
         "tip_mm",
         "tip_dir",
@@ -54,7 +59,7 @@ fn sim_json_reports_the_documented_fields() {
 
 #[test]
 fn sim_reports_a_loaded_meshs_size() {
-    let (code, out, err) = endonav(&[
+    let v = json_of(&[
         "sim",
         "--mesh",
         "tests/fixtures/gmsh_robot_groups.msh",
@@ -62,8 +67,6 @@ fn sim_reports_a_loaded_meshs_size() {
         "2",
         "--json",
     ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(
         (v["nodes"].as_u64(), v["tets"].as_u64()),
         (Some(1073), Some(3345))
@@ -97,9 +100,7 @@ fn bad_values_exit_with_code_2_and_a_message() {
 
 #[test]
 fn bench_json_smoke() {
-    let (code, out, err) = endonav(&["bench", "--json", "--steps", "20"]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let v = json_of(&["bench", "--json", "--steps", "20"]);
     for key in [
         "step_ms_median",
         "step_ms_p95",

@@ -292,40 +292,35 @@ mod tests {
 
     #[test]
     fn inverted_and_degenerate_tets_are_rejected() {
+        let one = |nodes: Vec<Vector3<f64>>, tet: [usize; 4]| {
+            TetMesh::new(
+                nodes,
+                vec![tet],
+                vec![Section::Back],
+                [1.0, 0.0, 0.0],
+                1.0,
+                0.0,
+            )
+        };
         let (nodes, _) = unit_tet();
-        let inv = TetMesh::new(
-            nodes.clone(),
-            vec![[0, 2, 1, 3]],
-            vec![Section::Back],
-            [1.0, 0.0, 0.0],
-            1.0,
-            0.0,
-        );
-        assert!(matches!(inv, Err(MeshError::Inverted { tet: 0, .. })));
+        assert!(matches!(
+            one(nodes.clone(), [0, 2, 1, 3]),
+            Err(MeshError::Inverted { tet: 0, .. })
+        ));
         let flat = vec![
             Vector3::zeros(),
             Vector3::x(),
             Vector3::y(),
             Vector3::new(0.5, 0.5, 0.0),
         ];
-        let deg = TetMesh::new(
-            flat,
-            vec![[0, 1, 2, 3]],
-            vec![Section::Back],
-            [1.0, 0.0, 0.0],
-            1.0,
-            0.0,
-        );
-        assert!(matches!(deg, Err(MeshError::Degenerate { tet: 0, .. })));
-        let bad = TetMesh::new(
-            nodes,
-            vec![[0, 1, 2, 7]],
-            vec![Section::Back],
-            [1.0, 0.0, 0.0],
-            1.0,
-            0.0,
-        );
-        assert!(matches!(bad, Err(MeshError::BadIndex { node: 7, .. })));
+        assert!(matches!(
+            one(flat, [0, 1, 2, 3]),
+            Err(MeshError::Degenerate { tet: 0, .. })
+        ));
+        assert!(matches!(
+            one(nodes, [0, 1, 2, 7]),
+            Err(MeshError::BadIndex { node: 7, .. })
+        ));
     }
 
     #[test]

@@ -41,17 +41,8 @@ impl MaterialPoint {
     /// and reproduce every linear field across it: Σ w = 1, Σ w (x, y) = (p.x, p.y). Only the
     /// in-plane spread enters, so a thin slab of an unstructured mesh stays well conditioned.
     pub fn coupling(nodes: Vec<usize>, section: &[Vector3<f64>], p: &Vector3<f64>) -> Self {
+        let (mean, m) = in_plane_moments(&nodes, section);
         let n = nodes.len() as f64;
-        let mean = nodes
-            .iter()
-            .map(|&i| section[i].xy())
-            .sum::<nalgebra::Vector2<f64>>()
-            / n;
-        let mut m = nalgebra::Matrix2::zeros();
-        for &i in &nodes {
-            let d = section[i].xy() - mean;
-            m += d * d.transpose();
-        }
         let t = m.try_inverse().unwrap_or_else(nalgebra::Matrix2::zeros) * (p.xy() - mean);
         let weights = nodes
             .iter()
@@ -62,19 +53,28 @@ impl MaterialPoint {
 
     /// Smallest in-plane spread (m) of a cross-section: √(λ_min / n) of its second moment.
     pub fn section_spread(nodes: &[usize], section: &[Vector3<f64>]) -> f64 {
-        let n = nodes.len().max(1) as f64;
-        let mean = nodes
-            .iter()
-            .map(|&i| section[i].xy())
-            .sum::<nalgebra::Vector2<f64>>()
-            / n;
-        let mut m = nalgebra::Matrix2::zeros();
-        for &i in nodes {
-            let d = section[i].xy() - mean;
-            m += d * d.transpose();
-        }
-        (m.symmetric_eigenvalues().min().max(0.0) / n).sqrt()
+        let (_, m) = in_plane_moments(nodes, section);
+        (m.symmetric_eigenvalues().min().max(0.0) / nodes.len().max(1) as f64).sqrt()
     }
+}
+
+/// Centroid and second moment of the nodes' lateral (x, y) positions.
+fn in_plane_moments(
+    nodes: &[usize],
+    section: &[Vector3<f64>],
+) -> (nalgebra::Vector2<f64>, nalgebra::Matrix2<f64>) {
+    let n = nodes.len().max(1) as f64;
+    let mean = nodes
+        .iter()
+        .map(|&i| section[i].xy())
+        .sum::<nalgebra::Vector2<f64>>()
+        / n;
+    let mut m = nalgebra::Matrix2::zeros();
+    for &i in nodes {
+        let d = section[i].xy() - mean;
+        m += d * d.transpose();
+    }
+    (mean, m)
 }
 
 /// One cable: its points from the pull end to the anchor, and its rest length (m).
