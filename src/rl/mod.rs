@@ -6,5 +6,6 @@ pub mod env;
 pub mod gae;
 pub mod normalize;
 pub mod pendulum;
+pub mod policy;
 
 pub use env::{Action, EnvConfig, NavEnv, Observation, StepResult, TargetRegion, step_all};
