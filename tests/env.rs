@@ -3,7 +3,7 @@
 
 mod common;
 use common::default_world;
-use endonav::rl::{EnvConfig, NavEnv, TargetRegion, step_all};
+use endonav::rl::{EnvConfig, NavEnv, TargetRegion, step_parallel};
 use endonav::sim::{Controls, RobotGeometry, World, WorldConfig};
 
 fn env(region: TargetRegion) -> NavEnv {
@@ -119,9 +119,9 @@ fn parallel_stepping_is_deterministic() {
         let mut out = Vec::new();
         for s in 0..15 {
             let actions: Vec<_> = (0..4)
-                .map(|i| [((i + s) % 3) as f32 - 1.0, 0.5, -0.5, 0.2, 1.0])
+                .map(|i| vec![((i + s) % 3) as f32 - 1.0, 0.5, -0.5, 0.2, 1.0])
                 .collect();
-            out.push(step_all(&mut envs, &actions, threads));
+            out.push(step_parallel(&mut envs, &actions, threads));
         }
         out
     };

@@ -216,6 +216,13 @@ impl NavEnv {
         self.target_mm = target_mm;
     }
 
+    /// Gives the running robot a new target and restarts the episode's step count without
+    /// resetting the robot (the Fig. 8 circle moves from point to point this way).
+    pub fn retarget(&mut self, target_mm: [f64; 3]) {
+        self.target_mm = target_mm;
+        self.steps = 0;
+    }
+
     /// The current target (mm).
     pub fn target_mm(&self) -> [f64; 3] {
         self.target_mm
@@ -319,38 +326,4 @@ impl NavEnv {
             }
         }
     }
-}
-
-/// Steps every environment with its action, in parallel on up to `threads` threads (one
-/// thread steps in place, as on the web). Each environment is independent, so results do
-/// not depend on the thread count or schedule.
-pub fn step_all(envs: &mut [NavEnv], actions: &[Action], threads: usize) -> Vec<StepResult> {
-    assert_eq!(envs.len(), actions.len(), "one action per environment");
-    if threads <= 1 {
-        return envs
-            .iter_mut()
-            .zip(actions)
-            .map(|(e, a)| e.step(a))
-            .collect();
-    }
-    let threads = threads.max(1).min(envs.len().max(1));
-    let chunk = envs.len().div_ceil(threads).max(1);
-    let mut results: Vec<Option<StepResult>> = vec![None; envs.len()];
-    std::thread::scope(|scope| {
-        for ((envs, actions), out) in envs
-            .chunks_mut(chunk)
-            .zip(actions.chunks(chunk))
-            .zip(results.chunks_mut(chunk))
-        {
-            scope.spawn(move || {
-                for ((env, action), slot) in envs.iter_mut().zip(actions).zip(out) {
-                    *slot = Some(env.step(action));
-                }
-            });
-        }
-    });
-    results
-        .into_iter()
-        .map(|r| r.expect("every environment was stepped"))
-        .collect()
 }

@@ -1,11 +1,21 @@
-//! Reinforcement learning on the simulator: the paper's navigation environments and the
-//! parts of PPO that are plain arithmetic (GAE, observation normalisation). This layer uses
-//! `sim` only; the PPO networks and updates (burn) will build on it.
+//! Reinforcement learning on the simulator: the paper's navigation environments, a
+//! Gymnasium-shaped environment interface, and PPO on burn (networks, losses, the
+//! resumable trainer, policy files). This layer uses `sim` only; it knows nothing of
+//! rendering or the UI.
 
 pub mod env;
+pub mod environment;
+pub mod evaluate;
 pub mod gae;
 pub mod normalize;
 pub mod pendulum;
 pub mod policy;
+pub mod policy_file;
+pub mod ppo_config;
+pub mod trainer;
 
-pub use env::{Action, EnvConfig, NavEnv, Observation, StepResult, TargetRegion, step_all};
+pub use env::{Action, EnvConfig, NavEnv, Observation, StepResult, TargetRegion};
+pub use environment::{Environment, PendulumEnv, Step, StepInfo, step_parallel};
+pub use policy_file::{Policy, PolicyMeta};
+pub use ppo_config::PpoConfig;
+pub use trainer::{Budget, EpisodeRecord, Trainer, TrainerState, UpdateMetrics};

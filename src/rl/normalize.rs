@@ -53,6 +53,50 @@ impl ObsNormalizer {
     }
 }
 
+/// Reward scaling by the running standard deviation of each environment's discounted
+/// return (Gymnasium's `NormalizeReward`, as CleanRL uses it): the returns of the robot
+/// task reach -10^4, far outside the range the critic's output layer starts in.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RewardScaler {
+    /// Discount of the tracked return.
+    pub gamma: f64,
+    /// Running discounted return per environment.
+    pub returns: Vec<f64>,
+    /// Statistics of the discounted returns.
+    pub stats: ObsNormalizer,
+}
+
+impl RewardScaler {
+    /// A scaler for `num_envs` environments.
+    pub fn new(num_envs: usize, gamma: f64) -> Self {
+        Self {
+            gamma,
+            returns: vec![0.0; num_envs],
+            stats: ObsNormalizer::new(1),
+        }
+    }
+
+    /// Scales one vector step's rewards; `ended[i]` restarts environment i's return.
+    pub fn scale(&mut self, rewards: &[f64], ended: &[bool]) -> Vec<f64> {
+        for (g, r) in self.returns.iter_mut().zip(rewards) {
+            *g = *g * self.gamma + r;
+        }
+        let batch: Vec<Vec<f64>> = self.returns.iter().map(|g| vec![*g]).collect();
+        self.stats.update(&batch);
+        let std = (self.stats.var[0] + 1e-8).sqrt();
+        for (g, e) in self.returns.iter_mut().zip(ended) {
+            if *e {
+                *g = 0.0;
+            }
+        }
+        let clip = self.stats.clip;
+        rewards
+            .iter()
+            .map(|r| (r / std).clamp(-clip, clip))
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -77,5 +121,22 @@ mod tests {
         }
         let z = n.normalize(&[n.mean[0], 1e9]);
         assert!(z[0].abs() < 1e-12 && z[1] == 10.0, "{z:?}");
+    }
+
+    #[test]
+    fn rewards_are_divided_by_the_spread_of_the_discounted_return() {
+        let mut s = RewardScaler::new(2, 0.5);
+        s.stats.count = 0.0;
+        let a = s.scale(&[2.0, 4.0], &[false, true]);
+        // Returns (2, 4): variance 1, so rewards pass unchanged; env 1's return restarts.
+        assert!(
+            (a[0] - 2.0).abs() < 1e-6 && (a[1] - 4.0).abs() < 1e-6,
+            "{a:?}"
+        );
+        assert_eq!(s.returns, vec![2.0, 0.0]);
+        let b = s.scale(&[1.0, 1.0], &[false, false]);
+        // Returns now (2, 1); all four returns (2, 4, 2, 1) have variance 1.1875.
+        let std = 1.1875f64.sqrt();
+        assert!((b[0] - 1.0 / std).abs() < 1e-6, "{b:?}");
     }
 }

@@ -1,15 +1,20 @@
 //! The PPO actor and critic on burn's CPU backend, and the loss pieces that can be checked
-//! exactly: the Gaussian log-probability, the clipped surrogate, global gradient-norm
-//! clipping, and saving/loading the actor.
+//! exactly: the Gaussian log-probability, the clipped surrogate and global gradient-norm
+//! clipping (saving and loading: `policy_file`).
 //!
 //! Actor 128-64 with tanh hidden layers and a tanh on the action mean (the paper's "tanh in
 //! the final layer"), Gaussian exploration with a learned, state-independent log-std (the
 //! paper's fixed variance is the special case of not training it). Critic 256-256.
 
 use burn::module::{Module, ModuleVisitor, Param};
-use burn::nn::{Linear, LinearConfig};
+use burn::nn::Linear;
 use burn::optim::GradientsParams;
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Tensor, TensorData};
+use nalgebra::DMatrix;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+const SQRT_2: f64 = std::f64::consts::SQRT_2;
 
 /// ln(2π).
 const LN_2PI: f32 = 1.837_877_1;
@@ -19,6 +24,50 @@ pub fn training_device(seed: u64) -> Device {
     let device = Device::flex().autodiff();
     device.seed(seed);
     device
+}
+
+/// A linear layer with orthogonal weights of the given gain and zero biases, as CleanRL
+/// initialises PPO networks (ppo.md). The weights come from our own seeded generator, not
+/// burn's process-wide one, so networks built in parallel (tests, several trainers) are
+/// reproducible.
+fn orthogonal_linear(
+    d_input: usize,
+    d_output: usize,
+    gain: f64,
+    rng: &mut ChaCha8Rng,
+    device: &Device,
+) -> Linear {
+    // PyTorch's orthogonal_: QR of a Gaussian matrix, signs fixed by diag(R).
+    let (rows, cols) = (d_output.max(d_input), d_output.min(d_input));
+    let g = DMatrix::<f64>::from_fn(rows, cols, |_, _| {
+        let u1: f64 = 1.0 - rng.random::<f64>();
+        let u2: f64 = rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    });
+    let qr = g.qr();
+    let (mut q, r) = (qr.q(), qr.r());
+    for j in 0..cols {
+        if r[(j, j)] < 0.0 {
+            q.column_mut(j).neg_mut();
+        }
+    }
+    // q is rows × cols with orthonormal columns; burn stores [d_input, d_output].
+    let w = if d_input >= d_output {
+        q
+    } else {
+        q.transpose()
+    };
+    let values: Vec<f32> = (0..d_input)
+        .flat_map(|i| (0..d_output).map(move |o| (i, o)))
+        .map(|(i, o)| (gain * w[(i, o)]) as f32)
+        .collect();
+    Linear {
+        weight: Param::from_tensor(Tensor::from_data(
+            TensorData::new(values, [d_input, d_output]),
+            device,
+        )),
+        bias: Some(Param::from_tensor(Tensor::zeros([d_output], device))),
+    }
 }
 
 /// Policy network: observation -> mean action in [-1, 1], plus a learned log-std.
@@ -32,12 +81,20 @@ pub struct Actor {
 }
 
 impl Actor {
-    /// A fresh actor for `obs_dim` inputs and `act_dim` actions, log-std `log_std0`.
-    pub fn new(obs_dim: usize, act_dim: usize, log_std0: f32, device: &Device) -> Self {
+    /// A fresh actor for `obs_dim` inputs and `act_dim` actions, log-std `log_std0`,
+    /// weights drawn from `rng`.
+    pub fn new(
+        obs_dim: usize,
+        act_dim: usize,
+        log_std0: f32,
+        rng: &mut ChaCha8Rng,
+        device: &Device,
+    ) -> Self {
         Self {
-            l1: LinearConfig::new(obs_dim, 128).init(device),
-            l2: LinearConfig::new(128, 64).init(device),
-            mean: LinearConfig::new(64, act_dim).init(device),
+            l1: orthogonal_linear(obs_dim, 128, SQRT_2, rng, device),
+            l2: orthogonal_linear(128, 64, SQRT_2, rng, device),
+            // A small output gain starts the mean near zero: early actions are exploration.
+            mean: orthogonal_linear(64, act_dim, 0.01, rng, device),
             log_std: Param::from_tensor(Tensor::full([act_dim], log_std0, device)),
         }
     }
@@ -62,12 +119,12 @@ pub struct Critic {
 }
 
 impl Critic {
-    /// A fresh critic for `obs_dim` inputs.
-    pub fn new(obs_dim: usize, device: &Device) -> Self {
+    /// A fresh critic for `obs_dim` inputs, weights drawn from `rng`.
+    pub fn new(obs_dim: usize, rng: &mut ChaCha8Rng, device: &Device) -> Self {
         Self {
-            l1: LinearConfig::new(obs_dim, 256).init(device),
-            l2: LinearConfig::new(256, 256).init(device),
-            out: LinearConfig::new(256, 1).init(device),
+            l1: orthogonal_linear(obs_dim, 256, SQRT_2, rng, device),
+            l2: orthogonal_linear(256, 256, SQRT_2, rng, device),
+            out: orthogonal_linear(256, 1, 1.0, rng, device),
         }
     }
 
@@ -175,29 +232,6 @@ pub fn clip_global_grad_norm<M: Module>(
     norm
 }
 
-/// Writes the actor as a burnpack file, atomically (temporary file, then rename).
-pub fn save_actor(actor: &Actor, path: &std::path::Path) -> Result<(), String> {
-    let tmp = path.with_extension("tmp.bpk");
-    actor
-        .clone()
-        .save_file(&tmp)
-        .map_err(|e| format!("cannot write {}: {e:?}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .map_err(|e| format!("cannot move {} into place: {e}", path.display()))
-}
-
-/// Loads an actor of the given shape from a burnpack file, with a clear error.
-pub fn load_actor(
-    path: &std::path::Path,
-    obs_dim: usize,
-    act_dim: usize,
-    device: &Device,
-) -> Result<Actor, String> {
-    Actor::new(obs_dim, act_dim, 0.0, device)
-        .try_load_file(path)
-        .map_err(|e| format!("cannot load the policy {}: {e:?}", path.display()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,33 +309,23 @@ mod tests {
     }
 
     #[test]
-    fn saved_actor_loads_with_identical_actions() {
-        let d = training_device(11);
-        let actor = Actor::new(12, 5, -0.5, &d);
-        let dir = std::env::temp_dir().join(format!("endonav-actor-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("actor.bpk");
-        save_actor(&actor, &path).unwrap();
-        let loaded = load_actor(&path, 12, 5, &d).unwrap();
-        let obs = t2((0..24).map(|i| i as f32 * 0.1 - 1.0).collect(), 2, 12, &d);
-        let a = actor
-            .forward(obs.clone())
-            .into_data()
-            .try_into_vec::<f32>()
-            .unwrap();
-        let b = loaded
-            .forward(obs)
-            .into_data()
-            .try_into_vec::<f32>()
-            .unwrap();
-        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
-        assert_eq!(vec1(loaded.log_std.val()), vec![-0.5; 5]);
-        assert!(
-            load_actor(&dir.join("missing.bpk"), 12, 5, &d)
-                .unwrap_err()
-                .contains("cannot load")
-        );
-        std::fs::remove_dir_all(&dir).ok();
+    fn layers_start_orthogonal_with_their_gain() {
+        let d = Device::flex();
+        let mut rng = rand::SeedableRng::seed_from_u64(4);
+        for (i, o) in [(12, 128), (64, 5)] {
+            let l = orthogonal_linear(i, o, 2.0, &mut rng, &d);
+            let w = l.weight.val().into_data().try_into_vec::<f32>().unwrap();
+            let m = DMatrix::<f64>::from_fn(i, o, |r, c| f64::from(w[r * o + c]));
+            // The short side is orthonormal (times the gain squared).
+            let gram = if i <= o {
+                &m * m.transpose()
+            } else {
+                m.transpose() * &m
+            };
+            let k = i.min(o);
+            let err = (gram - DMatrix::<f64>::identity(k, k) * 4.0).abs().max();
+            assert!(err < 1e-5, "{i}x{o}: {err}");
+        }
     }
 
     #[test]
@@ -309,8 +333,8 @@ mod tests {
         use burn::tensor::Distribution;
         let d = training_device(3);
         let model = ActorCritic {
-            actor: Actor::new(12, 5, 0.0, &d),
-            critic: Critic::new(12, &d),
+            actor: Actor::new(12, 5, 0.0, &mut rand::SeedableRng::seed_from_u64(2), &d),
+            critic: Critic::new(12, &mut rand::SeedableRng::seed_from_u64(3), &d),
         };
         let obs: Tensor<2> = Tensor::random([16, 12], Distribution::Normal(0.0, 1.0), &d);
         let loss = model.critic.forward(obs).mul_scalar(100.0).square().mean();

@@ -1,0 +1,162 @@
+//! The Gymnasium-shaped environment interface the PPO trainer works against, its
+//! implementations for the navigation MDP and Pendulum-v1, and parallel stepping.
+//!
+//! `reset(seed) -> observation`, `step(action) -> { observation, reward, terminated,
+//! truncated, info }`. Observations and actions are flat `f32` vectors so one trainer serves
+//! every task; actions are in [-1, 1] per component and each environment scales them.
+
+use super::env::{NavEnv, StepResult};
+use super::pendulum::Pendulum;
+
+/// What a step reports besides reward and episode ends.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    /// Tip-target distance after the step (mm); `None` for tasks without a target.
+    pub distance_mm: Option<f64>,
+    /// Whether the episode succeeded (reached its target).
+    pub success: bool,
+    /// A simulation error that ended the episode (truncated, a failure, not bootstrapped).
+    pub error: Option<String>,
+}
+
+/// The result of one step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    /// Observation after the step (the final observation when the episode ended).
+    pub observation: Vec<f32>,
+    /// Reward of the step.
+    pub reward: f64,
+    /// The episode ended in a terminal state (no bootstrapping).
+    pub terminated: bool,
+    /// The episode was cut: a time limit (bootstrapped) or a simulation error (not).
+    pub truncated: bool,
+    /// Distance, success and error.
+    pub info: StepInfo,
+}
+
+/// A reinforcement-learning task in the Gymnasium shape.
+pub trait Environment: Send {
+    /// Length of the observation vector.
+    fn observation_dim(&self) -> usize;
+    /// Length of the action vector.
+    fn action_dim(&self) -> usize;
+    /// Starts an episode drawn with `seed`; returns the first observation.
+    fn reset(&mut self, seed: u64) -> Vec<f32>;
+    /// Applies one action (components in [-1, 1]; values outside are clipped).
+    fn step(&mut self, action: &[f32]) -> Step;
+    /// The settings that define the task, stored with a trained policy.
+    fn describe(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+}
+
+impl From<StepResult> for Step {
+    fn from(r: StepResult) -> Self {
+        Self {
+            observation: r.observation.to_vec(),
+            reward: r.reward,
+            terminated: r.terminated,
+            truncated: r.truncated,
+            info: StepInfo {
+                distance_mm: Some(r.distance_mm),
+                success: r.success,
+                error: r.error,
+            },
+        }
+    }
+}
+
+impl Environment for NavEnv {
+    fn observation_dim(&self) -> usize {
+        12
+    }
+    fn action_dim(&self) -> usize {
+        5
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        NavEnv::reset(self, seed).to_vec()
+    }
+    fn step(&mut self, action: &[f32]) -> Step {
+        let mut a = [0.0f32; 5];
+        for (dst, src) in a.iter_mut().zip(action) {
+            *dst = *src;
+        }
+        NavEnv::step(self, &a).into()
+    }
+    fn describe(&self) -> serde_json::Value {
+        serde_json::json!({ "mdp": self.config(), "region": self.region() })
+    }
+}
+
+/// Pendulum-v1 with the torque range ±2 N·m mapped to the action range [-1, 1].
+#[derive(Clone, Debug, Default)]
+pub struct PendulumEnv(pub Pendulum);
+
+impl Environment for PendulumEnv {
+    fn observation_dim(&self) -> usize {
+        3
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.0.reset(seed).to_vec()
+    }
+    fn step(&mut self, action: &[f32]) -> Step {
+        let u = 2.0 * f64::from(action.first().copied().unwrap_or(0.0)).clamp(-1.0, 1.0);
+        let (obs, reward, truncated) = self.0.step(u);
+        Step {
+            observation: obs.to_vec(),
+            reward,
+            terminated: false,
+            truncated,
+            info: StepInfo::default(),
+        }
+    }
+}
+
+/// Steps every environment with its action, in parallel on up to `threads` threads (one
+/// thread steps in place, as on the web). The environments are independent, so the results
+/// do not depend on the thread count or the schedule.
+pub fn step_parallel<E: Environment>(
+    envs: &mut [E],
+    actions: &[Vec<f32>],
+    threads: usize,
+) -> Vec<Step> {
+    assert_eq!(envs.len(), actions.len(), "one action per environment");
+    if threads <= 1 || envs.len() <= 1 {
+        return envs
+            .iter_mut()
+            .zip(actions)
+            .map(|(e, a)| e.step(a))
+            .collect();
+    }
+    let chunk = envs.len().div_ceil(threads.min(envs.len()));
+    let mut results: Vec<Option<Step>> = vec![None; envs.len()];
+    std::thread::scope(|scope| {
+        for ((envs, actions), out) in envs
+            .chunks_mut(chunk)
+            .zip(actions.chunks(chunk))
+            .zip(results.chunks_mut(chunk))
+        {
+            scope.spawn(move || {
+                for ((env, action), slot) in envs.iter_mut().zip(actions).zip(out) {
+                    *slot = Some(env.step(action));
+                }
+            });
+        }
+    });
+    results
+        .into_iter()
+        .map(|r| r.expect("every environment was stepped"))
+        .collect()
+}
+
+/// The number of threads to use for `requested` (0 means all cores).
+pub fn thread_count(requested: usize) -> usize {
+    if requested > 0 {
+        requested
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    }
+}

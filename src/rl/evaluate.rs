@@ -1,0 +1,86 @@
+//! Closed-loop evaluation of a policy on the navigation task: the deterministic policy
+//! (mean action) with the paper's disturbance noise, first-passage success and the final
+//! distance of each episode.
+//!
+//! Noise x (%) is the paper's maximum disturbance error: a uniform sample in
+//! [-x/100, x/100] added to each action component, then clipped to [-1, 1].
+
+use super::env::NavEnv;
+use super::policy_file::Policy;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// How one evaluation episode went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeOutcome {
+    /// Smallest tip-target distance over the episode (mm): success at tolerance T is
+    /// `min_distance_mm <= T` (first passage).
+    pub min_distance_mm: f64,
+    /// Distance where the training tolerance or the step limit ended the episode (mm).
+    pub final_distance_mm: f64,
+    /// Steps taken.
+    pub steps: u32,
+    /// Reached the training tolerance.
+    pub success: bool,
+    /// A simulation error ended the episode (a failure at every tolerance).
+    pub error: Option<String>,
+    /// Tip position at the end (mm).
+    pub final_tip_mm: [f64; 3],
+}
+
+/// Adds the disturbance noise (`noise_percent`) to an action and clips it.
+pub fn disturb(action: &mut [f32], noise_percent: f64, rng: &mut ChaCha8Rng) {
+    let x = noise_percent / 100.0;
+    for a in action.iter_mut() {
+        let n = if x > 0.0 {
+            rng.random_range(-x..=x)
+        } else {
+            0.0
+        };
+        *a = (f64::from(*a) + n).clamp(-1.0, 1.0) as f32;
+    }
+}
+
+/// Drives `env` from its current state toward its current target until the training
+/// tolerance ends the episode or the step limit does.
+pub fn drive_to_target(
+    env: &mut NavEnv,
+    policy: &Policy,
+    noise_percent: f64,
+    noise_seed: u64,
+) -> EpisodeOutcome {
+    let mut rng = ChaCha8Rng::seed_from_u64(noise_seed);
+    let mut obs = env.observation().to_vec();
+    let mut min_distance_mm = f64::INFINITY;
+    let mut steps = 0;
+    loop {
+        let mut action = policy.act(&obs);
+        disturb(&mut action, noise_percent, &mut rng);
+        let mut a = [0.0f32; 5];
+        a.iter_mut().zip(&action).for_each(|(d, s)| *d = *s);
+        let r = env.step(&a);
+        steps += 1;
+        if r.error.is_some() {
+            return EpisodeOutcome {
+                min_distance_mm: f64::INFINITY,
+                final_distance_mm: r.distance_mm,
+                steps,
+                success: false,
+                error: r.error,
+                final_tip_mm: env.world().tip_mm(),
+            };
+        }
+        min_distance_mm = min_distance_mm.min(r.distance_mm);
+        if r.terminated || r.truncated {
+            return EpisodeOutcome {
+                min_distance_mm,
+                final_distance_mm: r.distance_mm,
+                steps,
+                success: r.success,
+                error: None,
+                final_tip_mm: env.world().tip_mm(),
+            };
+        }
+        obs = r.observation.to_vec();
+    }
+}

@@ -1,0 +1,164 @@
+//! Every PPO setting in one struct, with the paper's and CleanRL's defaults, overridable
+//! from a TOML file (`--config FILE`: any subset of the fields; unknown names are errors).
+//!
+//! "Batch 512" in the paper is read as the minibatch size (Stable-Baselines3, which the
+//! authors' SOFA + Python stack used, calls the minibatch `batch_size`). A rollout is
+//! `num_envs × num_steps` = 8 × 256 = 2048 transitions (SB3's and CleanRL's `n_steps`),
+//! split into 4 minibatches of 512 for each of 10 epochs.
+
+use serde::{Deserialize, Serialize};
+
+/// PPO hyperparameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PpoConfig {
+    /// Environments stepped in parallel.
+    pub num_envs: usize,
+    /// Steps per environment per rollout.
+    pub num_steps: usize,
+    /// Transitions per gradient step (the paper's "batch 512").
+    pub minibatch_size: usize,
+    /// Passes over each rollout.
+    pub update_epochs: usize,
+    /// Adam learning rate (the paper's 3e-4).
+    pub learning_rate: f64,
+    /// Anneal the learning rate linearly to zero over the run.
+    pub anneal_lr: bool,
+    /// Discount factor.
+    pub gamma: f64,
+    /// GAE λ.
+    pub gae_lambda: f64,
+    /// PPO clip ε for the policy ratio.
+    pub clip_coef: f64,
+    /// Clip the value update around the old value by the same ε.
+    pub clip_vloss: bool,
+    /// Entropy bonus coefficient.
+    pub ent_coef: f64,
+    /// Value loss coefficient.
+    pub vf_coef: f64,
+    /// Global gradient-norm clip.
+    pub max_grad_norm: f64,
+    /// Stop an update's epochs early once the approximate KL passes this (none: never).
+    pub target_kl: Option<f64>,
+    /// Normalise advantages per minibatch.
+    pub norm_adv: bool,
+    /// Normalise observations with running statistics (saved with the policy).
+    pub norm_obs: bool,
+    /// Scale rewards by the running standard deviation of the discounted return.
+    pub norm_reward: bool,
+    /// Initial log standard deviation of the Gaussian exploration.
+    pub log_std_init: f64,
+    /// Learn the log-std (false keeps the paper's fixed exploration variance).
+    pub learn_log_std: bool,
+    /// Threads that step environments (0: all cores).
+    pub threads: usize,
+    /// Write a checkpoint every this many updates.
+    pub checkpoint_every: usize,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            num_envs: 8,
+            num_steps: 256,
+            minibatch_size: 512,
+            update_epochs: 10,
+            learning_rate: 3e-4,
+            anneal_lr: true,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            clip_coef: 0.2,
+            clip_vloss: true,
+            ent_coef: 0.0,
+            vf_coef: 0.5,
+            max_grad_norm: 0.5,
+            target_kl: None,
+            norm_adv: true,
+            norm_obs: true,
+            norm_reward: true,
+            log_std_init: 0.0,
+            learn_log_std: true,
+            threads: 0,
+            checkpoint_every: 10,
+        }
+    }
+}
+
+impl PpoConfig {
+    /// Transitions per rollout.
+    pub fn batch_size(&self) -> usize {
+        self.num_envs * self.num_steps
+    }
+
+    /// Reads a TOML file of overrides on top of the defaults.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let config: Self = toml::from_str(text).map_err(|e| e.message().to_string())?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checks that the settings make a runnable trainer.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("num_envs", self.num_envs),
+            ("num_steps", self.num_steps),
+            ("minibatch_size", self.minibatch_size),
+            ("update_epochs", self.update_epochs),
+            ("checkpoint_every", self.checkpoint_every),
+        ];
+        for (name, v) in positive {
+            if v == 0 {
+                return Err(format!("{name} must be at least 1"));
+            }
+        }
+        if self.minibatch_size > self.batch_size() {
+            return Err(format!(
+                "minibatch_size {} is larger than a rollout (num_envs × num_steps = {})",
+                self.minibatch_size,
+                self.batch_size()
+            ));
+        }
+        let unit = [("gamma", self.gamma), ("gae_lambda", self.gae_lambda)];
+        for (name, v) in unit {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("{name} must be in [0, 1], got {v}"));
+            }
+        }
+        let finite_non_negative = [
+            ("learning_rate", self.learning_rate),
+            ("clip_coef", self.clip_coef),
+            ("ent_coef", self.ent_coef),
+            ("vf_coef", self.vf_coef),
+            ("max_grad_norm", self.max_grad_norm),
+        ];
+        for (name, v) in finite_non_negative {
+            if !v.is_finite() || v < 0.0 {
+                return Err(format!(
+                    "{name} must be a finite non-negative number, got {v}"
+                ));
+            }
+        }
+        if !self.log_std_init.is_finite() {
+            return Err("log_std_init must be finite".into());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_overrides_only_what_it_names() {
+        let c = PpoConfig::from_toml("gamma = 0.9\nnum_envs = 4\n").unwrap();
+        assert_eq!((c.gamma, c.num_envs), (0.9, 4));
+        assert_eq!(c.learning_rate, 3e-4);
+        assert_eq!(c.minibatch_size, 512);
+        let err = PpoConfig::from_toml("gama = 0.9").unwrap_err();
+        assert!(err.contains("gama"), "{err}");
+        let err = PpoConfig::from_toml("num_steps = 8\nnum_envs = 2").unwrap_err();
+        assert!(err.contains("minibatch_size"), "{err}");
+        assert!(PpoConfig::from_toml("gamma = \"high\"").is_err());
+    }
+}

@@ -1,0 +1,210 @@
+//! The PPO trainer as the app and the CLI rely on it: slicing does not change a run, the
+//! same seed gives the same run on any thread count, a saved policy acts exactly as the
+//! trained one, and the trainer learns Pendulum-v1 (random about -1200, required > -400).
+
+use endonav::rl::normalize::ObsNormalizer;
+use endonav::rl::policy_file::POLICY_FORMAT;
+use endonav::rl::{Budget, Environment, PendulumEnv, Policy, PolicyMeta, PpoConfig, Trainer};
+
+fn tiny_config(threads: usize) -> PpoConfig {
+    PpoConfig {
+        num_envs: 3,
+        num_steps: 80,
+        minibatch_size: 30,
+        // Pendulum episodes are 200 steps: two updates see some end.
+        update_epochs: 2,
+        threads,
+        ..PpoConfig::default()
+    }
+}
+
+fn pendulum_trainer(config: PpoConfig, seed: u64) -> Trainer<PendulumEnv> {
+    let envs = vec![PendulumEnv::default(); config.num_envs];
+    Trainer::new(
+        envs,
+        config,
+        seed,
+        Budget {
+            steps: Some(10_000),
+            episodes: None,
+        },
+    )
+    .unwrap()
+}
+
+fn meta() -> PolicyMeta {
+    PolicyMeta {
+        format: POLICY_FORMAT.into(),
+        version: 1,
+        task: "pendulum".into(),
+        observation_layout: "pendulum-v1: cos, sin, theta_dot".into(),
+        observation_dim: 0,
+        action_dim: 0,
+        tolerance_mm: None,
+        env: serde_json::Value::Null,
+        ppo: PpoConfig::default(),
+        obs_norm: ObsNormalizer::new(0),
+        trained_steps: 0,
+        trained_episodes: 0,
+        seed: 0,
+    }
+}
+
+fn probe_actions(policy: &Policy) -> Vec<u32> {
+    let probes: Vec<Vec<f32>> = (0..7)
+        .map(|i| {
+            vec![
+                (i as f32 * 0.7).cos(),
+                (i as f32 * 0.7).sin(),
+                i as f32 - 3.0,
+            ]
+        })
+        .collect();
+    policy
+        .act_batch(&probes)
+        .into_iter()
+        .flatten()
+        .map(f32::to_bits)
+        .collect()
+}
+
+/// The metrics row without its timings (NaN fields compare equal as empty CSV fields).
+fn strip_timing(mut m: endonav::rl::UpdateMetrics) -> String {
+    m.sps = 0.0;
+    m.wall_s = 0.0;
+    m.csv_row()
+}
+
+#[test]
+fn sliced_and_flat_training_give_the_same_run_on_any_thread_count() {
+    let flat = |threads| {
+        let mut t = pendulum_trainer(tiny_config(threads), 5);
+        let metrics: Vec<_> = (0..2)
+            .map(|_| strip_timing(t.run_update(&|| false).unwrap()))
+            .collect();
+        (metrics, probe_actions(&t.policy(meta())))
+    };
+    let mut sliced = pendulum_trainer(tiny_config(1), 5);
+    let mut sliced_metrics = Vec::new();
+    let mut slices = 0;
+    while sliced_metrics.len() < 2 {
+        if let Some(m) = sliced.step_slice() {
+            sliced_metrics.push(strip_timing(m));
+        }
+        slices += 1;
+    }
+    // 80 vector steps of 3 environments, then 2 epochs of 8 minibatches, per update.
+    assert_eq!(slices, 2 * (80 * 3 + 2 * 8));
+    let (one, actions_one) = flat(1);
+    let (two, actions_two) = flat(2);
+    assert_eq!(one, two);
+    assert_eq!(actions_one, actions_two);
+    assert_eq!(one, sliced_metrics);
+    assert_eq!(actions_one, probe_actions(&sliced.policy(meta())));
+    // A different seed is a different run.
+    let mut other = pendulum_trainer(tiny_config(1), 6);
+    other.run_update(&|| false);
+    assert_ne!(actions_one, probe_actions(&other.policy(meta())));
+    let costs = sliced.slice_costs();
+    assert!(costs.env_step_s > 0.0 && costs.minibatch_s > 0.0);
+}
+
+#[test]
+fn a_saved_policy_acts_exactly_as_the_trained_one() {
+    let mut t = pendulum_trainer(tiny_config(1), 9);
+    t.run_update(&|| false).unwrap();
+    let policy = t.policy(meta());
+    assert!(
+        policy.meta.obs_norm.count > 100.0,
+        "statistics travel with the policy"
+    );
+    let dir = std::env::temp_dir().join(format!("endonav-policy-{}", std::process::id()));
+    policy.save(&dir).unwrap();
+    let loaded = Policy::load(&dir).unwrap();
+    assert_eq!(loaded.meta, policy.meta);
+    assert_eq!(probe_actions(&loaded), probe_actions(&policy));
+    // Saving again replaces the folder atomically and leaves no partial copy behind.
+    policy.save(&dir).unwrap();
+    let siblings: Vec<_> = std::fs::read_dir(dir.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.starts_with(dir.file_name().unwrap().to_str().unwrap())
+                && name != dir.file_name().unwrap().to_str().unwrap()
+        })
+        .collect();
+    assert!(siblings.is_empty(), "left behind: {siblings:?}");
+    std::fs::write(dir.join("model.bpk"), b"not a burnpack").unwrap();
+    let err = Policy::load(&dir).unwrap_err();
+    assert!(err.contains("model.bpk"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn init_from_copies_the_policy_and_its_statistics() {
+    let mut t = pendulum_trainer(tiny_config(1), 2);
+    t.run_update(&|| false).unwrap();
+    let trained = t.policy(meta());
+    let mut fresh = pendulum_trainer(tiny_config(1), 3);
+    fresh.init_from(&trained).unwrap();
+    let copy = fresh.policy(meta());
+    // The fresh trainer has seen its own first observations since, so compare weights by
+    // acting with the trained statistics.
+    let mut same_stats = copy.clone();
+    same_stats.meta.obs_norm = trained.meta.obs_norm.clone();
+    assert_eq!(probe_actions(&same_stats), probe_actions(&trained));
+    // And it trains on from there.
+    fresh.run_update(&|| false).unwrap();
+    assert_ne!(probe_actions(&fresh.policy(meta())), probe_actions(&copy));
+}
+
+#[test]
+fn ppo_learns_pendulum() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/configs/pendulum.toml"
+    ))
+    .unwrap();
+    let config = PpoConfig::from_toml(&text).unwrap();
+    let envs = vec![PendulumEnv::default(); config.num_envs];
+    let mut t = Trainer::new(
+        envs,
+        config,
+        1,
+        Budget {
+            steps: Some(100_000),
+            episodes: None,
+        },
+    )
+    .unwrap();
+    let mut returns = Vec::new();
+    while !t.is_done() {
+        returns.push(t.run_update(&|| false).unwrap().episodic_return);
+    }
+    let first = returns[0];
+    let last: f64 = returns[returns.len() - 4..].iter().sum::<f64>() / 4.0;
+    eprintln!("Pendulum-v1 return: first update {first:.0}, last four {last:.0}");
+    assert!(first < -900.0, "a fresh policy is near random: {first}");
+    assert!(last > -400.0, "PPO did not learn Pendulum: {returns:?}");
+    // Evaluation of the deterministic policy, as a user would run it.
+    let policy = t.policy(meta());
+    let mut env = PendulumEnv::default();
+    let mut total = 0.0;
+    for episode in 0..10 {
+        let mut obs = env.reset(1000 + episode);
+        loop {
+            let s = env.step(&policy.act(&obs));
+            total += s.reward;
+            obs = s.observation;
+            if s.truncated {
+                break;
+            }
+        }
+    }
+    assert!(
+        total / 10.0 > -400.0,
+        "deterministic return {}",
+        total / 10.0
+    );
+}
