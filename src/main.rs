@@ -1,6 +1,7 @@
 //! The `endonav` command line: headless simulation and benchmarks.
 
 use clap::{Parser, Subcommand};
+use endonav::cli::tasks::{Task, parse_tolerance};
 use endonav::cli::{self, parse_finite, parse_four};
 use std::path::PathBuf;
 
@@ -49,6 +50,100 @@ enum Command {
         /// Seed of the random command sequence.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Also time the PPO trainer's smallest slices (one update, about 10 s).
+        #[arg(long)]
+        trainer: bool,
+    },
+    /// Train a policy with PPO, headless, on all cores.
+    Train {
+        /// Task: free-cylinder, free-sphere or pendulum (the PPO sanity check).
+        #[arg(long, value_parser = Task::parse)]
+        env: Option<Task>,
+        /// Run folder: metrics.csv, checkpoint/, policy/, training.png.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seed of the run.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Stop after this many environment steps.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Stop after this many episodes.
+        #[arg(long)]
+        episodes: Option<u64>,
+        /// Success tolerance in mm (default 3 for free-cylinder, 20 for free-sphere).
+        #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
+        tolerance_mm: Option<f64>,
+        /// Start from this trained policy (the paper's retrain strategy).
+        #[arg(long = "init-from")]
+        init_from: Option<PathBuf>,
+        /// Continue the interrupted run in this folder.
+        #[arg(long)]
+        resume: Option<PathBuf>,
+        /// TOML file overriding PPO settings.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Evaluate a policy: success versus tolerance and final distances under action noise.
+    Eval {
+        /// Policy folder (as written by train, or one in assets/policies).
+        #[arg(long)]
+        policy: PathBuf,
+        /// Task (default: the one the policy was trained on).
+        #[arg(long, value_parser = Task::parse)]
+        env: Option<Task>,
+        /// Number of fresh targets (the same at every noise level).
+        #[arg(long, default_value_t = 100)]
+        targets: usize,
+        /// Seed of the targets and the noise.
+        #[arg(long, default_value_t = 2024)]
+        seed: u64,
+        /// Maximum action disturbance in percent, comma-separated.
+        #[arg(long, default_value = "0,15,30,45,60", allow_hyphen_values = true)]
+        noise: String,
+        /// Success tolerances in mm, comma-separated.
+        #[arg(long, default_value = "1,2,3,5,10,20", allow_hyphen_values = true)]
+        tolerances: String,
+        /// Tolerance that ends an episode, mm (default: the policy's training tolerance).
+        #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
+        tolerance_mm: Option<f64>,
+        /// Folder for eval.json, CSV tables and PNG plots.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The Fig. 8 task: follow points on a circle closed loop, without reset.
+    Circle {
+        /// Policy folder.
+        #[arg(long)]
+        policy: PathBuf,
+        /// Circle radius in mm (centre (0, 0, -150) mm, horizontal).
+        #[arg(long = "radius-mm", value_parser = parse_finite, default_value = "50")]
+        radius_mm: f64,
+        /// Number of points.
+        #[arg(long, default_value_t = 20)]
+        points: usize,
+        /// Folder for circle.json, circle.csv and circle.png.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Plot training curves (episodic return and success rate) from a metrics.csv, or
+    /// redraw an evaluation's plots.
+    Plot {
+        /// The metrics.csv of a run.
+        #[arg(long)]
+        metrics: Option<PathBuf>,
+        /// PNG to write (with --metrics).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// An eval --out folder whose PNGs to redraw from its CSVs.
+        #[arg(long)]
+        eval: Option<PathBuf>,
     },
 }
 
@@ -89,7 +184,70 @@ fn main() {
             mesh,
             json,
         }),
-        Command::Bench { json, steps, seed } => cli::bench::run(json, steps, seed),
+        Command::Bench {
+            json,
+            steps,
+            seed,
+            trainer,
+        } => cli::bench::run(json, steps, seed, trainer),
+        Command::Train {
+            env,
+            out,
+            seed,
+            steps,
+            episodes,
+            tolerance_mm,
+            init_from,
+            resume,
+            config,
+        } => cli::train::run(&cli::train::TrainArgs {
+            env,
+            out,
+            seed,
+            steps,
+            episodes,
+            tolerance_mm,
+            init_from,
+            resume,
+            config,
+        }),
+        Command::Plot { metrics, out, eval } => {
+            cli::plot::run(metrics.as_deref(), out.as_deref(), eval.as_deref())
+        }
+        Command::Eval {
+            policy,
+            env,
+            targets,
+            seed,
+            noise,
+            tolerances,
+            tolerance_mm,
+            out,
+            json,
+        } => cli::eval::run(&cli::eval::EvalArgs {
+            policy,
+            env,
+            targets,
+            seed,
+            noise,
+            tolerances,
+            tolerance_mm,
+            out,
+            json,
+        }),
+        Command::Circle {
+            policy,
+            radius_mm,
+            points,
+            out,
+            json,
+        } => cli::circle::run(&cli::circle::CircleArgs {
+            policy,
+            radius_mm,
+            points,
+            out,
+            json,
+        }),
     };
     match result {
         Ok(text) => println!("{text}"),

@@ -1,19 +1,7 @@
 //! The headless CLI as a user drives it: JSON fields, and clear errors with exit code 2.
 
-use std::process::Command;
-
-fn endonav(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_endonav"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::endonav;
 
 /// Runs a command that must succeed and print one JSON object.
 fn json_of(args: &[&str]) -> serde_json::Value {

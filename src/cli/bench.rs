@@ -3,6 +3,7 @@
 //! (0.5 mm of tendon and 2 mm of insertion per step at most), single thread.
 
 use super::CliError;
+use crate::rl::{Budget, PpoConfig, Trainer};
 use crate::sim::{Controls, RobotGeometry, World, WorldConfig};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -12,8 +13,41 @@ pub const TENDON_STEP_MM: f64 = 0.5;
 /// Largest insertion increment per step in the benchmark (mm), the RL action scale.
 pub const INSERT_STEP_MM: f64 = 2.0;
 
+/// Median cost (ms) of the trainer's smallest slices on free-cylinder, one thread, over
+/// one whole update driven slice by slice as the app drives it: (environment step,
+/// minibatch update).
+fn trainer_slices(seed: u64) -> Result<(f64, f64), CliError> {
+    let env = super::tasks::nav_env(super::tasks::Task::FreeCylinder, 3.0)?;
+    let config = PpoConfig {
+        threads: 1,
+        ..PpoConfig::default()
+    };
+    let envs = vec![env; config.num_envs];
+    let mut trainer = Trainer::new(envs, config, seed, Budget::default()).map_err(CliError::run)?;
+    let (mut env_ms, mut mb_ms) = (Vec::new(), Vec::new());
+    loop {
+        let collecting = trainer.is_collecting();
+        let t0 = Instant::now();
+        let done = trainer.step_slice().is_some();
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        if collecting {
+            env_ms.push(ms)
+        } else {
+            mb_ms.push(ms)
+        }
+        if done {
+            break;
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    Ok((median(env_ms), median(mb_ms)))
+}
+
 /// Runs the benchmark and returns what to print.
-pub fn run(json: bool, steps: usize, seed: u64) -> Result<String, CliError> {
+pub fn run(json: bool, steps: usize, seed: u64, trainer: bool) -> Result<String, CliError> {
     let mesh = RobotGeometry::default()
         .build()
         .map_err(|e| CliError::run(e.to_string()))?;
@@ -49,17 +83,32 @@ pub fn run(json: bool, steps: usize, seed: u64) -> Result<String, CliError> {
     let median = times[times.len() / 2];
     let p95 = times[(times.len() * 95 / 100).min(times.len() - 1)];
     let (nodes, tets) = (world.model().rest.len(), world.model().elements.len());
+    let slices = if trainer {
+        Some(trainer_slices(seed)?)
+    } else {
+        None
+    };
     if json {
-        let v = serde_json::json!({
+        let mut v = serde_json::json!({
             "step_ms_median": median, "step_ms_p95": p95, "steps_per_s": 1e3 / median,
             "nodes": nodes, "tets": tets, "steps": times.len(), "threads": 1, "seed": seed,
         });
+        if let Some((env_ms, mb_ms)) = slices {
+            v["trainer_env_step_ms_median"] = env_ms.into();
+            v["trainer_minibatch_ms_median"] = mb_ms.into();
+        }
         return Ok(v.to_string());
     }
-    Ok(format!(
+    let mut text = format!(
         "endonav bench: default robot ({nodes} nodes, {tets} tets), free space, {} random steps, 1 thread\n\
          step median {median:.3} ms, p95 {p95:.3} ms, {:.0} steps/s",
         times.len(),
         1e3 / median
-    ))
+    );
+    if let Some((env_ms, mb_ms)) = slices {
+        text.push_str(&format!(
+            "\ntrainer slices (one update on free-cylinder, 1 thread): environment step {env_ms:.2} ms, minibatch of 512 {mb_ms:.1} ms (medians)"
+        ));
+    }
+    Ok(text)
 }

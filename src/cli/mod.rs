@@ -1,8 +1,13 @@
-//! Headless commands: `endonav sim` and `endonav bench`. Argument errors exit with code 2
-//! and a one-line message naming the problem.
+//! Headless commands: `sim`, `bench`, `train`, `eval`, `circle` and `plot`. Argument
+//! errors exit with code 2 and a one-line message naming the problem.
 
 pub mod bench;
+pub mod circle;
+pub mod eval;
+pub mod plot;
 pub mod sim;
+pub mod tasks;
+pub mod train;
 
 use crate::sim::{RobotGeometry, TetMesh, gmsh};
 use std::path::Path;

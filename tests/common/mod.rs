@@ -36,3 +36,17 @@ pub fn polygon_section(n: usize, r: f64) -> (f64, f64) {
 pub fn dot(a: [f64; 3], b: nalgebra::Vector3<f64>) -> f64 {
     a[0] * b.x + a[1] * b.y + a[2] * b.z
 }
+
+/// Runs the `endonav` binary in the repository root: (exit code, stdout, stderr).
+pub fn endonav(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_endonav"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}

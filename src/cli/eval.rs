@@ -1,0 +1,361 @@
+//! `endonav eval`: the deterministic policy on N fresh targets, the same targets at every
+//! noise level; success-versus-tolerance table (Fig. 6a) and final-distance densities
+//! (Fig. 6b) as CSV, PNG and JSON.
+//!
+//! Targets are drawn from the task's region with `--seed` (a stream the trainer never
+//! uses). Episodes run in parallel on all cores, one environment per thread; results do
+//! not depend on the thread count.
+
+use super::CliError;
+use super::plot;
+use super::tasks::{Task, nav_env};
+use super::train::write_atomically;
+use crate::rl::evaluate::{EpisodeOutcome, drive_to_target};
+use crate::rl::policy_file::NAV_OBSERVATION_LAYOUT;
+use crate::rl::{NavEnv, Policy};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What `eval` was asked to do.
+#[derive(Clone, Debug)]
+pub struct EvalArgs {
+    /// Policy folder.
+    pub policy: PathBuf,
+    /// Task (default: the policy's).
+    pub env: Option<Task>,
+    /// Number of targets.
+    pub targets: usize,
+    /// Seed of the targets and the noise.
+    pub seed: u64,
+    /// Noise levels (%), comma-separated as typed.
+    pub noise: String,
+    /// Tolerances (mm), comma-separated as typed.
+    pub tolerances: String,
+    /// Episode-ending tolerance (default: the policy's training tolerance).
+    pub tolerance_mm: Option<f64>,
+    /// Folder for CSV, PNG and JSON.
+    pub out: Option<PathBuf>,
+    /// Print one JSON object.
+    pub json: bool,
+}
+
+/// Parses "a,b,c" into non-negative numbers, keeping the text of each.
+pub fn parse_list(s: &str) -> Result<Vec<(String, f64)>, String> {
+    let mut out = Vec::new();
+    for item in s.split(',').map(str::trim) {
+        let v = super::parse_finite(item)?;
+        if v < 0.0 {
+            return Err(format!("'{item}' is negative"));
+        }
+        out.push((item.to_string(), v));
+    }
+    if out.is_empty() {
+        return Err("empty list".into());
+    }
+    Ok(out)
+}
+
+/// The targets of an evaluation: `n` draws from the region with `seed`.
+pub fn eval_targets(env: &NavEnv, n: usize, seed: u64) -> Vec<[f64; 3]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xE7A1_0000);
+    (0..n).map(|_| env.region().sample(&mut rng)).collect()
+}
+
+/// Runs every (noise, target) episode on all cores.
+fn run_all(
+    env: &NavEnv,
+    policy: &Policy,
+    targets: &[[f64; 3]],
+    noise: &[(String, f64)],
+    seed: u64,
+    quiet: bool,
+) -> Vec<Vec<EpisodeOutcome>> {
+    let jobs: Vec<(usize, usize)> = (0..noise.len())
+        .flat_map(|k| (0..targets.len()).map(move |i| (k, i)))
+        .collect();
+    let next = AtomicUsize::new(0);
+    let threads = crate::rl::environment::thread_count(0).min(jobs.len().max(1));
+    let mut results: Vec<Option<EpisodeOutcome>> = vec![None; jobs.len()];
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut env = env.clone();
+                    let policy = policy.clone();
+                    let mut done = Vec::new();
+                    loop {
+                        let j = next.fetch_add(1, Ordering::SeqCst);
+                        if j >= jobs.len() {
+                            return done;
+                        }
+                        let (k, i) = jobs[j];
+                        env.reset(0);
+                        env.set_target(targets[i]);
+                        let noise_seed =
+                            seed ^ ((k as u64) << 40) ^ (i as u64).wrapping_mul(0x9E37_79B9);
+                        done.push((
+                            j,
+                            drive_to_target(&mut env, &policy, noise[k].1, noise_seed),
+                        ));
+                        if !quiet && (j + 1).is_multiple_of(100) {
+                            eprint!("\r{} of {} episodes", j + 1, jobs.len());
+                        }
+                    }
+                })
+            })
+            .collect();
+        for h in handles {
+            for (j, outcome) in h.join().expect("evaluation thread") {
+                results[j] = Some(outcome);
+            }
+        }
+    });
+    if !quiet {
+        eprintln!();
+    }
+    let mut out = vec![Vec::with_capacity(targets.len()); noise.len()];
+    for ((k, _), r) in jobs.iter().zip(results) {
+        out[*k].push(r.expect("every episode ran"));
+    }
+    out
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+/// Runs `endonav eval`.
+pub fn run(args: &EvalArgs) -> Result<String, CliError> {
+    let noise = parse_list(&args.noise).map_err(|e| CliError::input(format!("--noise: {e}")))?;
+    let tolerances =
+        parse_list(&args.tolerances).map_err(|e| CliError::input(format!("--tolerances: {e}")))?;
+    if let Some((t, _)) = noise.iter().find(|(_, v)| *v > 100.0) {
+        return Err(CliError::input(format!("--noise: {t}% is above 100%")));
+    }
+    let policy = Policy::load(&args.policy).map_err(CliError::input)?;
+    let task = match args.env {
+        Some(t) => t,
+        None => Task::parse(&policy.meta.task)
+            .map_err(|e| CliError::input(format!("the policy's task: {e}; give --env")))?,
+    };
+    if task == Task::Pendulum {
+        return Err(CliError::input(
+            "eval measures target reaching; pendulum has no targets (its training return is in metrics.csv)",
+        ));
+    }
+    policy
+        .check_layout(NAV_OBSERVATION_LAYOUT, 12, 5)
+        .map_err(|e| CliError::input(format!("--policy {}: {e}", args.policy.display())))?;
+    if args.targets == 0 {
+        return Err(CliError::input("--targets must be at least 1"));
+    }
+    let tolerance_mm = args
+        .tolerance_mm
+        .or(policy.meta.tolerance_mm)
+        .or(task.default_tolerance_mm())
+        .unwrap_or(3.0);
+    let env = nav_env(task, tolerance_mm)?;
+    let targets = eval_targets(&env, args.targets, args.seed);
+    let start = std::time::Instant::now();
+    let outcomes = run_all(&env, &policy, &targets, &noise, args.seed, args.json);
+    let wall_s = start.elapsed().as_secs_f64();
+
+    let mut noise_json = serde_json::Map::new();
+    let mut table_rows = Vec::new();
+    let mut densities = Vec::new();
+    let mut steps_total = 0u64;
+    for ((noise_text, noise), results) in noise.iter().zip(&outcomes) {
+        let n = results.len() as f64;
+        let mut by_tol = serde_json::Map::new();
+        for (tol_text, tol) in &tolerances {
+            let rate = results.iter().filter(|r| r.min_distance_mm <= *tol).count() as f64 / n;
+            by_tol.insert(tol_text.clone(), serde_json::json!(rate));
+            table_rows.push(format!("{noise},{tol},{rate}"));
+        }
+        let finals: Vec<f64> = results.iter().map(|r| r.final_distance_mm).collect();
+        steps_total += results.iter().map(|r| u64::from(r.steps)).sum::<u64>();
+        let errors = results.iter().filter(|r| r.error.is_some()).count();
+        noise_json.insert(
+            noise_text.clone(),
+            serde_json::json!({
+                "success_rate_by_tolerance": by_tol,
+                "median_final_distance_mm": median(&finals),
+                "mean_steps": results.iter().map(|r| f64::from(r.steps)).sum::<f64>() / n,
+                "sim_errors": errors,
+            }),
+        );
+        densities.push((noise_text.clone(), finals));
+    }
+    let report = serde_json::json!({
+        "policy": args.policy.display().to_string(),
+        "env": task.name(),
+        "region": env.region(),
+        "tolerance_mm": tolerance_mm,
+        "seed": args.seed,
+        "targets": args.targets,
+        "noise": noise_json,
+        "episode_steps": steps_total,
+        "wall_s": wall_s,
+    });
+    if let Some(dir) = &args.out {
+        write_outputs(dir, &report, &table_rows, &densities)?;
+    }
+    if args.json {
+        return Ok(report.to_string());
+    }
+    Ok(summary(
+        &report,
+        args,
+        &noise,
+        &tolerances,
+        &outcomes,
+        steps_total,
+        wall_s,
+    ))
+}
+
+fn write_outputs(
+    dir: &std::path::Path,
+    report: &serde_json::Value,
+    table_rows: &[String],
+    densities: &[(String, Vec<f64>)],
+) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::input(format!("cannot create {}: {e}", dir.display())))?;
+    write_atomically(
+        &dir.join("eval.json"),
+        &(serde_json::to_string_pretty(report).unwrap_or_default() + "\n"),
+    )?;
+    write_atomically(
+        &dir.join("success_vs_tolerance.csv"),
+        &format!(
+            "noise_percent,tolerance_mm,success_rate\n{}\n",
+            table_rows.join("\n")
+        ),
+    )?;
+    let mut csv = String::from("noise_percent,target,final_distance_mm\n");
+    for (noise, finals) in densities {
+        for (i, d) in finals.iter().enumerate() {
+            csv.push_str(&format!("{noise},{i},{d}\n"));
+        }
+    }
+    write_atomically(&dir.join("final_distance.csv"), &csv)?;
+    plot_eval(dir)
+}
+
+/// Draws `success_vs_tolerance.png` and `final_distance_density.png` in an eval folder
+/// from its CSV files (`endonav plot --eval DIR` redraws them).
+pub fn plot_eval(dir: &std::path::Path) -> Result<(), CliError> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read_to_string(&path)
+            .map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+    };
+    // Rows "noise,x,y" grouped by noise in file order.
+    let grouped = |text: &str| -> Vec<(String, Vec<(f64, f64)>)> {
+        let mut out: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+        for line in text.lines().skip(1) {
+            let f: Vec<&str> = line.split(',').collect();
+            if f.len() != 3 {
+                continue;
+            }
+            let (x, y) = (
+                f[1].parse().unwrap_or(f64::NAN),
+                f[2].parse().unwrap_or(f64::NAN),
+            );
+            match out.last_mut() {
+                Some((n, v)) if n == f[0] => v.push((x, y)),
+                _ => out.push((f[0].to_string(), vec![(x, y)])),
+            }
+        }
+        out
+    };
+    let curves: Vec<(String, Vec<(f64, f64)>)> = grouped(&read("success_vs_tolerance.csv")?)
+        .into_iter()
+        .map(|(n, v)| (format!("noise {n}%"), v))
+        .collect();
+    plot::lines(
+        &curves,
+        "tolerance (mm)",
+        "success rate",
+        Some((0.0, 1.02)),
+        true,
+        &dir.join("success_vs_tolerance.png"),
+    )?;
+    let finals = grouped(&read("final_distance.csv")?);
+    // The x range covers the bulk (1.5 × the 99th percentile), not a single outlier.
+    let mut all: Vec<f64> = finals
+        .iter()
+        .flat_map(|(_, v)| v.iter().map(|p| p.1))
+        .filter(|d| d.is_finite())
+        .collect();
+    all.sort_by(f64::total_cmp);
+    let p99 = all.get(all.len() * 99 / 100).copied().unwrap_or(1.0);
+    let x_max = (1.5 * p99).clamp(1.0, 100.0);
+    let dens: Vec<(String, Vec<(f64, f64)>)> = finals
+        .iter()
+        .map(|(n, v)| {
+            let d: Vec<f64> = v.iter().map(|p| p.1).filter(|x| x.is_finite()).collect();
+            (format!("noise {n}%"), plot::density(&d, x_max, 300))
+        })
+        .collect();
+    plot::lines(
+        &dens,
+        "final distance (mm)",
+        "density",
+        None,
+        false,
+        &dir.join("final_distance_density.png"),
+    )
+}
+
+fn summary(
+    report: &serde_json::Value,
+    args: &EvalArgs,
+    noise: &[(String, f64)],
+    tolerances: &[(String, f64)],
+    outcomes: &[Vec<EpisodeOutcome>],
+    steps_total: u64,
+    wall_s: f64,
+) -> String {
+    let mut s = format!(
+        "{} targets on {} (episodes end at {} mm), {} episode steps in {:.0} s ({:.0} steps/s)\nsuccess rate by tolerance (mm):\n{:>8}",
+        args.targets,
+        report["env"].as_str().unwrap_or(""),
+        report["tolerance_mm"],
+        steps_total,
+        wall_s,
+        steps_total as f64 / wall_s.max(1e-9),
+        "noise",
+    );
+    for (t, _) in tolerances {
+        s.push_str(&format!("{t:>7}"));
+    }
+    s.push_str("   median final (mm)\n");
+    for ((noise_text, _), results) in noise.iter().zip(outcomes) {
+        s.push_str(&format!("{:>7}%", noise_text));
+        for (_, tol) in tolerances {
+            let rate = results.iter().filter(|r| r.min_distance_mm <= *tol).count() as f64
+                / results.len() as f64;
+            s.push_str(&format!("{:>7.3}", rate));
+        }
+        let finals: Vec<f64> = results.iter().map(|r| r.final_distance_mm).collect();
+        s.push_str(&format!("   {:.2}\n", median(&finals)));
+    }
+    if let Some(dir) = &args.out {
+        s.push_str(&format!("wrote {}", dir.display()));
+    }
+    s.trim_end().to_string()
+}

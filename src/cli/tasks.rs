@@ -1,0 +1,103 @@
+//! The tasks the headless commands train and evaluate on, by name, and how their
+//! environments are built (the default robot in the default world).
+
+use super::CliError;
+use crate::rl::policy_file::NAV_OBSERVATION_LAYOUT;
+use crate::rl::{EnvConfig, NavEnv, PendulumEnv, TargetRegion};
+use crate::sim::{RobotGeometry, World, WorldConfig};
+
+/// A task name given on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Task {
+    /// E_f1: targets on the side of a cylinder reachable by bending.
+    FreeCylinder,
+    /// E_f2: targets in a ball that contains the Fig. 8 circle.
+    FreeSphere,
+    /// Gymnasium's Pendulum-v1, the PPO sanity task.
+    Pendulum,
+}
+
+/// The tasks `--env` accepts.
+pub const TASK_NAMES: &str = "free-cylinder, free-sphere, pendulum";
+
+impl Task {
+    /// Parses a `--env` value.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "free-cylinder" => Ok(Self::FreeCylinder),
+            "free-sphere" => Ok(Self::FreeSphere),
+            "pendulum" => Ok(Self::Pendulum),
+            other => Err(format!(
+                "unknown env '{other}' (expected one of {TASK_NAMES})"
+            )),
+        }
+    }
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FreeCylinder => "free-cylinder",
+            Self::FreeSphere => "free-sphere",
+            Self::Pendulum => "pendulum",
+        }
+    }
+
+    /// The target region of a navigation task.
+    pub fn region(self) -> Option<TargetRegion> {
+        match self {
+            Self::FreeCylinder => Some(TargetRegion::free_cylinder()),
+            Self::FreeSphere => Some(TargetRegion::free_sphere()),
+            Self::Pendulum => None,
+        }
+    }
+
+    /// The default training tolerance (mm): 3 for E_f1 (the paper's accuracy figure), 20
+    /// for E_f2 (the paper trained π2 with 20 mm).
+    pub fn default_tolerance_mm(self) -> Option<f64> {
+        match self {
+            Self::FreeCylinder => Some(3.0),
+            Self::FreeSphere => Some(20.0),
+            Self::Pendulum => None,
+        }
+    }
+
+    /// The observation layout the policy sees.
+    pub fn observation_layout(self) -> &'static str {
+        match self {
+            Self::Pendulum => "pendulum-v1: cos, sin, theta_dot",
+            _ => NAV_OBSERVATION_LAYOUT,
+        }
+    }
+}
+
+/// One navigation environment for `task` with the given tolerance.
+pub fn nav_env(task: Task, tolerance_mm: f64) -> Result<NavEnv, CliError> {
+    let region = task
+        .region()
+        .ok_or_else(|| CliError::input(format!("{} has no targets", task.name())))?;
+    let mesh = RobotGeometry::default()
+        .build()
+        .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
+    let world = World::new(WorldConfig::default(), &mesh)
+        .map_err(|e| CliError::run(format!("world: {e}")))?;
+    let config = EnvConfig {
+        tolerance_mm,
+        ..EnvConfig::default()
+    };
+    Ok(NavEnv::new(world, region, config))
+}
+
+/// `n` Pendulum-v1 environments.
+pub fn pendulum_envs(n: usize) -> Vec<PendulumEnv> {
+    vec![PendulumEnv::default(); n]
+}
+
+/// Parses and checks a tolerance in mm.
+pub fn parse_tolerance(s: &str) -> Result<f64, String> {
+    let v = super::parse_finite(s)?;
+    if v <= 0.0 {
+        return Err(format!("tolerance must be positive, got {v} mm"));
+    }
+    Ok(v)
+}

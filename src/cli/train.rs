@@ -1,0 +1,417 @@
+//! `endonav train`: headless PPO flat out on all cores, with a progress line, one
+//! `metrics.csv` row per update, atomic checkpoints every few updates and on Ctrl+C, and a
+//! final policy folder.
+//!
+//! A run folder holds `run.json` (task, tolerance, seed), `metrics.csv`, `checkpoint/`
+//! (weights, optimiser, trainer state), `policy/` (the latest policy) and `training.png`.
+//! `--resume DIR` continues from the checkpoint: episodes that were running when it was
+//! written restart, so a resumed run is not bit-identical to an uninterrupted one.
+
+use super::CliError;
+use super::plot;
+use super::tasks::{Task, nav_env, pendulum_envs};
+use crate::rl::policy_file::{
+    POLICY_FORMAT, existing_or_old, load_model, save_model, write_dir_atomically,
+};
+use crate::rl::{
+    Budget, Environment, EpisodeRecord, Policy, PolicyMeta, PpoConfig, Trainer, TrainerState,
+    UpdateMetrics,
+};
+use burn::optim::AdamConfig;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// What `train` was asked to do.
+#[derive(Clone, Debug)]
+pub struct TrainArgs {
+    /// Task.
+    pub env: Option<Task>,
+    /// Run folder (`--resume` names it otherwise).
+    pub out: Option<PathBuf>,
+    /// Seed.
+    pub seed: u64,
+    /// Environment-step budget.
+    pub steps: Option<u64>,
+    /// Episode budget.
+    pub episodes: Option<u64>,
+    /// Training tolerance (mm).
+    pub tolerance_mm: Option<f64>,
+    /// Start from this policy (retrain strategy).
+    pub init_from: Option<PathBuf>,
+    /// Continue this run folder.
+    pub resume: Option<PathBuf>,
+    /// TOML overrides of the PPO settings.
+    pub config: Option<PathBuf>,
+}
+
+/// `run.json`: what a run folder was started with.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct RunInfo {
+    task: Task,
+    tolerance_mm: Option<f64>,
+    seed: u64,
+    init_from: Option<PathBuf>,
+}
+
+/// Set by Ctrl+C; the loop checkpoints and stops.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    // A second handler cannot be installed in one process (tests call `run` directly);
+    // then Ctrl+C keeps its default behaviour.
+    let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
+    flag
+}
+
+/// Runs `endonav train`.
+pub fn run(args: &TrainArgs) -> Result<String, CliError> {
+    let config = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| CliError::input(format!("config {}: {e}", p.display())))?;
+            PpoConfig::from_toml(&text)
+                .map_err(|e| CliError::input(format!("config {}: {e}", p.display())))?
+        }
+        None => PpoConfig::default(),
+    };
+    let budget = Budget {
+        steps: args.steps,
+        episodes: args.episodes,
+    };
+    if let Some(dir) = &args.resume {
+        return resume(dir, budget);
+    }
+    let task = args
+        .env
+        .ok_or_else(|| CliError::input("--env is required (or --resume DIR)"))?;
+    let out = args
+        .out
+        .clone()
+        .ok_or_else(|| CliError::input("--out DIR is required (or --resume DIR)"))?;
+    if budget.steps.is_none() && budget.episodes.is_none() {
+        return Err(CliError::input("give --steps N or --episodes N"));
+    }
+    if out.join("run.json").exists() {
+        return Err(CliError::input(format!(
+            "{} already holds a run: continue it with --resume {0} or choose another --out",
+            out.display()
+        )));
+    }
+    let tolerance_mm = match (task.default_tolerance_mm(), args.tolerance_mm) {
+        (None, Some(_)) => {
+            return Err(CliError::input(format!("{} has no tolerance", task.name())));
+        }
+        (d, given) => given.or(d),
+    };
+    let init = match &args.init_from {
+        Some(p) => {
+            let policy = Policy::load(p).map_err(CliError::input)?;
+            policy
+                .check_layout(task.observation_layout(), obs_dim(task), act_dim(task))
+                .map_err(|e| CliError::input(format!("--init-from {}: {e}", p.display())))?;
+            Some(policy)
+        }
+        None => None,
+    };
+    std::fs::create_dir_all(&out)
+        .map_err(|e| CliError::input(format!("cannot create {}: {e}", out.display())))?;
+    let info = RunInfo {
+        task,
+        tolerance_mm,
+        seed: args.seed,
+        init_from: args.init_from.clone(),
+    };
+    write_atomically(
+        &out.join("run.json"),
+        &serde_json::to_string_pretty(&info).unwrap_or_default(),
+    )?;
+    write_atomically(
+        &out.join("metrics.csv"),
+        &format!("{}\n", UpdateMetrics::CSV_HEADER),
+    )?;
+    match task {
+        Task::Pendulum => {
+            let envs = pendulum_envs(config.num_envs);
+            let mut trainer =
+                Trainer::new(envs, config, args.seed, budget).map_err(CliError::input)?;
+            if let Some(p) = &init {
+                trainer.init_from(p).map_err(CliError::input)?;
+            }
+            drive(trainer, &out, &info)
+        }
+        _ => {
+            let env = nav_env(task, tolerance_mm.unwrap_or(3.0))?;
+            let envs = vec![env; config.num_envs];
+            let mut trainer =
+                Trainer::new(envs, config, args.seed, budget).map_err(CliError::input)?;
+            if let Some(p) = &init {
+                trainer.init_from(p).map_err(CliError::input)?;
+            }
+            drive(trainer, &out, &info)
+        }
+    }
+}
+
+fn obs_dim(task: Task) -> usize {
+    if task == Task::Pendulum { 3 } else { 12 }
+}
+
+fn act_dim(task: Task) -> usize {
+    if task == Task::Pendulum { 1 } else { 5 }
+}
+
+fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
+    let text = std::fs::read_to_string(dir.join("run.json"))
+        .map_err(|e| CliError::input(format!("--resume {}: no run.json ({e})", dir.display())))?;
+    let info: RunInfo = serde_json::from_str(&text)
+        .map_err(|e| CliError::input(format!("--resume {}: run.json: {e}", dir.display())))?;
+    let ckpt = existing_or_old(&dir.join("checkpoint"));
+    let state_text = std::fs::read_to_string(ckpt.join("state.json"))
+        .map_err(|e| CliError::input(format!("--resume {}: no checkpoint ({e})", dir.display())))?;
+    let mut state: TrainerState = serde_json::from_str(&state_text).map_err(|e| {
+        CliError::input(format!("--resume {}: checkpoint state: {e}", dir.display()))
+    })?;
+    if budget.steps.is_some() || budget.episodes.is_some() {
+        state.budget = budget;
+    }
+    let device = burn::tensor::Device::flex();
+    let model = load_model(
+        &ckpt.join("model.bpk"),
+        obs_dim(info.task),
+        act_dim(info.task),
+        &device,
+    )
+    .map_err(|e| CliError::input(format!("--resume {}: {e}", dir.display())))?;
+    let optim_path = ckpt.join("optimizer.bpk");
+    let optim = std::panic::catch_unwind(|| {
+        AdamConfig::new()
+            .with_epsilon(1e-5)
+            .init()
+            .load(&optim_path)
+    })
+    .map_err(|_| {
+        CliError::input(format!(
+            "--resume {}: optimizer.bpk is corrupt",
+            dir.display()
+        ))
+    })?
+    .map_err(|e| CliError::input(format!("--resume {}: optimizer.bpk: {e:?}", dir.display())))?;
+    keep_metrics_up_to(&dir.join("metrics.csv"), state.updates)?;
+    let n = state.config.num_envs;
+    match info.task {
+        Task::Pendulum => {
+            let trainer =
+                Trainer::resume(pendulum_envs(n), state, model, optim).map_err(CliError::input)?;
+            drive(trainer, dir, &info)
+        }
+        task => {
+            let env = nav_env(task, info.tolerance_mm.unwrap_or(3.0))?;
+            let trainer =
+                Trainer::resume(vec![env; n], state, model, optim).map_err(CliError::input)?;
+            drive(trainer, dir, &info)
+        }
+    }
+}
+
+/// Drops metric rows written after the checkpoint (their updates are redone).
+fn keep_metrics_up_to(path: &Path, updates: u64) -> Result<(), CliError> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let keep = i == 0
+            || line
+                .split(',')
+                .next()
+                .and_then(|u| u.parse::<u64>().ok())
+                .is_some_and(|u| u <= updates);
+        if keep && !line.is_empty() {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    if out.is_empty() {
+        out = format!("{}\n", UpdateMetrics::CSV_HEADER);
+    }
+    write_atomically(path, &out)
+}
+
+/// Writes a text file atomically (temporary file, then rename).
+pub fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
+    let tmp = path.with_extension("partial");
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| CliError::run(format!("cannot write {}: {e}", path.display())))
+}
+
+fn meta_for<E: Environment>(
+    trainer: &Trainer<E>,
+    info: &RunInfo,
+    env: serde_json::Value,
+) -> PolicyMeta {
+    let _ = trainer;
+    PolicyMeta {
+        format: POLICY_FORMAT.into(),
+        version: 1,
+        task: info.task.name().into(),
+        observation_layout: info.task.observation_layout().into(),
+        observation_dim: 0,
+        action_dim: 0,
+        tolerance_mm: info.tolerance_mm,
+        env,
+        ppo: PpoConfig::default(),
+        obs_norm: crate::rl::normalize::ObsNormalizer::new(0),
+        trained_steps: 0,
+        trained_episodes: 0,
+        seed: info.seed,
+    }
+}
+
+/// Writes the checkpoint and the policy folder of the last completed update.
+fn save_all<E: Environment>(
+    trainer: &Trainer<E>,
+    dir: &Path,
+    info: &RunInfo,
+    env: &serde_json::Value,
+) -> Result<(), CliError> {
+    write_dir_atomically(&dir.join("checkpoint"), |tmp| {
+        save_model(trainer.model(), &tmp.join("model.bpk"))?;
+        trainer
+            .optimizer()
+            .save(tmp.join("optimizer.bpk"))
+            .map_err(|e| format!("cannot write optimizer.bpk: {e:?}"))?;
+        let state = serde_json::to_string_pretty(&trainer.state()).map_err(|e| e.to_string())?;
+        std::fs::write(tmp.join("state.json"), state).map_err(|e| e.to_string())
+    })
+    .map_err(CliError::run)?;
+    trainer
+        .policy(meta_for(trainer, info, env.clone()))
+        .save(&dir.join("policy"))
+        .map_err(CliError::run)
+}
+
+/// Recent episodes for the progress line.
+struct Window {
+    episodes: std::collections::VecDeque<EpisodeRecord>,
+}
+
+impl Window {
+    fn push(&mut self, records: Vec<EpisodeRecord>) {
+        for r in records {
+            if self.episodes.len() == 200 {
+                self.episodes.pop_front();
+            }
+            self.episodes.push_back(r);
+        }
+    }
+    fn success_rate(&self) -> f64 {
+        let n = self.episodes.len().max(1) as f64;
+        self.episodes.iter().filter(|e| e.success).count() as f64 / n
+    }
+    fn mean_return(&self) -> f64 {
+        let n = self.episodes.len().max(1) as f64;
+        self.episodes.iter().map(|e| e.episodic_return).sum::<f64>() / n
+    }
+    fn mean_distance(&self) -> Option<f64> {
+        let d: Vec<f64> = self
+            .episodes
+            .iter()
+            .filter_map(|e| e.final_distance_mm)
+            .collect();
+        (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64)
+    }
+}
+
+fn format_duration(s: f64) -> String {
+    let s = s.max(0.0) as u64;
+    if s >= 3600 {
+        format!("{}h{:02}m", s / 3600, (s % 3600) / 60)
+    } else {
+        format!("{}m{:02}s", s / 60, s % 60)
+    }
+}
+
+/// The training loop shared by fresh and resumed runs.
+fn drive<E: Environment>(
+    mut trainer: Trainer<E>,
+    dir: &Path,
+    info: &RunInfo,
+) -> Result<String, CliError> {
+    let env = trainer.describe_env();
+    let stop = interrupt_flag();
+    let session_start = Instant::now();
+    let progress_start = trainer.progress();
+    let mut window = Window {
+        episodes: Default::default(),
+    };
+    let mut csv = std::fs::OpenOptions::new()
+        .append(true)
+        .open(dir.join("metrics.csv"))
+        .map_err(|e| CliError::run(format!("cannot open metrics.csv: {e}")))?;
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let every = trainer.config().checkpoint_every as u64;
+    let mut interrupted = false;
+    while !trainer.is_done() {
+        let flag = stop.clone();
+        let Some(m) = trainer.run_update(&move || flag.load(Ordering::SeqCst)) else {
+            interrupted = true;
+            break;
+        };
+        writeln!(csv, "{}", m.csv_row())
+            .and_then(|_| csv.flush())
+            .map_err(|e| CliError::run(format!("cannot write metrics.csv: {e}")))?;
+        window.push(trainer.take_finished_episodes());
+        let done = trainer.progress();
+        let elapsed = session_start.elapsed().as_secs_f64();
+        let eta = if done > progress_start {
+            elapsed * (1.0 - done) / (done - progress_start)
+        } else {
+            f64::NAN
+        };
+        let distance = window
+            .mean_distance()
+            .map_or(String::new(), |d| format!("  final distance {d:.1} mm"));
+        let line = format!(
+            "update {} | {} steps, {} episodes | {:.0} steps/s | ETA {} | success {:.0}%  return {:.0}{distance}",
+            m.update,
+            m.global_step,
+            m.episodes,
+            m.sps,
+            format_duration(eta),
+            100.0 * window.success_rate(),
+            window.mean_return(),
+        );
+        if tty {
+            eprint!("\r\x1b[2K{line}");
+        } else {
+            eprintln!("{line}");
+        }
+        if m.update.is_multiple_of(every) {
+            save_all(&trainer, dir, info, &env)?;
+        }
+    }
+    if tty {
+        eprintln!();
+    }
+    save_all(&trainer, dir, info, &env)?;
+    let plot_note = match plot::training_curves(&dir.join("metrics.csv"), &dir.join("training.png"))
+    {
+        Ok(()) => format!("curves in {}", dir.join("training.png").display()),
+        Err(e) => format!("no plot: {}", e.message),
+    };
+    let costs = trainer.slice_costs();
+    Ok(format!(
+        "{} after {} updates, {} steps, {} episodes in {}: policy in {}, checkpoint in {}, {plot_note}; env step {:.2} ms, minibatch {:.1} ms",
+        if interrupted { "interrupted" } else { "done" },
+        trainer.updates(),
+        trainer.global_step(),
+        trainer.episodes(),
+        format_duration(trainer.wall_s()),
+        dir.join("policy").display(),
+        dir.join("checkpoint").display(),
+        costs.env_step_s * 1e3,
+        costs.minibatch_s * 1e3,
+    ))
+}

@@ -1,0 +1,425 @@
+//! `train`, `eval`, `circle` and `plot` as a user drives them: the files a run folder
+//! holds, resuming, Ctrl+C, the JSON shapes, and clear errors (exit code 2) on bad input.
+
+mod common;
+use common::endonav;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn ok(args: &[&str]) -> String {
+    let (code, out, err) = endonav(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    out
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let (code, _, err) = endonav(args);
+    assert_eq!(code, 2, "{args:?} should fail with code 2: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: '{err}' does not name '{needle}'"
+    );
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("endonav-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn metric_updates(run: &Path) -> Vec<u64> {
+    let text = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    for name in [
+        "global_step",
+        "episodic_return",
+        "episodic_length",
+        "success_rate",
+        "final_distance_mm",
+        "value_loss",
+        "policy_loss",
+        "entropy",
+        "approx_kl",
+        "clipfrac",
+        "explained_variance",
+        "SPS",
+    ] {
+        assert!(
+            header.split(',').any(|h| h == name),
+            "no {name} in {header}"
+        );
+    }
+    lines
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+const TINY: &str =
+    "num_envs = 2\nnum_steps = 64\nminibatch_size = 64\nupdate_epochs = 1\ncheckpoint_every = 1\n";
+
+#[test]
+fn a_run_folder_resumes_and_plots() {
+    let dir = scratch("run");
+    let config = dir.join("tiny.toml");
+    std::fs::write(&config, TINY).unwrap();
+    let run = dir.join("run");
+    let out = ok(&[
+        "train",
+        "--env",
+        "pendulum",
+        "--config",
+        s(&config),
+        "--out",
+        s(&run),
+        "--steps",
+        "256",
+    ]);
+    assert!(out.contains("done after 2 updates"), "{out}");
+    for f in [
+        "run.json",
+        "metrics.csv",
+        "checkpoint/state.json",
+        "checkpoint/model.bpk",
+        "checkpoint/optimizer.bpk",
+        "policy/policy.json",
+        "policy/model.bpk",
+        "training.png",
+    ] {
+        assert!(run.join(f).is_file(), "missing {f}");
+    }
+    assert_eq!(metric_updates(&run), vec![1, 2]);
+    // The same folder again is refused rather than overwritten.
+    fails_with(
+        &[
+            "train",
+            "--env",
+            "pendulum",
+            "--out",
+            s(&run),
+            "--steps",
+            "256",
+        ],
+        "--resume",
+    );
+    // Resuming continues the update count with a larger budget.
+    let out = ok(&["train", "--resume", s(&run), "--steps", "512"]);
+    assert!(out.contains("done after 4 updates"), "{out}");
+    assert_eq!(metric_updates(&run), vec![1, 2, 3, 4]);
+    let png = dir.join("curves.png");
+    ok(&[
+        "plot",
+        "--metrics",
+        s(&run.join("metrics.csv")),
+        "--out",
+        s(&png),
+    ]);
+    assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+    fails_with(
+        &[
+            "plot",
+            "--metrics",
+            s(&dir.join("none.csv")),
+            "--out",
+            s(&png),
+        ],
+        "none.csv",
+    );
+    // A pendulum policy is not a navigation policy.
+    fails_with(
+        &[
+            "eval",
+            "--policy",
+            s(&run.join("policy")),
+            "--env",
+            "free-cylinder",
+            "--targets",
+            "2",
+        ],
+        "observations",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_writes_a_checkpoint_that_resumes() {
+    let dir = scratch("sigint");
+    let config = dir.join("tiny.toml");
+    std::fs::write(
+        &config,
+        TINY.replace("checkpoint_every = 1", "checkpoint_every = 1000"),
+    )
+    .unwrap();
+    let run = dir.join("run");
+    let child = Command::new(env!("CARGO_BIN_EXE_endonav"))
+        .args([
+            "train",
+            "--env",
+            "pendulum",
+            "--config",
+            s(&config),
+            "--out",
+            s(&run),
+            "--steps",
+            "100000000",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(run.join("metrics.csv")).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(start.elapsed().as_secs() < 120, "no progress");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    assert!(
+        !run.join("checkpoint").exists(),
+        "no checkpoint before Ctrl+C at this interval"
+    );
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "exit {:?}", out.status);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("interrupted"), "{text}");
+    let done = metric_updates(&run).len();
+    assert!(run.join("checkpoint/state.json").is_file() && run.join("policy/model.bpk").is_file());
+    let out = ok(&[
+        "train",
+        "--resume",
+        s(&run),
+        "--steps",
+        &((done as u64 + 1) * 128).to_string(),
+    ]);
+    assert!(
+        out.contains(&format!("done after {} updates", done + 1)),
+        "{out}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_navigation_policy_trains_evaluates_and_follows_the_circle() {
+    let dir = scratch("nav");
+    let run = dir.join("run");
+    // Two updates of the default settings (8 environments × 256 steps).
+    let out = ok(&[
+        "train",
+        "--env",
+        "free-cylinder",
+        "--out",
+        s(&run),
+        "--steps",
+        "4096",
+        "--seed",
+        "3",
+    ]);
+    assert!(out.contains("done after 2 updates"), "{out}");
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("policy/policy.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["task"], "free-cylinder");
+    assert_eq!(meta["tolerance_mm"], 3.0);
+    assert_eq!(meta["obs_norm"]["mean"].as_array().unwrap().len(), 12);
+    assert_eq!(meta["env"]["region"]["radius_mm"], 25.0);
+
+    let policy = run.join("policy");
+    let eval_dir = dir.join("eval");
+    let out = ok(&[
+        "eval",
+        "--policy",
+        s(&policy),
+        "--targets",
+        "6",
+        "--noise",
+        "0,30",
+        "--tolerances",
+        "3,20,200",
+        "--out",
+        s(&eval_dir),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["targets"], 6);
+    assert_eq!(v["region"]["shape"], "cylinder_side");
+    let keys: Vec<&String> = v["noise"].as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["0", "30"]);
+    let by_tol = v["noise"]["0"]["success_rate_by_tolerance"]
+        .as_object()
+        .unwrap();
+    assert_eq!(by_tol.keys().collect::<Vec<_>>(), ["3", "20", "200"]);
+    // Every target lies within 200 mm of the start: first passage at 200 mm is certain.
+    assert_eq!(by_tol["200"], 1.0);
+    assert!(
+        v["noise"]["30"]["median_final_distance_mm"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    for f in [
+        "eval.json",
+        "success_vs_tolerance.csv",
+        "success_vs_tolerance.png",
+        "final_distance.csv",
+        "final_distance_density.png",
+    ] {
+        assert!(eval_dir.join(f).is_file(), "missing {f}");
+    }
+    // The same seed gives the same evaluation.
+    let again = ok(&[
+        "eval",
+        "--policy",
+        s(&policy),
+        "--targets",
+        "6",
+        "--noise",
+        "0,30",
+        "--tolerances",
+        "3,20,200",
+        "--json",
+    ]);
+    let w: serde_json::Value = serde_json::from_str(again.trim()).unwrap();
+    assert_eq!(v["noise"], w["noise"]);
+
+    let out = ok(&[
+        "circle",
+        "--policy",
+        s(&policy),
+        "--points",
+        "3",
+        "--out",
+        s(&dir.join("circle")),
+        "--json",
+    ]);
+    let c: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(c["points"].as_array().unwrap().len(), 3);
+    assert!(c["median_error_mm"].as_f64().unwrap() >= 0.0);
+    assert!(dir.join("circle/circle.png").is_file());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_is_named_with_exit_code_2() {
+    let dir = scratch("bad");
+    fails_with(
+        &[
+            "train",
+            "--env",
+            "moon",
+            "--out",
+            s(&dir.join("r")),
+            "--steps",
+            "10",
+        ],
+        "moon",
+    );
+    fails_with(
+        &["train", "--env", "pendulum", "--out", s(&dir.join("r"))],
+        "--steps",
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "learning_rate = \"fast\"\n").unwrap();
+    fails_with(
+        &[
+            "train",
+            "--env",
+            "pendulum",
+            "--config",
+            s(&bad),
+            "--out",
+            s(&dir.join("r")),
+            "--steps",
+            "10",
+        ],
+        "bad.toml",
+    );
+    std::fs::write(&bad, "num_envz = 3\n").unwrap();
+    fails_with(
+        &[
+            "train",
+            "--env",
+            "pendulum",
+            "--config",
+            s(&bad),
+            "--out",
+            s(&dir.join("r")),
+            "--steps",
+            "10",
+        ],
+        "num_envz",
+    );
+    fails_with(&["eval", "--policy", s(&dir.join("nothing"))], "nothing");
+    fails_with(
+        &[
+            "eval",
+            "--policy",
+            s(&dir.join("nothing")),
+            "--noise",
+            "1,x",
+        ],
+        "--noise",
+    );
+    fails_with(
+        &[
+            "eval",
+            "--policy",
+            s(&dir.join("nothing")),
+            "--tolerances",
+            "-3",
+        ],
+        "--tolerances",
+    );
+    let fake = dir.join("fake");
+    std::fs::create_dir_all(&fake).unwrap();
+    std::fs::write(fake.join("policy.json"), "{\"format\": 3}").unwrap();
+    fails_with(&["eval", "--policy", s(&fake)], "policy.json");
+    fails_with(
+        &[
+            "train",
+            "--resume",
+            s(&dir.join("nothing")),
+            "--steps",
+            "10",
+        ],
+        "run.json",
+    );
+    fails_with(
+        &[
+            "train",
+            "--env",
+            "free-cylinder",
+            "--init-from",
+            s(&fake),
+            "--out",
+            s(&dir.join("r")),
+            "--steps",
+            "10",
+        ],
+        "policy.json",
+    );
+    fails_with(
+        &[
+            "train",
+            "--env",
+            "pendulum",
+            "--tolerance-mm",
+            "-1",
+            "--out",
+            "x",
+            "--steps",
+            "1",
+        ],
+        "tolerance",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
