@@ -370,17 +370,20 @@ fn drive<E: Environment>(
         } else {
             f64::NAN
         };
-        let distance = window
-            .mean_distance()
-            .map_or(String::new(), |d| format!("  final distance {d:.1} mm"));
+        // Tasks without targets (Pendulum) have no success or distance to show.
+        let reaching = window.mean_distance().map_or(String::new(), |d| {
+            format!(
+                "  success {:.0}%  final distance {d:.1} mm",
+                100.0 * window.success_rate()
+            )
+        });
         let line = format!(
-            "update {} | {} steps, {} episodes | {:.0} steps/s | ETA {} | success {:.0}%  return {:.0}{distance}",
+            "update {} | {} steps, {} episodes | {:.0} steps/s | ETA {} | return {:.0}{reaching}",
             m.update,
             m.global_step,
             m.episodes,
             m.sps,
             format_duration(eta),
-            100.0 * window.success_rate(),
             window.mean_return(),
         );
         if tty {
