@@ -132,6 +132,15 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write the generated stomach surface (the shipped assets/stomach/stomach.obj).
+    StomachMesh {
+        /// OBJ file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Grid spacing of the surface extraction in mm.
+        #[arg(long = "cell-mm", value_parser = parse_finite, default_value = "4")]
+        cell_mm: f64,
+    },
     /// Plot training curves (episodic return and success rate) from a metrics.csv, or
     /// redraw an evaluation's plots.
     Plot {
@@ -214,6 +223,7 @@ fn main() {
         Command::Plot { metrics, out, eval } => {
             cli::plot::run(metrics.as_deref(), out.as_deref(), eval.as_deref())
         }
+        Command::StomachMesh { out, cell_mm } => cli::stomach_mesh(&out, cell_mm),
         Command::Eval {
             policy,
             env,

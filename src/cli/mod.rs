@@ -50,6 +50,35 @@ pub fn load_mesh(path: Option<&Path>) -> Result<TetMesh, CliError> {
     }
 }
 
+/// `endonav stomach-mesh`: writes the generated stomach as OBJ (mm, world frame).
+pub fn stomach_mesh(out: &Path, cell_mm: f64) -> Result<String, CliError> {
+    if !(1.0..=20.0).contains(&cell_mm) {
+        return Err(CliError::input(format!(
+            "--cell-mm must be in [1, 20] mm, got {cell_mm}"
+        )));
+    }
+    let shape = crate::sim::stomach::StomachShape::default();
+    let surface = shape.surface(cell_mm);
+    surface
+        .validate()
+        .map_err(|e| CliError::run(format!("generated stomach: {e}")))?;
+    let comment = format!(
+        "endonav simplified stomach (src/sim/stomach.rs), mm, world frame, cell {cell_mm} mm\n\
+         closed, normals out of the cavity; regenerate: endonav stomach-mesh --out {} --cell-mm {cell_mm}",
+        out.display()
+    );
+    surface
+        .write_obj(out, &comment)
+        .map_err(|e| CliError::input(e.to_string()))?;
+    Ok(format!(
+        "wrote {}: {} vertices, {} triangles, {:.2} L",
+        out.display(),
+        surface.vertices_mm.len(),
+        surface.triangles.len(),
+        surface.signed_volume_mm3() / 1e6
+    ))
+}
+
 /// Parses "a,b,c,d" into four finite numbers.
 pub fn parse_four(s: &str) -> Result<[f64; 4], String> {
     let v: Vec<&str> = s.split(',').map(str::trim).collect();

@@ -10,7 +10,9 @@
 //! - [`gmsh`]: loader for Gmsh MSH 4.1 ASCII files.
 //! - [`fem`]: corotational linear tetrahedra.
 //! - [`tendon`]: cables through the mesh and their pull-only complementarity solve.
-//! - [`solver`]: the one constant factorization and its prefix solves.
+//! - [`solver`]: the per-step sparse factorization and its prefix solves.
+//! - [`surface`]: triangle surfaces of rigid scenery (OBJ, STL) and their checks.
+//! - [`stomach`]: the generated simplified stomach.
 //! - [`config`], [`model`], [`world`]: settings, shared robot data, and the stepping world.
 
 pub mod config;
@@ -20,6 +22,8 @@ pub mod gmsh;
 pub mod mesh;
 pub mod model;
 pub mod solver;
+pub mod stomach;
+pub mod surface;
 pub mod tendon;
 pub mod world;
 
