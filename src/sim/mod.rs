@@ -13,9 +13,11 @@
 //! - [`solver`]: the per-step sparse factorization and its prefix solves.
 //! - [`surface`]: triangle surfaces of rigid scenery (OBJ, STL) and their checks.
 //! - [`stomach`]: the generated simplified stomach.
+//! - [`contact`]: wall clearance and ray picking against rigid scenery (parry3d).
 //! - [`config`], [`model`], [`world`]: settings, shared robot data, and the stepping world.
 
 pub mod config;
+pub mod contact;
 pub mod fem;
 pub mod generate;
 pub mod gmsh;

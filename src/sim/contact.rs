@@ -1,0 +1,156 @@
+//! Rigid scenery the robot can touch (the stomach wall), answered by parry3d: the signed
+//! clearance of a point from the wall with the closest wall point and normal, and the
+//! first wall hit of a ray from inside (the app's target picking).
+//!
+//! The surface's normals point out of the cavity (as [`super::stomach`] makes them and as
+//! [`TriSurface::validate`] checks for closed files), so parry's pseudo-normal
+//! inside test calls the cavity "inside". Queries work in millimetres, in f32 as parry
+//! does: at these scales that resolves 1e-5 mm.
+//!
+//! This is the geometric half of contact; resolving contacts inside the implicit step
+//! (normal response and Coulomb friction) builds on it.
+
+use super::surface::{SurfaceError, TriSurface};
+use parry3d::math::{Pose, Vector};
+use parry3d::query::{PointQuery, Ray, RayCast};
+use parry3d::shape::{TriMesh, TriMeshFlags};
+
+/// Where a point is relative to the wall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearance {
+    /// Distance to the wall (mm): positive inside the cavity, negative beyond the wall.
+    pub gap_mm: f64,
+    /// Closest wall point (mm).
+    pub wall_point_mm: [f64; 3],
+    /// Unit wall normal at that point, pointing into the cavity (the direction a contact
+    /// pushes the robot).
+    pub inward_normal: [f64; 3],
+}
+
+/// A rigid wall for contact and picking.
+#[derive(Clone)]
+pub struct Obstacle {
+    surface: TriSurface,
+    mesh: TriMesh,
+}
+
+impl std::fmt::Debug for Obstacle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Obstacle")
+            .field("vertices", &self.surface.vertices_mm.len())
+            .field("triangles", &self.surface.triangles.len())
+            .finish()
+    }
+}
+
+fn vector(p: [f64; 3]) -> Vector {
+    Vector::new(p[0] as f32, p[1] as f32, p[2] as f32)
+}
+
+fn array(v: Vector) -> [f64; 3] {
+    [f64::from(v.x), f64::from(v.y), f64::from(v.z)]
+}
+
+impl Obstacle {
+    /// A wall from a validated surface (closed, or open at its entries).
+    pub fn new(surface: TriSurface) -> Result<Self, SurfaceError> {
+        surface.validate()?;
+        let vertices = surface.vertices_mm.iter().map(|p| vector(*p)).collect();
+        let mesh = TriMesh::with_flags(vertices, surface.triangles.clone(), TriMeshFlags::ORIENTED)
+            .map_err(|e| SurfaceError::Io(format!("contact mesh: {e:?}")))?;
+        Ok(Self { surface, mesh })
+    }
+
+    /// The wall's triangles (for drawing and sampling).
+    pub fn surface(&self) -> &TriSurface {
+        &self.surface
+    }
+
+    /// Signed clearance of a point (mm) from the wall.
+    pub fn clearance(&self, p_mm: [f64; 3]) -> Clearance {
+        let p = vector(p_mm);
+        let proj = self.mesh.project_point(&Pose::IDENTITY, p, false);
+        let wall = array(proj.point);
+        let d = [0, 1, 2].map(|k| wall[k] - p_mm[k]);
+        let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let sign = if proj.is_inside { 1.0 } else { -1.0 };
+        // Inside, the wall lies ahead along +d, so the push is -d; beyond it, +d.
+        let toward = if dist > 1e-9 {
+            d.map(|v| -sign * v / dist)
+        } else {
+            [0.0, 0.0, 0.0]
+        };
+        Clearance {
+            gap_mm: sign * dist,
+            wall_point_mm: wall,
+            inward_normal: toward,
+        }
+    }
+
+    /// The first wall point hit by a ray (mm) within `max_mm`, and its distance.
+    pub fn first_hit(
+        &self,
+        origin_mm: [f64; 3],
+        dir: [f64; 3],
+        max_mm: f64,
+    ) -> Option<([f64; 3], f64)> {
+        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+        if len < 1e-12 {
+            return None;
+        }
+        let unit = dir.map(|v| v / len);
+        let ray = Ray::new(vector(origin_mm), vector(unit));
+        let t = f64::from(
+            self.mesh
+                .cast_ray(&Pose::IDENTITY, &ray, max_mm as f32, false)?,
+        );
+        Some(([0, 1, 2].map(|k| origin_mm[k] + t * unit[k]), t))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::stomach::StomachShape;
+
+    #[test]
+    fn clearance_follows_the_stomach_field_and_rays_hit_the_wall() {
+        let shape = StomachShape::default();
+        let wall = Obstacle::new(shape.surface(4.0)).unwrap();
+        for p in [
+            [0.0, 0.0, -150.0],
+            [4.0, 0.0, 10.0], // off the tube's axis, where every direction is closest
+            [20.0, 0.0, -140.0],
+            [40.0, 0.0, -140.0],
+            [-30.0, 10.0, -200.0],
+            [90.0, 30.0, -100.0],
+        ] {
+            let c = wall.clearance(p);
+            // The field is a distance up to the blend and the facets.
+            let f = shape.field(p);
+            assert!(
+                (c.gap_mm + f).abs() < 3.0,
+                "{p:?}: gap {} vs field {f}",
+                c.gap_mm
+            );
+            let step = c.inward_normal.map(|v| v * 0.5);
+            let q = [0, 1, 2].map(|k| p[k] + step[k]);
+            assert!(
+                wall.clearance(q).gap_mm > c.gap_mm,
+                "{p:?}: the normal points inwards"
+            );
+        }
+        // From the middle of the body, a ray along +x meets the wall near x = 25 mm.
+        let (hit, t) = wall
+            .first_hit([0.0, 0.0, -130.0], [1.0, 0.0, 0.0], 500.0)
+            .unwrap();
+        assert!(
+            (hit[0] - t).abs() < 1e-6 && (15.0..35.0).contains(&t),
+            "hit {hit:?}"
+        );
+        assert!(
+            wall.first_hit([0.0, 0.0, -130.0], [1.0, 0.0, 0.0], 5.0)
+                .is_none()
+        );
+    }
+}
