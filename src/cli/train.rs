@@ -81,6 +81,9 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         steps: args.steps,
         episodes: args.episodes,
     };
+    if budget.steps == Some(0) || budget.episodes == Some(0) {
+        return Err(CliError::input("--steps and --episodes must be at least 1"));
+    }
     if let Some(dir) = &args.resume {
         return resume(dir, budget);
     }
