@@ -14,7 +14,7 @@
 //! along −z): esophagus radius 11 from z = +40 (inside the box) down to the cardia at
 //! z ≈ −90; the bag runs from the fundus at (−25, 0, −80) through the body (radius 45 at
 //! z = −130) and the antrum at (45, 0, −215) to the pylorus at (85, 0, −190), radius 10.
-//! Overall about 200 × 100 × 290 mm with a volume of about 1 L, as an adult stomach
+//! Overall 160 × 90 × 294 mm (the bag 195 mm tall) with a volume of 0.97 L, as an adult stomach
 //! (greater curvature about 30 cm, capacity about 1 L).
 
 use super::surface::TriSurface;
