@@ -249,12 +249,8 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
         .map_err(|e| CliError::run(format!("cannot write {}: {e}", path.display())))
 }
 
-fn meta_for<E: Environment>(
-    trainer: &Trainer<E>,
-    info: &RunInfo,
-    env: serde_json::Value,
-) -> PolicyMeta {
-    let _ = trainer;
+/// Policy metadata of a run; the trainer fills in sizes, statistics and counters.
+fn meta_for(info: &RunInfo, env: serde_json::Value) -> PolicyMeta {
     PolicyMeta {
         format: POLICY_FORMAT.into(),
         version: 1,
@@ -290,7 +286,7 @@ fn save_all<E: Environment>(
     })
     .map_err(CliError::run)?;
     trainer
-        .policy(meta_for(trainer, info, env.clone()))
+        .policy(meta_for(info, env.clone()))
         .save(&dir.join("policy"))
         .map_err(CliError::run)
 }

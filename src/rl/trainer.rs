@@ -615,6 +615,17 @@ impl<E: Environment> Trainer<E> {
         }
     }
 
+    /// V(s) of every environment's current observation.
+    fn current_values(&self) -> Vec<f32> {
+        let flat: Vec<f32> = self
+            .current_obs
+            .iter()
+            .flat_map(|o| normalized(&self.obs_norm, o, self.config.norm_obs))
+            .collect();
+        let x = tensor2(flat, self.envs.len(), self.obs_dim, &Device::flex());
+        to_vec(self.inference.critic.forward(x))
+    }
+
     /// Advances collection: one environment (`all` false) or every remaining one.
     fn collect(&mut self, all: bool) {
         let start = Instant::now();
@@ -747,7 +758,7 @@ impl<E: Environment> Trainer<E> {
     fn start_update(&mut self) {
         let n = self.envs.len();
         let t_max = self.rollout.steps;
-        let last = self.policy_outputs().values; // V(s_T) of the observations after the rollout
+        let last = self.current_values(); // V(s_T) of the observations after the rollout
         let r = &self.rollout;
         let mut advantages = vec![0.0f32; n * t_max];
         let mut returns = vec![0.0f32; n * t_max];
