@@ -78,15 +78,9 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
             "success": o.success,
         }));
     }
-    let mut sorted = errors.clone();
-    sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
-    let median = if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    };
-    let max = sorted[n - 1];
+    let n = errors.len();
+    let median = super::eval::median(&errors);
+    let max = errors.iter().copied().fold(0.0, f64::max);
     let report = serde_json::json!({
         "policy": args.policy.display().to_string(),
         "center_mm": CIRCLE_CENTER_MM,

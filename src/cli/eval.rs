@@ -122,7 +122,8 @@ fn run_all(
     out
 }
 
-fn median(v: &[f64]) -> f64 {
+/// Median of the finite values (NaN when there are none).
+pub fn median(v: &[f64]) -> f64 {
     let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
     if s.is_empty() {
         return f64::NAN;

@@ -575,11 +575,7 @@ impl<E: Environment> Trainer<E> {
     /// Policy outputs for every environment's current observation.
     fn policy_outputs(&mut self) -> Pending {
         let n = self.envs.len();
-        let obs: Vec<Vec<f32>> = self
-            .current_obs
-            .iter()
-            .map(|o| normalized(&self.obs_norm, o, self.config.norm_obs))
-            .collect();
+        let obs = self.normalized_obs();
         let flat: Vec<f32> = obs.iter().flatten().copied().collect();
         let x = tensor2(flat, n, self.obs_dim, &Device::flex());
         let mean = to_vec(self.inference.actor.forward(x.clone()));
@@ -615,13 +611,17 @@ impl<E: Environment> Trainer<E> {
         }
     }
 
+    /// Every environment's current observation as the networks see it.
+    fn normalized_obs(&self) -> Vec<Vec<f32>> {
+        self.current_obs
+            .iter()
+            .map(|o| normalized(&self.obs_norm, o, self.config.norm_obs))
+            .collect()
+    }
+
     /// V(s) of every environment's current observation.
     fn current_values(&self) -> Vec<f32> {
-        let flat: Vec<f32> = self
-            .current_obs
-            .iter()
-            .flat_map(|o| normalized(&self.obs_norm, o, self.config.norm_obs))
-            .collect();
+        let flat: Vec<f32> = self.normalized_obs().concat();
         let x = tensor2(flat, self.envs.len(), self.obs_dim, &Device::flex());
         to_vec(self.inference.critic.forward(x))
     }
