@@ -100,6 +100,33 @@ pub struct WorldConfig {
     /// Actuation box and insertion.
     #[serde(rename = "box")]
     pub box_pose: BoxPose,
+    /// Contact with rigid scenery (used once a world has an obstacle).
+    pub contact: ContactConfig,
+}
+
+/// How the robot's surface touches rigid scenery (see `world`'s contact notes).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Coulomb friction coefficient (0.1 in the authors' SOFA scene).
+    pub friction: f64,
+    /// Surface nodes whose predicted clearance is below this become contact candidates (mm).
+    /// Nodes that still end a step beyond the wall are added and the step re-solved, so this
+    /// only trades work between the two.
+    pub margin_mm: f64,
+    /// Tangential speed below which friction is a stiff viscous stick (mm/s): a node held
+    /// below the friction bound creeps at most at this speed times load / bound.
+    pub stick_speed_mm_s: f64,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        Self {
+            friction: 0.1,
+            margin_mm: 1.0,
+            stick_speed_mm_s: 0.05,
+        }
+    }
 }
 
 impl Default for WorldConfig {
@@ -116,6 +143,7 @@ impl Default for WorldConfig {
             tendon_rate_mm_per_step: 1.0,
             insert_rate_mm_per_step: 5.0,
             box_pose: BoxPose::default(),
+            contact: ContactConfig::default(),
         }
     }
 }
@@ -124,7 +152,11 @@ impl WorldConfig {
     /// Checks every value; the error names the first bad one.
     pub fn validate(&self) -> Result<(), String> {
         let m = &self.material;
-        let checks: [(&str, f64, f64, f64); 12] = [
+        let c = &self.contact;
+        let checks: [(&str, f64, f64, f64); 15] = [
+            ("contact.friction", c.friction, 0.0, 10.0),
+            ("contact.margin_mm", c.margin_mm, 0.0, 100.0),
+            ("contact.stick_speed_mm_s", c.stick_speed_mm_s, 1e-6, 1e3),
             ("material.young_modulus_pa", m.young_modulus_pa, 1.0, 1e12),
             ("material.poisson_ratio", m.poisson_ratio, 0.0, 0.4999),
             ("material.density_kg_m3", m.density_kg_m3, 1.0, 1e5),

@@ -7,8 +7,8 @@
 //! inside test calls the cavity "inside". Queries work in millimetres, in f32 as parry
 //! does: at these scales that resolves 1e-5 mm.
 //!
-//! This is the geometric half of contact; resolving contacts inside the implicit step
-//! (normal response and Coulomb friction) builds on it.
+//! [`World`](super::World) resolves contacts against an [`Obstacle`] inside its implicit
+//! step and reports them as [`Contact`]s.
 
 use super::surface::{SurfaceError, TriSurface};
 use parry3d::math::{Pose, Vector};
@@ -25,6 +25,51 @@ pub struct Clearance {
     /// Unit wall normal at that point, pointing into the cavity (the direction a contact
     /// pushes the robot).
     pub inward_normal: [f64; 3],
+}
+
+/// One robot surface node held by the wall in the last step.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Contact {
+    /// Node index (world node order).
+    pub node: usize,
+    /// Node position after the step (mm).
+    pub point_mm: [f64; 3],
+    /// Unit wall normal into the cavity: the direction the wall pushes.
+    pub normal: [f64; 3],
+    /// Normal force on the robot (N), the step's impulse over its duration.
+    pub normal_force_n: f64,
+    /// Friction force on the robot (N), tangential.
+    pub friction_force_n: [f64; 3],
+    /// Clearance after the step (mm): negative is penetration.
+    pub gap_mm: f64,
+}
+
+/// The wall load of one step, for logs and displays.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ContactSummary {
+    /// Nodes pushed by the wall.
+    pub count: usize,
+    /// Sum of the normal forces (N).
+    pub total_force_n: f64,
+    /// Largest normal force on one node (N).
+    pub max_force_n: f64,
+    /// Deepest penetration after the step (mm), 0 when none.
+    pub max_penetration_mm: f64,
+}
+
+impl ContactSummary {
+    /// Sums a step's contacts.
+    pub fn of(contacts: &[Contact]) -> Self {
+        Self {
+            count: contacts.len(),
+            total_force_n: contacts.iter().map(|c| c.normal_force_n).sum(),
+            max_force_n: contacts
+                .iter()
+                .map(|c| c.normal_force_n)
+                .fold(0.0, f64::max),
+            max_penetration_mm: contacts.iter().map(|c| -c.gap_mm).fold(0.0, f64::max),
+        }
+    }
 }
 
 /// A rigid wall for contact and picking.

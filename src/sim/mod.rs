@@ -10,6 +10,7 @@
 //! - [`gmsh`]: loader for Gmsh MSH 4.1 ASCII files.
 //! - [`fem`]: corotational linear tetrahedra.
 //! - [`tendon`]: cables through the mesh and their pull-only complementarity solve.
+//! - [`lcp`]: the complementarity solve of cables and contacts together.
 //! - [`solver`]: the per-step sparse factorization and its prefix solves.
 //! - [`surface`]: triangle surfaces of rigid scenery (OBJ, STL) and their checks.
 //! - [`stomach`]: the generated simplified stomach.
@@ -21,6 +22,7 @@ pub mod contact;
 pub mod fem;
 pub mod generate;
 pub mod gmsh;
+pub mod lcp;
 pub mod mesh;
 pub mod model;
 pub mod solver;
@@ -29,7 +31,7 @@ pub mod surface;
 pub mod tendon;
 pub mod world;
 
-pub use config::{BoxPose, Material, WorldConfig};
+pub use config::{BoxPose, ContactConfig, Material, WorldConfig};
 pub use generate::RobotGeometry;
 pub use mesh::{MeshError, Section, TetMesh};
 pub use model::{RobotModel, SimError};

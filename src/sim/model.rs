@@ -24,6 +24,9 @@ pub enum SimError {
     /// The mesh cannot be used as a robot.
     #[error("unusable mesh: {0}")]
     Mesh(String),
+    /// The scenery cannot hold the robot (for example its entry is too narrow).
+    #[error("unusable scene: {0}")]
+    Scene(String),
     /// The simulation diverged; the world keeps its last good state.
     #[error("simulation diverged at step {step}: {reason}")]
     Diverged {
@@ -81,6 +84,9 @@ pub struct RobotModel {
     pub patch_min_node: Vec<usize>,
     /// Boundary triangles (world node order), outward.
     pub surface: Vec<[usize; 3]>,
+    /// Nodes on the boundary, ascending (so those outside the box are a prefix): the
+    /// points that touch scenery.
+    pub surface_nodes: Vec<usize>,
     /// The four tendons, in order of their angle k·90° from e1 about the axis.
     pub cables: Vec<Cable>,
     /// Per cable, per segment: the system stencil and the weights c with which the segment
@@ -198,11 +204,14 @@ impl RobotModel {
             .iter()
             .map(|p| p.nodes.iter().copied().min().unwrap_or(0))
             .collect();
-        let surface = mesh
+        let surface: Vec<[usize; 3]> = mesh
             .surface
             .iter()
             .map(|t| t.map(|i| new_index[i]))
             .collect();
+        let mut surface_nodes: Vec<usize> = surface.iter().flatten().copied().collect();
+        surface_nodes.sort_unstable();
+        surface_nodes.dedup();
 
         let tendon_offset_m = (config.tendon_offset_mm * 1e-3).min(0.9 * mesh.radius_m);
         let [back, tendon, front] = mesh.section_lengths_m;
@@ -282,6 +291,7 @@ impl RobotModel {
             patches,
             patch_min_node,
             surface,
+            surface_nodes,
             cables,
             cable_segments,
             tip,

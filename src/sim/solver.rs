@@ -41,6 +41,9 @@ pub struct SystemPattern {
     row_idx: Vec<usize>,
     /// Position of each unknown's diagonal entry.
     diag: Vec<usize>,
+    /// Per node, the positions of its 3×3 diagonal block (row-major; OUTSIDE below the
+    /// diagonal), for terms that act on one node alone (contact friction).
+    node_slots: Vec<[u32; 9]>,
     /// Per stencil: its node count and the offset of its n×n×9 slot table in `slots`.
     stencils: Vec<(usize, usize)>,
     slots: Vec<u32>,
@@ -85,6 +88,17 @@ impl SystemPattern {
                 .unwrap_or(OUTSIDE)
         };
         let diag = (0..dim).map(|j| find(j, j) as usize).collect();
+        let node_slots = (0..free_nodes)
+            .map(|i| {
+                let mut slots = [OUTSIDE; 9];
+                for r in 0..3 {
+                    for c in r..3 {
+                        slots[r * 3 + c] = find(3 * i + r, 3 * i + c);
+                    }
+                }
+                slots
+            })
+            .collect();
         let mut table = Vec::new();
         let mut slots = Vec::new();
         for nodes in stencils {
@@ -104,6 +118,7 @@ impl SystemPattern {
             col_ptr,
             row_idx,
             diag,
+            node_slots,
             stencils: table,
             slots,
             symbolic: Mutex::new(HashMap::new()),
@@ -214,6 +229,22 @@ impl SystemMatrix {
         }
     }
 
+    /// Adds a symmetric `block` to the diagonal block of `node` (skipped for nodes outside
+    /// the system).
+    pub fn add_node_block(&mut self, pattern: &SystemPattern, node: usize, block: &Matrix3<f64>) {
+        let Some(slots) = pattern.node_slots.get(node) else {
+            return;
+        };
+        for r in 0..3 {
+            for c in r..3 {
+                let slot = slots[r * 3 + c] as usize;
+                if slot < self.used {
+                    self.values[slot] += block[(r, c)];
+                }
+            }
+        }
+    }
+
     /// Factorizes the assembled block.
     pub fn factorize(&mut self, pattern: &SystemPattern) -> Result<(), String> {
         let dim = self.dim;
@@ -247,6 +278,11 @@ impl SystemMatrix {
         let (Some(symbolic), Some(mem)) = (&self.symbolic, &mut self.mem) else {
             return;
         };
+        // More right-hand sides than the factorization reserved for: grow the scratch.
+        let req = symbolic.solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
+        if mem.len() < req.unaligned_bytes_required() {
+            *mem = MemBuffer::new(req);
+        }
         let llt = LltRef::new(symbolic, &self.factor);
         llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(mem));
     }

@@ -13,15 +13,29 @@
 //! exact corotational forces, so equilibria are exact. Cables enter through their 4×4
 //! compliance W = J A⁻¹ Jᵀ and a pull-only complementarity solve, the residual and the
 //! four cable directions sharing one five-column solve.
+//!
+//! Contact with an [`Obstacle`] (the stomach wall) is node-to-surface, SOFA-like: each
+//! robot surface node outside the box whose predicted position comes within
+//! `contact.margin_mm` of the wall gets a push-only constraint on its linearised clearance,
+//! g + nᵀ(x - p) ≥ 0, solved in the same complementarity problem as the cables (one more
+//! solve column per candidate, no re-factorization). A node that still ends beyond the wall
+//! joins the candidates and the constraint solve is repeated (at most twice), so fast
+//! insertion cannot tunnel. Coulomb friction is implicit and lagged: each node that touched
+//! the wall in the last step gets a tangential damping μ F_n / max(|v_t|, v_stick) in the
+//! system matrix, which holds it (creeping below `stick_speed_mm_s`) while the load is under
+//! μ F_n and lets it slide at the friction bound above. Nodes inside the box never touch:
+//! their motion is prescribed.
 
 use super::config::WorldConfig;
+use super::contact::{Contact, ContactSummary, Obstacle};
 use super::fem::extract_rotation;
+use super::lcp::solve_lcp;
 use super::mesh::TetMesh;
 use super::model::{RobotModel, SimError};
 use super::solver::SystemMatrix;
 use super::tendon::{CableGradient, solve_cable_lcp};
 use faer::Mat;
-use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
 use std::sync::Arc;
 
 /// Commanded absolute actuator values for one control step.
@@ -50,6 +64,8 @@ pub struct StepReport {
     pub insert_step_mm: f64,
     /// Simulated time (s).
     pub sim_time_s: f64,
+    /// Wall load of the step (all zero without an obstacle).
+    pub contact: ContactSummary,
 }
 
 /// The complete mutable state: cloning it is a snapshot.
@@ -64,6 +80,31 @@ pub struct WorldState {
     insert_step_mm: f64,
     time_s: f64,
     steps: u64,
+    contacts: Vec<Contact>,
+}
+
+/// The last exact clearance query of a node: since clearance is 1-Lipschitz, it bounds the
+/// clearance anywhere near, so most nodes skip the query.
+#[derive(Clone, Copy, Debug)]
+struct WallSample {
+    at_m: Vector3<f64>,
+    gap_m: f64,
+}
+
+impl WallSample {
+    const UNKNOWN: Self = Self {
+        at_m: Vector3::new(0.0, 0.0, 0.0),
+        gap_m: f64::NEG_INFINITY,
+    };
+}
+
+/// A contact constraint of one step: node `node` keeps g + nᵀ(x - p) ≥ 0.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    node: usize,
+    p_m: Vector3<f64>,
+    gap_m: f64,
+    normal: Vector3<f64>,
 }
 
 /// Scratch buffers reused every step.
@@ -82,6 +123,7 @@ struct Work {
     x_new: Vec<Vector3<f64>>,
     v_new: Vec<Vector3<f64>>,
     rot_new: Vec<UnitQuaternion<f64>>,
+    wall: Vec<WallSample>,
 }
 
 /// A simulated robot (see the module docs). `Send`: many worlds run in one process, sharing
@@ -92,11 +134,14 @@ pub struct World {
     state: WorldState,
     initial: WorldState,
     work: Work,
+    obstacle: Option<Arc<Obstacle>>,
 }
 
 impl Clone for World {
     fn clone(&self) -> Self {
-        Self::from_model(self.model.clone()).with_state(self.state.clone())
+        let mut world = Self::from_model(self.model.clone()).with_state(self.state.clone());
+        world.obstacle = self.obstacle.clone();
+        world
     }
 }
 
@@ -127,6 +172,7 @@ impl World {
             insert_step_mm: 0.0,
             time_s: 0.0,
             steps: 0,
+            contacts: Vec::new(),
         };
         let m = model.pattern.max_dim();
         let work = Work {
@@ -143,18 +189,67 @@ impl World {
             x_new: vec![Vector3::zeros(); n],
             v_new: vec![Vector3::zeros(); n],
             rot_new: vec![UnitQuaternion::identity(); model.elements.len()],
+            wall: vec![WallSample::UNKNOWN; n],
         };
         Self {
             model,
             initial: state.clone(),
             state,
             work,
+            obstacle: None,
         }
     }
 
     fn with_state(mut self, state: WorldState) -> Self {
         self.state = state;
         self
+    }
+
+    /// Puts rigid scenery around the robot (or removes it with `None`). Fails, leaving the
+    /// world unchanged, when the robot's initial pose does not fit inside the cavity: a
+    /// surface node outside the box lies beyond the wall.
+    pub fn set_obstacle(&mut self, obstacle: Option<Arc<Obstacle>>) -> Result<(), SimError> {
+        if let Some(wall) = &obstacle {
+            let free = self.model.free_nodes(self.initial.insert_mm);
+            let worst = self
+                .free_surface_nodes(free)
+                .iter()
+                .map(|&i| (i, wall.clearance(mm(&self.initial.x[i]))))
+                .min_by(|a, b| a.1.gap_mm.total_cmp(&b.1.gap_mm));
+            if let Some((i, c)) = worst
+                && c.gap_mm < 0.0
+            {
+                let p = mm(&self.initial.x[i]);
+                return Err(SimError::Scene(format!(
+                    "the robot cannot enter the cavity: at its initial pose the surface point ({:.1}, {:.1}, {:.1}) mm is {:.1} mm beyond the wall (the entry must hold a {:.1} mm robot on the insertion axis, and the wall's normals must face out of the cavity)",
+                    p[0],
+                    p[1],
+                    p[2],
+                    -c.gap_mm,
+                    2e3 * self.model.radius_m
+                )));
+            }
+        }
+        self.obstacle = obstacle;
+        self.work.wall.fill(WallSample::UNKNOWN);
+        self.state.contacts.clear();
+        Ok(())
+    }
+
+    /// The scenery, if any.
+    pub fn obstacle(&self) -> Option<&Arc<Obstacle>> {
+        self.obstacle.as_ref()
+    }
+
+    /// Contacts of the last step: node, point, normal and forces.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.state.contacts
+    }
+
+    /// Surface nodes outside the box when `free` nodes are.
+    fn free_surface_nodes(&self, free: usize) -> &[usize] {
+        let nodes = &self.model.surface_nodes;
+        &nodes[..nodes.partition_point(|&i| i < free)]
     }
 
     /// The shared immutable model.
@@ -278,6 +373,7 @@ impl World {
             insert_mm: self.state.insert_mm,
             insert_step_mm: self.state.insert_step_mm,
             sim_time_s: self.state.time_s,
+            contact: ContactSummary::of(&self.state.contacts),
         }
     }
 
@@ -460,6 +556,22 @@ impl World {
                 }
             }
         }
+        // Lagged implicit Coulomb friction at last step's contacts (see the module docs):
+        // a tangential damping C, fully implicit (weight h), so it never adds energy.
+        let contact_cfg = &m.config.contact;
+        let stick_speed = contact_cfg.stick_speed_mm_s * 1e-3;
+        let mut friction: Vec<(usize, Vector3<f64>, Matrix3<f64>)> = Vec::new();
+        for c in st.contacts.iter().filter(|c| c.node < free) {
+            let n = Vector3::from(c.normal);
+            let v_t = st.v[c.node] - n * n.dot(&st.v[c.node]);
+            let coef = contact_cfg.friction * c.normal_force_n / v_t.norm().max(stick_speed);
+            let damping = (Matrix3::identity() - n * n.transpose()) * coef;
+            if coef > 0.0 {
+                w.matrix.add_node_block(&m.pattern, c.node, &(damping * h));
+                w.residual[c.node] -= damping * w.v_guess[c.node] * h;
+                friction.push((c.node, n, damping));
+            }
+        }
         w.matrix.factorize(&m.pattern)?;
 
         // Cable lengths, Jacobians and linearised targets at the start of the step.
@@ -483,55 +595,143 @@ impl World {
             }
         }
 
-        // One solve for the residual (column 0) and the four cable directions.
-        let mut rhs = w.rhs.as_mut().subrows_mut(0, dim);
-        rhs.fill(0.0);
-        for i in 0..free {
-            for c in 0..3 {
-                rhs[(3 * i + c, 0)] = w.residual[i][c];
+        // Contact candidates: surface nodes whose free-motion prediction nears the wall.
+        let wall = self.obstacle.as_deref();
+        let surface_nodes = &m.surface_nodes[..m.surface_nodes.partition_point(|&i| i < free)];
+        let mut candidates = Vec::new();
+        if let Some(wall) = wall {
+            let margin = contact_cfg.margin_mm * 1e-3;
+            for &i in surface_nodes {
+                let p = w.x_hat[i] + w.v_guess[i] * beta;
+                candidates.extend(probe(wall, &mut w.wall[i], i, p, margin));
             }
         }
-        for k in 0..4 {
-            for (i, d) in &w.grads[k] {
-                if *i < free {
-                    for c in 0..3 {
-                        rhs[(3 * i + c, k + 1)] += d[c];
+
+        // One solve for the residual (column 0), the four cable directions and one column
+        // per contact; constraint b is column b + 1. Repeated when a node that was no
+        // candidate ends beyond the wall.
+        let mut round = 0;
+        let (lambda, impulses) = loop {
+            let cols = 5 + candidates.len();
+            if w.rhs.ncols() < cols {
+                w.rhs = Mat::zeros(w.rhs.nrows(), cols);
+            }
+            let mut rhs = w.rhs.as_mut().subrows_mut(0, dim).subcols_mut(0, cols);
+            rhs.fill(0.0);
+            for i in 0..free {
+                for c in 0..3 {
+                    rhs[(3 * i + c, 0)] = w.residual[i][c];
+                }
+            }
+            for k in 0..4 {
+                for (i, d) in &w.grads[k] {
+                    if *i < free {
+                        for c in 0..3 {
+                            rhs[(3 * i + c, k + 1)] += d[c];
+                        }
                     }
                 }
             }
-        }
-        w.matrix.solve_in_place(rhs.as_mut());
-        let at = |i: usize, j: usize| {
-            Vector3::new(rhs[(3 * i, j)], rhs[(3 * i + 1, j)], rhs[(3 * i + 2, j)])
+            for (j, cand) in candidates.iter().enumerate() {
+                for c in 0..3 {
+                    rhs[(3 * cand.node + c, 5 + j)] = -cand.normal[c];
+                }
+            }
+            w.matrix.solve_in_place(rhs.as_mut());
+            let rhs = rhs.as_ref();
+            let at = |i: usize, j: usize| {
+                Vector3::new(rhs[(3 * i, j)], rhs[(3 * i + 1, j)], rhs[(3 * i + 2, j)])
+            };
+            let (lambda, impulses) = if candidates.is_empty() {
+                // W = J A⁻¹ Jᵀ and J z, then the pull-only tensions.
+                let mut wmat = Matrix4::zeros();
+                let mut jz = Vector4::zeros();
+                for a in 0..4 {
+                    for (i, d) in &w.grads[a] {
+                        if *i < free {
+                            jz[a] += d.dot(&at(*i, 0));
+                            for b in 0..4 {
+                                wmat[(a, b)] += d.dot(&at(*i, b + 1));
+                            }
+                        }
+                    }
+                }
+                let wmat = 0.5 * (wmat + wmat.transpose()) * beta;
+                let lambda = solve_cable_lcp(&wmat, &(g - jz), [true; 4]);
+                (lambda, lambda.map(|l| beta * l).as_slice().to_vec())
+            } else {
+                // Constraint rows J: the cable length gradients, and -nᵀ at a contact node.
+                let row_dot = |a: usize, col: usize| -> f64 {
+                    if a < 4 {
+                        w.grads[a]
+                            .iter()
+                            .filter(|(i, _)| *i < free)
+                            .map(|(i, d)| d.dot(&at(*i, col)))
+                            .sum()
+                    } else {
+                        let c = &candidates[a - 4];
+                        -c.normal.dot(&at(c.node, col))
+                    }
+                };
+                let size = 4 + candidates.len();
+                let wm = DMatrix::from_fn(size, size, |a, b| row_dot(a, b + 1));
+                let wm = (&wm + wm.transpose()) * 0.5;
+                // Slack rows in velocity units: cable g, contact clearance / β at x̂ + β v.
+                let q = DVector::from_fn(size, |a, _| {
+                    let target = if a < 4 {
+                        g[a]
+                    } else {
+                        let c = &candidates[a - 4];
+                        let free_motion = w.x_hat[c.node] + w.v_guess[c.node] * beta - c.p_m;
+                        (c.gap_m + c.normal.dot(&free_motion)) / beta
+                    };
+                    target - row_dot(a, 0)
+                });
+                let impulses = solve_lcp(&wm, &q);
+                let lambda = Vector4::from_fn(|k, _| impulses[k] / beta);
+                (lambda, impulses.as_slice().to_vec())
+            };
+            for i in 0..free {
+                let mut dv = at(i, 0);
+                for (b, &p) in impulses.iter().enumerate() {
+                    if p != 0.0 {
+                        dv -= at(i, b + 1) * p;
+                    }
+                }
+                w.v_new[i] = w.v_guess[i] + dv;
+                w.x_new[i] = w.x_hat[i] + beta * w.v_new[i];
+            }
+            let Some(wall) = wall else {
+                break (lambda, impulses);
+            };
+            if round == MAX_CONTACT_ROUNDS {
+                break (lambda, impulses);
+            }
+            // A node beyond the wall either met another face (a new constraint) or its
+            // face curved away from the linearisation (re-linearised where it ended).
+            let mut changed = false;
+            for &i in surface_nodes {
+                let Some(hit) = probe(wall, &mut w.wall[i], i, w.x_new[i], -TUNNEL_SLACK_M) else {
+                    continue;
+                };
+                match candidates
+                    .iter_mut()
+                    .find(|c| c.node == i && c.normal.dot(&hit.normal) > 0.99)
+                {
+                    Some(same_face) => *same_face = hit,
+                    None => candidates.push(hit),
+                }
+                changed = true;
+            }
+            if !changed {
+                break (lambda, impulses);
+            }
+            round += 1;
         };
-        // W = J A⁻¹ Jᵀ and J z, then the pull-only tensions.
-        let mut wmat = Matrix4::zeros();
-        let mut jz = Vector4::zeros();
-        for a in 0..4 {
-            for (i, d) in &w.grads[a] {
-                if *i < free {
-                    jz[a] += d.dot(&at(*i, 0));
-                    for b in 0..4 {
-                        wmat[(a, b)] += d.dot(&at(*i, b + 1));
-                    }
-                }
-            }
-        }
-        let wmat = 0.5 * (wmat + wmat.transpose()) * beta;
-        let lambda = solve_cable_lcp(&wmat, &(g - jz), [true; 4]);
 
         // New state, checked before it is committed.
-        let mut max_speed: f64 = 0.0;
-        for i in 0..free {
-            let mut dv = at(i, 0);
-            for k in 0..4 {
-                dv -= at(i, k + 1) * (beta * lambda[k]);
-            }
-            w.v_new[i] = w.v_guess[i] + dv;
-            w.x_new[i] = w.x_hat[i] + beta * w.v_new[i];
-            max_speed = max_speed.max(w.v_new[i].norm());
-        }
-        if !max_speed.is_finite() || !lambda.iter().all(|l| l.is_finite()) {
+        let max_speed = w.v_new[..free].iter().map(|v| v.norm()).fold(0.0, f64::max);
+        if !max_speed.is_finite() || !impulses.iter().all(|l| l.is_finite()) {
             return Err("a position, velocity or tension became NaN".into());
         }
         if max_speed > 100.0 {
@@ -552,13 +752,71 @@ impl World {
         }
 
         let st = &mut self.state;
-        std::mem::swap(&mut st.x, &mut w.x_new);
         std::mem::swap(&mut st.v, &mut w.v_new);
         st.element_rot[..updated].copy_from_slice(&w.rot_new[..updated]);
         st.tension_n = lambda.into();
+        st.contacts = candidates
+            .iter()
+            .zip(&impulses[4.min(impulses.len())..])
+            .filter(|(_, p)| **p > 0.0)
+            .map(|(c, &p)| {
+                let x = w.x_new[c.node];
+                let v = w.v_new[c.node];
+                let friction_force = friction
+                    .iter()
+                    .find(|(node, n, _)| *node == c.node && n.dot(&c.normal) > 0.99)
+                    .map_or(Vector3::zeros(), |(.., damping)| -(damping * v));
+                Contact {
+                    node: c.node,
+                    point_mm: mm(&x),
+                    normal: c.normal.into(),
+                    normal_force_n: p / h,
+                    friction_force_n: friction_force.into(),
+                    gap_mm: wall.map_or(0.0, |wall| wall.clearance(mm(&x)).gap_mm),
+                }
+            })
+            .collect();
+        std::mem::swap(&mut st.x, &mut w.x_new);
         st.tendon_mm = tendon_mm;
         st.insert_mm = insert_mm;
         st.time_s += h;
         Ok(())
     }
+}
+
+/// Penetration (m) beyond which a node that was no contact candidate is added and the step's
+/// constraints re-solved.
+const TUNNEL_SLACK_M: f64 = 1e-5;
+
+/// Constraint re-solves per sub-step after the first.
+const MAX_CONTACT_ROUNDS: usize = 3;
+
+fn mm(p: &Vector3<f64>) -> [f64; 3] {
+    (p * 1e3).into()
+}
+
+/// Node `node`'s clearance constraint, linearised at `p`, if its clearance there is below
+/// `threshold` (m). The wall is queried only when the node's cached sample cannot rule that
+/// out; 1 µm of slack covers parry's f32 arithmetic, so the cache never changes the outcome.
+fn probe(
+    wall: &Obstacle,
+    sample: &mut WallSample,
+    node: usize,
+    p: Vector3<f64>,
+    threshold: f64,
+) -> Option<Candidate> {
+    if sample.gap_m - (p - sample.at_m).norm() - 1e-6 >= threshold {
+        return None;
+    }
+    let c = wall.clearance(mm(&p));
+    *sample = WallSample {
+        at_m: p,
+        gap_m: c.gap_mm * 1e-3,
+    };
+    (sample.gap_m < threshold).then(|| Candidate {
+        node,
+        p_m: p,
+        gap_m: sample.gap_m,
+        normal: Vector3::from(c.inward_normal),
+    })
 }

@@ -50,3 +50,42 @@ pub fn endonav(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stderr).into(),
     )
 }
+
+/// A closed box cavity (mm) with outward normals, its vertices rotated by `tilt_deg` about
+/// the x axis through `pivot_mm`: a room whose floor can be inclined.
+pub fn cuboid_cavity(
+    min: [f64; 3],
+    max: [f64; 3],
+    tilt_deg: f64,
+    pivot_mm: [f64; 3],
+) -> endonav::sim::surface::TriSurface {
+    let (s, c) = tilt_deg.to_radians().sin_cos();
+    let vertices_mm = (0..8)
+        .map(|k| {
+            let p = [0, 1, 2].map(|a| if k >> a & 1 == 1 { max[a] } else { min[a] });
+            let (y, z) = (p[1] - pivot_mm[1], p[2] - pivot_mm[2]);
+            [
+                p[0],
+                pivot_mm[1] + c * y - s * z,
+                pivot_mm[2] + s * y + c * z,
+            ]
+        })
+        .collect();
+    // Faces as corner quads (bit 0 = x, 1 = y, 2 = z), counter-clockwise seen from outside.
+    let quads: [[u32; 4]; 6] = [
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+    ];
+    let triangles = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    endonav::sim::surface::TriSurface {
+        vertices_mm,
+        triangles,
+    }
+}
