@@ -53,10 +53,13 @@ enum Command {
         /// Also time the PPO trainer's smallest slices (one update, about 10 s).
         #[arg(long)]
         trainer: bool,
+        /// free (default), or stomach: contact against free space under the same commands.
+        #[arg(long)]
+        scene: Option<String>,
     },
     /// Train a policy with PPO, headless, on all cores.
     Train {
-        /// Task: free-cylinder, free-sphere or pendulum (the PPO sanity check).
+        /// Task: free-cylinder, free-sphere, stomach or pendulum (the PPO sanity check).
         #[arg(long, value_parser = Task::parse)]
         env: Option<Task>,
         /// Run folder: metrics.csv, checkpoint/, policy/, training.png.
@@ -71,7 +74,7 @@ enum Command {
         /// Stop after this many episodes.
         #[arg(long)]
         episodes: Option<u64>,
-        /// Success tolerance in mm (default 3 for free-cylinder, 20 for free-sphere).
+        /// Success tolerance in mm (default 3 for free-cylinder, 20 for free-sphere, 5 for stomach).
         #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
         tolerance_mm: Option<f64>,
         /// Start from this trained policy (the paper's retrain strategy).
@@ -83,6 +86,10 @@ enum Command {
         /// TOML file overriding PPO settings.
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
+        /// the cavity (default: the shipped assets/stomach/stomach.obj).
+        #[arg(long)]
+        stomach: Option<PathBuf>,
     },
     /// Evaluate a policy: success versus tolerance and final distances under action noise.
     Eval {
@@ -113,6 +120,10 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
+        /// the cavity (default: the shipped assets/stomach/stomach.obj).
+        #[arg(long)]
+        stomach: Option<PathBuf>,
     },
     /// The Fig. 8 task: follow points on a circle closed loop, without reset.
     Circle {
@@ -141,18 +152,38 @@ enum Command {
         #[arg(long = "cell-mm", value_parser = parse_finite, default_value = "4")]
         cell_mm: f64,
     },
-    /// Plot training curves (episodic return and success rate) from a metrics.csv, or
-    /// redraw an evaluation's plots.
+    /// Sweep the robot inside a stomach and cache the wall it can reach
+    /// (<mesh>.reach.json), which --env stomach draws its targets from.
+    Reach {
+        /// Stomach wall (OBJ or STL, mm).
+        #[arg(long, default_value = "assets/stomach/stomach.obj")]
+        stomach: PathBuf,
+        /// Simulated steps of the sweep.
+        #[arg(long, default_value_t = 100_000)]
+        steps: usize,
+        /// Seed of the sweep.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Threads (0: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Plot training curves (episodic return and success rate) of one or more runs, redraw
+    /// an evaluation's plots, or compare evaluations' success versus tolerance.
     Plot {
-        /// The metrics.csv of a run.
+        /// metrics.csv of a run, or LABEL=CSV,LABEL=CSV for several runs in one figure.
         #[arg(long)]
-        metrics: Option<PathBuf>,
-        /// PNG to write (with --metrics).
+        metrics: Option<String>,
+        /// PNG to write (with --metrics or --compare).
         #[arg(long)]
         out: Option<PathBuf>,
         /// An eval --out folder whose PNGs to redraw from its CSVs.
         #[arg(long)]
         eval: Option<PathBuf>,
+        /// LABEL=DIR,LABEL=DIR: eval --out folders to compare at noise 0 (also writes the
+        /// table as CSV beside the PNG).
+        #[arg(long)]
+        compare: Option<String>,
     },
 }
 
@@ -198,7 +229,8 @@ fn main() {
             steps,
             seed,
             trainer,
-        } => cli::bench::run(json, steps, seed, trainer),
+            scene,
+        } => cli::bench::run(json, steps, seed, trainer, scene.as_deref()),
         Command::Train {
             env,
             out,
@@ -209,6 +241,7 @@ fn main() {
             init_from,
             resume,
             config,
+            stomach,
         } => cli::train::run(&cli::train::TrainArgs {
             env,
             out,
@@ -219,10 +252,25 @@ fn main() {
             init_from,
             resume,
             config,
+            stomach,
         }),
-        Command::Plot { metrics, out, eval } => {
-            cli::plot::run(metrics.as_deref(), out.as_deref(), eval.as_deref())
-        }
+        Command::Reach {
+            stomach,
+            steps,
+            seed,
+            threads,
+        } => cli::stomach::reach_command(&stomach, steps, seed, threads),
+        Command::Plot {
+            metrics,
+            out,
+            eval,
+            compare,
+        } => cli::plot::run(
+            metrics.as_deref(),
+            out.as_deref(),
+            eval.as_deref(),
+            compare.as_deref(),
+        ),
         Command::StomachMesh { out, cell_mm } => cli::stomach_mesh(&out, cell_mm),
         Command::Eval {
             policy,
@@ -234,6 +282,7 @@ fn main() {
             tolerance_mm,
             out,
             json,
+            stomach,
         } => cli::eval::run(&cli::eval::EvalArgs {
             policy,
             env,
@@ -244,6 +293,7 @@ fn main() {
             tolerance_mm,
             out,
             json,
+            stomach,
         }),
         Command::Circle {
             policy,

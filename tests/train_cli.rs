@@ -2,9 +2,9 @@
 //! holds, resuming, Ctrl+C, the JSON shapes, and clear errors (exit code 2) on bad input.
 
 mod common;
-use common::endonav;
+use common::{endonav, scratch};
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 fn ok(args: &[&str]) -> String {
@@ -21,13 +21,6 @@ fn fails_with(args: &[&str], needle: &str) {
         "{args:?}: '{err}' does not name '{needle}'"
     );
     assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("endonav-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn s(p: &Path) -> &str {

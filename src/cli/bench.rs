@@ -1,8 +1,12 @@
 //! `endonav bench`: wall time of one control step of the default robot in free space under
 //! a seeded random sequence of tendon and axial increments at the RL action scale
 //! (0.5 mm of tendon and 2 mm of insertion per step at most), single thread.
+//! `--scene stomach` compares free space and the stomach under the reachability sweep's
+//! waypoint commands, which press the robot on the wall.
 
 use super::CliError;
+use super::eval::median;
+use crate::rl::reach::{SweepSettings, WaypointDriver};
 use crate::rl::{Budget, PpoConfig, Trainer};
 use crate::sim::{Controls, RobotGeometry, World, WorldConfig};
 use rand::{Rng, SeedableRng};
@@ -17,7 +21,7 @@ pub const INSERT_STEP_MM: f64 = 2.0;
 /// one whole update driven slice by slice as the app drives it: (environment step,
 /// minibatch update).
 fn trainer_slices(seed: u64) -> Result<(f64, f64), CliError> {
-    let env = super::tasks::nav_env(super::tasks::Task::FreeCylinder, 3.0)?;
+    let env = super::tasks::nav_env(super::tasks::Task::FreeCylinder, 3.0, None)?;
     let config = PpoConfig {
         threads: 1,
         ..PpoConfig::default()
@@ -46,8 +50,100 @@ fn trainer_slices(seed: u64) -> Result<(f64, f64), CliError> {
     Ok((median(env_ms), median(mb_ms)))
 }
 
+/// Step times (ms) of a world in free space and one in the stomach driven by the same
+/// random waypoints of the reachability sweep, in episodes of 128 steps from the initial
+/// pose, interleaved step by step so that both see the same machine load; and the stomach's
+/// contact count per step.
+fn waypoint_steps(
+    mut worlds: [&mut World; 2],
+    steps: usize,
+    seed: u64,
+) -> Result<([Vec<f64>; 2], Vec<usize>), CliError> {
+    let settings = SweepSettings::default();
+    let (mut times, mut contacts) = ([Vec::new(), Vec::new()], Vec::new());
+    let mut episode = 0u64;
+    while contacts.len() < steps {
+        for w in worlds.iter_mut() {
+            w.reset();
+        }
+        let mut drivers = [0, 1].map(|k| WaypointDriver::new(worlds[k], &settings, seed ^ episode));
+        episode += 1;
+        for _ in 0..settings.episode_steps.min(steps - contacts.len()) {
+            for (k, world) in worlds.iter_mut().enumerate() {
+                let controls = drivers[k].next_controls();
+                let t0 = Instant::now();
+                let report = world
+                    .step(&controls)
+                    .map_err(|e| CliError::run(e.to_string()))?;
+                times[k].push(t0.elapsed().as_secs_f64() * 1e3);
+                if k == 1 {
+                    contacts.push(report.contact.count);
+                }
+            }
+        }
+    }
+    Ok((times, contacts))
+}
+
+/// `bench --scene stomach`: the same waypoint commands in free space and in the stomach.
+fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError> {
+    let wall = super::stomach::load_wall(None)?;
+    let mut inside = super::stomach::world_in(wall, super::stomach::SHIPPED_PATH)?;
+    let mut free = inside.clone();
+    free.set_obstacle(None)
+        .map_err(|e| CliError::run(e.to_string()))?;
+    let steps = steps.max(128);
+    let ([free_ms, stomach_ms], counts) = waypoint_steps([&mut free, &mut inside], steps, seed)?;
+    let touching: Vec<f64> = stomach_ms
+        .iter()
+        .zip(&counts)
+        .filter(|(_, c)| **c > 0)
+        .map(|(t, _)| *t)
+        .collect();
+    let free_median = median(&free_ms);
+    let stomach_median = median(&stomach_ms);
+    let contacts_median = median(&counts.iter().map(|&c| c as f64).collect::<Vec<_>>());
+    let touching_median = median(&touching);
+    let share = touching.len() as f64 / counts.len() as f64;
+    let max_contacts = counts.iter().copied().max().unwrap_or(0);
+    if json {
+        return Ok(serde_json::json!({
+            "scene": "stomach", "steps": steps, "seed": seed, "threads": 1,
+            "free_step_ms_median": free_median, "stomach_step_ms_median": stomach_median,
+            "ratio": stomach_median / free_median,
+            "contacts_median": contacts_median, "contacts_max": max_contacts,
+            "steps_with_contact": share, "contact_step_ms_median": touching_median,
+        })
+        .to_string());
+    }
+    Ok(format!(
+        "endonav bench --scene stomach: {steps} steps of random waypoints (episodes of 128 from the initial pose), 1 thread, interleaved\n\
+         free space: step median {free_median:.3} ms\n\
+         stomach:    step median {stomach_median:.3} ms ({:.2}× free), contacts_median {contacts_median}, max {max_contacts}\n\
+         steps with contact: {:.0} %, their median {touching_median:.3} ms ({:.2}× free)",
+        stomach_median / free_median,
+        100.0 * share,
+        touching_median / free_median
+    ))
+}
+
 /// Runs the benchmark and returns what to print.
-pub fn run(json: bool, steps: usize, seed: u64, trainer: bool) -> Result<String, CliError> {
+pub fn run(
+    json: bool,
+    steps: usize,
+    seed: u64,
+    trainer: bool,
+    scene: Option<&str>,
+) -> Result<String, CliError> {
+    match scene {
+        None | Some("free") => {}
+        Some("stomach") => return stomach_bench(json, steps, seed),
+        Some(other) => {
+            return Err(CliError::input(format!(
+                "--scene: unknown scene '{other}' (expected free or stomach)"
+            )));
+        }
+    }
     let mesh = RobotGeometry::default()
         .build()
         .map_err(|e| CliError::run(e.to_string()))?;

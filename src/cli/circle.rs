@@ -55,7 +55,7 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
         .check_layout(NAV_OBSERVATION_LAYOUT, 12, 5)
         .map_err(|e| CliError::input(format!("--policy {}: {e}", args.policy.display())))?;
     let tolerance_mm = policy.meta.tolerance_mm.unwrap_or(20.0);
-    let mut env = nav_env(Task::FreeSphere, tolerance_mm)?;
+    let mut env = nav_env(Task::FreeSphere, tolerance_mm, None)?;
     env.reset(0);
     let planned = circle_points(args.radius_mm, args.points);
     let mut reached = Vec::new();

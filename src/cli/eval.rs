@@ -39,6 +39,8 @@ pub struct EvalArgs {
     pub out: Option<PathBuf>,
     /// Print one JSON object.
     pub json: bool,
+    /// Stomach wall of the stomach task (default: the shipped one).
+    pub stomach: Option<std::path::PathBuf>,
 }
 
 /// Parses "a,b,c" into non-negative numbers, keeping the text of each.
@@ -122,6 +124,20 @@ fn run_all(
     out
 }
 
+/// Medians and extremes over episodes of the wall load (N, mm).
+fn wall_load_json(results: &[EpisodeOutcome]) -> serde_json::Value {
+    let of = |f: fn(&EpisodeOutcome) -> f64| results.iter().map(f).collect::<Vec<_>>();
+    let max = |v: Vec<f64>| v.into_iter().fold(0.0, f64::max);
+    serde_json::json!({
+        "median_mean_total_n": median(&of(|r| r.wall.mean_total_n)),
+        "median_peak_total_n": median(&of(|r| r.wall.peak_total_n)),
+        "median_peak_contact_n": median(&of(|r| r.wall.peak_contact_n)),
+        "max_peak_contact_n": max(of(|r| r.wall.peak_contact_n)),
+        "median_touching_share": median(&of(|r| r.wall.touching_share)),
+        "max_penetration_mm": max(of(|r| r.wall.max_penetration_mm)),
+    })
+}
+
 /// Median of the finite values (NaN when there are none).
 pub fn median(v: &[f64]) -> f64 {
     let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
@@ -167,7 +183,7 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         .or(policy.meta.tolerance_mm)
         .or(task.default_tolerance_mm())
         .unwrap_or(3.0);
-    let env = nav_env(task, tolerance_mm)?;
+    let env = nav_env(task, tolerance_mm, args.stomach.as_deref())?;
     let targets = eval_targets(&env, args.targets, args.seed);
     let start = std::time::Instant::now();
     let outcomes = run_all(&env, &policy, &targets, &noise, args.seed, args.json);
@@ -188,15 +204,16 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         let finals: Vec<f64> = results.iter().map(|r| r.final_distance_mm).collect();
         steps_total += results.iter().map(|r| u64::from(r.steps)).sum::<u64>();
         let errors = results.iter().filter(|r| r.error.is_some()).count();
-        noise_json.insert(
-            noise_text.clone(),
-            serde_json::json!({
-                "success_rate_by_tolerance": by_tol,
-                "median_final_distance_mm": median(&finals),
-                "mean_steps": results.iter().map(|r| f64::from(r.steps)).sum::<f64>() / n,
-                "sim_errors": errors,
-            }),
-        );
+        let mut entry = serde_json::json!({
+            "success_rate_by_tolerance": by_tol,
+            "median_final_distance_mm": median(&finals),
+            "mean_steps": results.iter().map(|r| f64::from(r.steps)).sum::<f64>() / n,
+            "sim_errors": errors,
+        });
+        if env.world().obstacle().is_some() {
+            entry["wall_load"] = wall_load_json(results);
+        }
+        noise_json.insert(noise_text.clone(), entry);
         densities.push((noise_text.clone(), finals));
     }
     let report = serde_json::json!({

@@ -6,6 +6,7 @@ pub mod circle;
 pub mod eval;
 pub mod plot;
 pub mod sim;
+pub mod stomach;
 pub mod tasks;
 pub mod train;
 
@@ -19,6 +20,12 @@ pub struct CliError {
     pub message: String,
     /// Exit code (2 for bad input, 1 for a failure while running).
     pub code: i32,
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
 }
 
 impl CliError {

@@ -381,22 +381,109 @@ pub fn circle(planned: &[[f64; 3]], reached: &[[f64; 3]], out: &Path) -> Result<
 
 /// `endonav plot --metrics CSV --out PNG` draws training curves; `endonav plot --eval DIR`
 /// redraws an evaluation's plots from its CSV files.
+/// Parses "LABEL=PATH,LABEL=PATH" (a bare PATH gets no label).
+fn labelled_paths(list: &str) -> Vec<(String, std::path::PathBuf)> {
+    list.split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|item| match item.split_once('=') {
+            Some((label, path)) => (label.trim().to_string(), path.trim().into()),
+            None => (String::new(), item.trim().into()),
+        })
+        .collect()
+}
+
+/// Success versus tolerance of several evaluations (their noise-0 rows) in one figure,
+/// with the table beside it as CSV (`out` with the extension .csv).
+pub fn compare_evals(
+    evals: &[(String, std::path::PathBuf)],
+    out: &Path,
+) -> Result<String, CliError> {
+    let mut curves = Vec::new();
+    for (label, dir) in evals {
+        let path = dir.join("success_vs_tolerance.csv");
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+        let points: Vec<(f64, f64)> = text
+            .lines()
+            .skip(1)
+            .filter_map(|line| {
+                let f: Vec<&str> = line.split(',').collect();
+                (f.len() == 3 && f[0].parse::<f64>().ok() == Some(0.0))
+                    .then(|| Some((f[1].parse().ok()?, f[2].parse().ok()?)))
+                    .flatten()
+            })
+            .collect();
+        if points.is_empty() {
+            return Err(CliError::input(format!(
+                "{}: no noise-0 rows",
+                path.display()
+            )));
+        }
+        let name = if label.is_empty() {
+            dir.display().to_string()
+        } else {
+            label.clone()
+        };
+        curves.push((name, points));
+    }
+    lines(
+        &curves,
+        "tolerance (mm)",
+        "success rate",
+        Some((0.0, 1.02)),
+        true,
+        out,
+    )?;
+    let mut table = format!(
+        "tolerance_mm,{}\n",
+        curves
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    for (i, (tol, _)) in curves[0].1.iter().enumerate() {
+        let row: Vec<String> = curves
+            .iter()
+            .map(|(_, c)| c.get(i).map_or(String::new(), |p| format!("{}", p.1)))
+            .collect();
+        table += &format!("{tol},{}\n", row.join(","));
+    }
+    super::train::write_atomically(&out.with_extension("csv"), &table)?;
+    Ok(table)
+}
+
+/// Runs `endonav plot`.
 pub fn run(
-    metrics: Option<&Path>,
+    metrics: Option<&str>,
     out: Option<&Path>,
     eval: Option<&Path>,
+    compare: Option<&str>,
 ) -> Result<String, CliError> {
-    match (metrics, out, eval) {
-        (Some(m), Some(o), None) => {
-            training_curves(m, o)?;
+    match (metrics, out, eval, compare) {
+        (Some(m), Some(o), None, None) => {
+            let runs = labelled_paths(m);
+            let refs: Vec<(&str, &Path)> = runs
+                .iter()
+                .map(|(l, p)| (l.as_str(), p.as_path()))
+                .collect();
+            training_curves_of(&refs, o)?;
             Ok(format!("wrote {}", o.display()))
         }
-        (None, None, Some(dir)) => {
+        (None, None, Some(dir), None) => {
             super::eval::plot_eval(dir)?;
             Ok(format!("redrew the plots in {}", dir.display()))
         }
+        (None, Some(o), None, Some(c)) => {
+            let table = compare_evals(&labelled_paths(c), o)?;
+            Ok(format!(
+                "wrote {} and its table:\n{}",
+                o.display(),
+                table.trim_end()
+            ))
+        }
         _ => Err(CliError::input(
-            "give --metrics CSV --out PNG, or --eval DIR",
+            "give --metrics CSV[,CSV...] --out PNG, --eval DIR, or --compare LABEL=DIR,... --out PNG",
         )),
     }
 }

@@ -5,6 +5,7 @@ use super::CliError;
 use crate::rl::policy_file::NAV_OBSERVATION_LAYOUT;
 use crate::rl::{EnvConfig, NavEnv, PendulumEnv, TargetRegion};
 use crate::sim::{RobotGeometry, World, WorldConfig};
+use std::path::Path;
 
 /// A task name given on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -14,12 +15,14 @@ pub enum Task {
     FreeCylinder,
     /// E_f2: targets in a ball that contains the Fig. 8 circle.
     FreeSphere,
+    /// E_s: targets on the reachable stomach wall, with contact.
+    Stomach,
     /// Gymnasium's Pendulum-v1, the PPO sanity task.
     Pendulum,
 }
 
 /// The tasks `--env` accepts.
-pub const TASK_NAMES: &str = "free-cylinder, free-sphere, pendulum";
+pub const TASK_NAMES: &str = "free-cylinder, free-sphere, stomach, pendulum";
 
 impl Task {
     /// Parses a `--env` value.
@@ -27,6 +30,7 @@ impl Task {
         match s {
             "free-cylinder" => Ok(Self::FreeCylinder),
             "free-sphere" => Ok(Self::FreeSphere),
+            "stomach" => Ok(Self::Stomach),
             "pendulum" => Ok(Self::Pendulum),
             other => Err(format!(
                 "unknown env '{other}' (expected one of {TASK_NAMES})"
@@ -39,25 +43,20 @@ impl Task {
         match self {
             Self::FreeCylinder => "free-cylinder",
             Self::FreeSphere => "free-sphere",
+            Self::Stomach => "stomach",
             Self::Pendulum => "pendulum",
         }
     }
 
-    /// The target region of a navigation task.
-    pub fn region(self) -> Option<TargetRegion> {
-        match self {
-            Self::FreeCylinder => Some(TargetRegion::free_cylinder()),
-            Self::FreeSphere => Some(TargetRegion::free_sphere()),
-            Self::Pendulum => None,
-        }
-    }
-
     /// The default training tolerance (mm): 3 for E_f1 (the paper's accuracy figure), 20
-    /// for E_f2 (the paper trained π2 with 20 mm).
+    /// for E_f2 (the paper trained π2 with 20 mm), 5 for E_s (our choice: the paper does not
+    /// say; at 10 mm π2 already reaches 91 % of the reachable wall's targets in training, so
+    /// 10 mm would not ask for anything contact teaches).
     pub fn default_tolerance_mm(self) -> Option<f64> {
         match self {
             Self::FreeCylinder => Some(3.0),
             Self::FreeSphere => Some(20.0),
+            Self::Stomach => Some(5.0),
             Self::Pendulum => None,
         }
     }
@@ -71,19 +70,40 @@ impl Task {
     }
 }
 
-/// One navigation environment for `task` with the given tolerance.
-pub fn nav_env(task: Task, tolerance_mm: f64) -> Result<NavEnv, CliError> {
-    let region = task
-        .region()
-        .ok_or_else(|| CliError::input(format!("{} has no targets", task.name())))?;
-    let mesh = RobotGeometry::default()
-        .build()
-        .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
-    let world = World::new(WorldConfig::default(), &mesh)
-        .map_err(|e| CliError::run(format!("world: {e}")))?;
+/// One navigation environment for `task` with the given tolerance; `stomach` is the wall
+/// of the stomach task (the shipped one when `None`; other tasks refuse it).
+pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<NavEnv, CliError> {
     let config = EnvConfig {
         tolerance_mm,
         ..EnvConfig::default()
+    };
+    if task != Task::Stomach && stomach.is_some() {
+        return Err(CliError::input(format!(
+            "--stomach only applies to --env stomach, not {}",
+            task.name()
+        )));
+    }
+    let (world, region) = match task {
+        Task::FreeCylinder | Task::FreeSphere => {
+            let mesh = RobotGeometry::default()
+                .build()
+                .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
+            let world = World::new(WorldConfig::default(), &mesh)
+                .map_err(|e| CliError::run(format!("world: {e}")))?;
+            let region = if task == Task::FreeCylinder {
+                TargetRegion::free_cylinder()
+            } else {
+                TargetRegion::free_sphere()
+            };
+            (world, region)
+        }
+        Task::Stomach => {
+            let scene = super::stomach::scene(stomach)?;
+            (scene.world, TargetRegion::Wall(scene.targets))
+        }
+        Task::Pendulum => {
+            return Err(CliError::input("pendulum has no targets"));
+        }
     };
     Ok(NavEnv::new(world, region, config))
 }

@@ -45,6 +45,8 @@ pub struct TrainArgs {
     pub resume: Option<PathBuf>,
     /// TOML overrides of the PPO settings.
     pub config: Option<PathBuf>,
+    /// Stomach wall of the stomach task (default: the shipped one).
+    pub stomach: Option<PathBuf>,
 }
 
 /// `run.json`: what a run folder was started with.
@@ -54,6 +56,9 @@ struct RunInfo {
     tolerance_mm: Option<f64>,
     seed: u64,
     init_from: Option<PathBuf>,
+    /// The stomach wall of a stomach run (None: the shipped one).
+    #[serde(default)]
+    stomach: Option<PathBuf>,
 }
 
 /// Set by Ctrl+C; the loop checkpoints and stops.
@@ -119,6 +124,15 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         }
         None => None,
     };
+    // Build the environment before touching the run folder, so that a bad scene leaves none.
+    let nav = match task {
+        Task::Pendulum => None,
+        _ => Some(nav_env(
+            task,
+            tolerance_mm.unwrap_or(3.0),
+            args.stomach.as_deref(),
+        )?),
+    };
     std::fs::create_dir_all(&out)
         .map_err(|e| CliError::input(format!("cannot create {}: {e}", out.display())))?;
     let info = RunInfo {
@@ -126,6 +140,7 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         tolerance_mm,
         seed: args.seed,
         init_from: args.init_from.clone(),
+        stomach: args.stomach.clone(),
     };
     write_atomically(
         &out.join("run.json"),
@@ -135,8 +150,8 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         &out.join("metrics.csv"),
         &format!("{}\n", UpdateMetrics::CSV_HEADER),
     )?;
-    match task {
-        Task::Pendulum => {
+    match nav {
+        None => {
             let envs = pendulum_envs(config.num_envs);
             let mut trainer =
                 Trainer::new(envs, config, args.seed, budget).map_err(CliError::input)?;
@@ -145,8 +160,7 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
             }
             drive(trainer, &out, &info)
         }
-        _ => {
-            let env = nav_env(task, tolerance_mm.unwrap_or(3.0))?;
+        Some(env) => {
             let envs = vec![env; config.num_envs];
             let mut trainer =
                 Trainer::new(envs, config, args.seed, budget).map_err(CliError::input)?;
@@ -211,7 +225,11 @@ fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
             drive(trainer, dir, &info)
         }
         task => {
-            let env = nav_env(task, info.tolerance_mm.unwrap_or(3.0))?;
+            let env = nav_env(
+                task,
+                info.tolerance_mm.unwrap_or(3.0),
+                info.stomach.as_deref(),
+            )?;
             let trainer =
                 Trainer::resume(vec![env; n], state, model, optim).map_err(CliError::input)?;
             drive(trainer, dir, &info)

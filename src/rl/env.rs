@@ -22,10 +22,14 @@
 //! - `free-sphere` (E_f2): the ball of radius 55 mm centred at (0, 0, -150) mm. It contains
 //!   the Fig. 8 circle (radius 50 mm, horizontal, centred on the axis at z = -150 mm), which
 //!   lies beyond the static reach: the policy must swing the robot.
+//! - `stomach` (E_s): points on the stomach wall the robot can reach (see [`super::reach`]),
+//!   with the robot inside the stomach and contact on. Same observation, action and reward.
 
+use super::reach::WallTargets;
 use crate::sim::{Controls, SimError, World};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
 
 /// Observation vector (Eq. 5).
 pub type Observation = [f32; 12];
@@ -50,6 +54,8 @@ pub enum TargetRegion {
         /// Radius (mm).
         radius_mm: f64,
     },
+    /// The reachable part of a wall (E_s), drawn by area (see [`super::reach`]).
+    Wall(Arc<WallTargets>),
 }
 
 impl TargetRegion {
@@ -93,6 +99,7 @@ impl TargetRegion {
                     break [0, 1, 2].map(|k| c[k] + radius_mm * p[k]);
                 }
             },
+            Self::Wall(ref wall) => wall.sample(rng),
         }
     }
 
@@ -111,6 +118,7 @@ impl TargetRegion {
                 center_mm: c,
                 radius_mm,
             } => (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>().sqrt() <= radius_mm + 1e-9,
+            Self::Wall(ref wall) => wall.contains(p),
         }
     }
 }

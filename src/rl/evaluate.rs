@@ -26,6 +26,41 @@ pub struct EpisodeOutcome {
     pub error: Option<String>,
     /// Tip position at the end (mm).
     pub final_tip_mm: [f64; 3],
+    /// What the robot did to the wall (all zero in free space).
+    pub wall: WallLoad,
+}
+
+/// The wall load of one episode: the paper's safety argument is a lower, more uniform
+/// pressure on the wall.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct WallLoad {
+    /// Mean over the steps of the total normal force (N).
+    pub mean_total_n: f64,
+    /// Largest total normal force of a step (N).
+    pub peak_total_n: f64,
+    /// Largest normal force on one node (N).
+    pub peak_contact_n: f64,
+    /// Share of the steps with a contact.
+    pub touching_share: f64,
+    /// Deepest penetration after a step (mm).
+    pub max_penetration_mm: f64,
+}
+
+impl WallLoad {
+    fn add(&mut self, c: &crate::sim::contact::ContactSummary) {
+        self.mean_total_n += c.total_force_n;
+        self.peak_total_n = self.peak_total_n.max(c.total_force_n);
+        self.peak_contact_n = self.peak_contact_n.max(c.max_force_n);
+        self.touching_share += f64::from(u8::from(c.count > 0));
+        self.max_penetration_mm = self.max_penetration_mm.max(c.max_penetration_mm);
+    }
+
+    fn averaged(mut self, steps: u32) -> Self {
+        let n = f64::from(steps.max(1));
+        self.mean_total_n /= n;
+        self.touching_share /= n;
+        self
+    }
 }
 
 /// Adds the disturbance noise (`noise_percent`) to an action and clips it.
@@ -53,6 +88,7 @@ pub fn drive_to_target(
     let mut obs = env.observation().to_vec();
     let mut min_distance_mm = f64::INFINITY;
     let mut steps = 0;
+    let mut wall = WallLoad::default();
     loop {
         let mut action = policy.act(&obs);
         disturb(&mut action, noise_percent, &mut rng);
@@ -60,6 +96,7 @@ pub fn drive_to_target(
         a.iter_mut().zip(&action).for_each(|(d, s)| *d = *s);
         let r = env.step(&a);
         steps += 1;
+        wall.add(&env.world().report().contact);
         if r.error.is_some() {
             return EpisodeOutcome {
                 min_distance_mm: f64::INFINITY,
@@ -68,6 +105,7 @@ pub fn drive_to_target(
                 success: false,
                 error: r.error,
                 final_tip_mm: env.world().tip_mm(),
+                wall: wall.averaged(steps),
             };
         }
         min_distance_mm = min_distance_mm.min(r.distance_mm);
@@ -79,6 +117,7 @@ pub fn drive_to_target(
                 success: r.success,
                 error: None,
                 final_tip_mm: env.world().tip_mm(),
+                wall: wall.averaged(steps),
             };
         }
         obs = r.observation.to_vec();

@@ -12,6 +12,7 @@ pub mod pendulum;
 pub mod policy;
 pub mod policy_file;
 pub mod ppo_config;
+pub mod reach;
 pub mod trainer;
 
 pub use env::{Action, EnvConfig, NavEnv, Observation, StepResult, TargetRegion};

@@ -148,6 +148,11 @@ impl TriSurface {
             .map_err(|e| SurfaceError::Io(format!("cannot write {}: {e}", path.display())))
     }
 
+    /// Parses OBJ text (unvalidated).
+    pub fn from_obj_str(text: &str) -> Result<Self, SurfaceError> {
+        parse_obj(text)
+    }
+
     /// Reads an OBJ or STL file (by extension; STL ASCII or binary), unvalidated.
     pub fn read(path: &Path) -> Result<Self, SurfaceError> {
         let bytes = std::fs::read(path)

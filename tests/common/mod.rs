@@ -89,3 +89,11 @@ pub fn cuboid_cavity(
         triangles,
     }
 }
+
+/// An empty scratch folder for one test run.
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("endonav-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}

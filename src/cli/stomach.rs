@@ -1,0 +1,223 @@
+//! The stomach scene for the commands: the wall (the shipped generated stomach, or a user's
+//! OBJ/STL given with `--stomach PATH`), the world holding the robot inside it, and the
+//! reachable wall that E_s draws its targets from.
+//!
+//! The reachable wall comes from a sweep (see [`crate::rl::reach`]) of 10^5 steps, a few
+//! minutes on two cores, so it is cached beside the mesh as `<mesh>.reach.json` and reused
+//! while the mesh, the robot's configuration and the sweep settings are unchanged. The
+//! shipped stomach's cache is built into the binary; `endonav reach` recomputes a cache.
+
+use super::CliError;
+use crate::rl::reach::{SweepSettings, WallTargets, sweep_tips, triangles_near};
+use crate::sim::contact::Obstacle;
+use crate::sim::surface::TriSurface;
+use crate::sim::{RobotGeometry, World, WorldConfig};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The shipped stomach (`assets/stomach/stomach.obj`), built in.
+pub const SHIPPED_OBJ: &str = include_str!("../../assets/stomach/stomach.obj");
+/// Its reachable-wall cache (`assets/stomach/stomach.obj.reach.json`), built in.
+pub const SHIPPED_REACH: &str = include_str!("../../assets/stomach/stomach.obj.reach.json");
+/// Where the shipped stomach lives in the repository.
+pub const SHIPPED_PATH: &str = "assets/stomach/stomach.obj";
+
+/// A `<mesh>.reach.json` file.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct ReachCache {
+    /// Format tag.
+    pub format: String,
+    /// Hash of the wall's vertices and triangles and of the world configuration.
+    pub fingerprint: String,
+    /// How the sweep ran.
+    pub sweep: SweepSettings,
+    /// Tip positions the sweep visited.
+    pub visited_tips: usize,
+    /// Reachable share of the wall's area.
+    pub share_of_wall: f64,
+    /// Reachable triangle indices, ascending.
+    pub triangles: Vec<u32>,
+}
+
+const REACH_FORMAT: &str = "endonav-reach-1";
+
+/// The stomach scene: the robot's world with the wall, and the reachable wall.
+pub struct StomachScene {
+    /// The world with the wall set.
+    pub world: World,
+    /// Targets on the reachable wall.
+    pub targets: Arc<WallTargets>,
+    /// Where the wall came from (for messages and run files).
+    pub source: String,
+}
+
+/// Reads and validates a wall: the shipped one when `path` is `None`.
+pub fn load_wall(path: Option<&Path>) -> Result<Arc<Obstacle>, CliError> {
+    let (surface, name) = match path {
+        Some(p) => (
+            TriSurface::read(p).map_err(|e| CliError::input(format!("--stomach: {e}")))?,
+            p.display().to_string(),
+        ),
+        None => (
+            TriSurface::from_obj_str(SHIPPED_OBJ)
+                .map_err(|e| CliError::run(format!("shipped stomach: {e}")))?,
+            SHIPPED_PATH.to_string(),
+        ),
+    };
+    let wall = Obstacle::new(surface).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    Ok(Arc::new(wall))
+}
+
+/// The default robot inside the wall; fails when the robot cannot enter it.
+pub fn world_in(wall: Arc<Obstacle>, name: &str) -> Result<World, CliError> {
+    let mesh = RobotGeometry::default()
+        .build()
+        .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
+    let mut world = World::new(WorldConfig::default(), &mesh)
+        .map_err(|e| CliError::run(format!("world: {e}")))?;
+    world
+        .set_obstacle(Some(wall))
+        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    Ok(world)
+}
+
+/// The scene for `--stomach PATH` (or the shipped stomach), computing and caching the
+/// reachable wall when no valid cache exists.
+pub fn scene(path: Option<&Path>) -> Result<StomachScene, CliError> {
+    let wall = load_wall(path)?;
+    let source = path.map_or(SHIPPED_PATH.to_string(), |p| p.display().to_string());
+    let world = world_in(wall.clone(), &source)?;
+    let settings = SweepSettings::default();
+    let fingerprint = fingerprint(wall.surface(), &world.model().config);
+    let cached = match path {
+        None => Some(SHIPPED_REACH.to_string()),
+        Some(p) => std::fs::read_to_string(cache_path(p)).ok(),
+    }
+    .and_then(|text| serde_json::from_str::<ReachCache>(&text).ok())
+    .filter(|c| c.format == REACH_FORMAT && c.fingerprint == fingerprint);
+    let cache = match cached {
+        Some(c) => c,
+        None => {
+            let cache = compute(&world, &settings, 0)?;
+            if let Some(p) = path {
+                match write_cache(&cache_path(p), &cache) {
+                    Ok(()) => eprintln!("reachable wall cached in {}", cache_path(p).display()),
+                    Err(e) => eprintln!("warning: reachable wall not cached: {e}"),
+                }
+            }
+            cache
+        }
+    };
+    let targets = WallTargets::new(wall.surface(), &cache.triangles)
+        .map_err(|e| CliError::input(format!("{source}: {e}")))?;
+    Ok(StomachScene {
+        world,
+        targets,
+        source,
+    })
+}
+
+/// Runs the reachability sweep (progress on stderr) and returns the cache to store.
+pub fn compute(
+    world: &World,
+    settings: &SweepSettings,
+    threads: usize,
+) -> Result<ReachCache, CliError> {
+    let wall = world
+        .obstacle()
+        .ok_or_else(|| CliError::run("the sweep needs a wall"))?
+        .clone();
+    let threads = crate::rl::environment::thread_count(threads);
+    eprintln!(
+        "sweeping the reachable wall: {} steps on {threads} threads",
+        settings.steps
+    );
+    let progress = |done: usize, total: usize| {
+        if done.is_multiple_of(50) || done == total {
+            eprint!("\r  {done}/{total} episodes");
+            if done == total {
+                eprintln!();
+            }
+        }
+    };
+    let tips = sweep_tips(world, settings, threads, &progress);
+    let triangles = triangles_near(wall.surface(), &tips, settings.radius_mm);
+    let share = WallTargets::new(wall.surface(), &triangles)
+        .map_err(|e| CliError::input(format!("the sweep found {e}")))?
+        .share();
+    Ok(ReachCache {
+        format: REACH_FORMAT.into(),
+        fingerprint: fingerprint(wall.surface(), &world.model().config),
+        sweep: *settings,
+        visited_tips: tips.len(),
+        share_of_wall: share,
+        triangles,
+    })
+}
+
+/// `<mesh>.reach.json`.
+pub fn cache_path(mesh: &Path) -> PathBuf {
+    let mut name = mesh.as_os_str().to_owned();
+    name.push(".reach.json");
+    PathBuf::from(name)
+}
+
+/// Writes a cache atomically.
+pub fn write_cache(path: &Path, cache: &ReachCache) -> Result<(), CliError> {
+    let text = serde_json::to_string(cache).map_err(|e| CliError::run(e.to_string()))?;
+    super::train::write_atomically(path, &text)
+}
+
+/// FNV-1a over the wall's numbers and the world configuration.
+pub fn fingerprint(surface: &TriSurface, config: &WorldConfig) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h = (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for v in &surface.vertices_mm {
+        for c in v {
+            eat(&c.to_le_bytes());
+        }
+    }
+    for t in &surface.triangles {
+        for i in t {
+            eat(&i.to_le_bytes());
+        }
+    }
+    eat(serde_json::to_string(config).unwrap_or_default().as_bytes());
+    format!("{h:016x}")
+}
+
+/// `endonav reach`: sweeps and writes `<mesh>.reach.json`.
+pub fn reach_command(
+    mesh: &Path,
+    steps: usize,
+    seed: u64,
+    threads: usize,
+) -> Result<String, CliError> {
+    if steps == 0 {
+        return Err(CliError::input("--steps must be at least 1"));
+    }
+    let wall = load_wall(Some(mesh))?;
+    let world = world_in(wall, &mesh.display().to_string())?;
+    let settings = SweepSettings {
+        steps,
+        seed,
+        ..SweepSettings::default()
+    };
+    let start = std::time::Instant::now();
+    let cache = compute(&world, &settings, threads)?;
+    let out = cache_path(mesh);
+    write_cache(&out, &cache)?;
+    Ok(format!(
+        "wrote {}: {} of {} triangles reachable ({:.1} % of the wall's area) from {} tip positions, {:.0} s",
+        out.display(),
+        cache.triangles.len(),
+        world.obstacle().map_or(0, |w| w.surface().triangles.len()),
+        100.0 * cache.share_of_wall,
+        cache.visited_tips,
+        start.elapsed().as_secs_f64()
+    ))
+}
