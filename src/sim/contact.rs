@@ -8,9 +8,12 @@
 //! does: at these scales that resolves 1e-5 mm.
 //!
 //! [`World`](super::World) resolves contacts against an [`Obstacle`] inside its implicit
-//! step and reports them as [`Contact`]s.
+//! step and reports them as [`Contact`]s; the per-step pieces it uses (the cached clearance
+//! probe, the constraint candidates and the lagged friction) are at the end of this file.
 
+use super::config::ContactConfig;
 use super::surface::{SurfaceError, TriSurface};
+use nalgebra::{Matrix3, Vector3};
 use parry3d::math::{Pose, Vector};
 use parry3d::query::{PointQuery, Ray, RayCast};
 use parry3d::shape::{TriMesh, TriMeshFlags};
@@ -151,6 +154,96 @@ impl Obstacle {
         );
         Some(([0, 1, 2].map(|k| origin_mm[k] + t * unit[k]), t))
     }
+}
+
+// ---- Per-step contact constraints, used by `World::step` (in SI units). ----
+
+/// The last exact clearance query of a node: since clearance is 1-Lipschitz, it bounds the
+/// clearance anywhere near, so most nodes skip the query.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WallSample {
+    pub(crate) at_m: Vector3<f64>,
+    pub(crate) gap_m: f64,
+}
+
+impl WallSample {
+    pub(crate) const UNKNOWN: Self = Self {
+        at_m: Vector3::new(0.0, 0.0, 0.0),
+        gap_m: f64::NEG_INFINITY,
+    };
+}
+
+/// A contact constraint of one step: node `node` keeps g + nᵀ(x - p) ≥ 0.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Candidate {
+    pub(crate) node: usize,
+    pub(crate) p_m: Vector3<f64>,
+    pub(crate) gap_m: f64,
+    pub(crate) normal: Vector3<f64>,
+}
+
+/// Tangential friction damping C of one node (N·s/m), from the last step's contact.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FrictionDamping {
+    pub(crate) node: usize,
+    pub(crate) normal: Vector3<f64>,
+    pub(crate) damping: Matrix3<f64>,
+}
+
+/// Lagged regularised Coulomb friction: C = μ F_n / max(|v_t|, v_stick) (I - n nᵀ) at each
+/// last-step contact of a node outside the box.
+pub(crate) fn lagged_friction(
+    contacts: &[Contact],
+    v: &[Vector3<f64>],
+    free: usize,
+    config: &ContactConfig,
+) -> Vec<FrictionDamping> {
+    let stick_speed = config.stick_speed_mm_s * 1e-3;
+    contacts
+        .iter()
+        .filter(|c| c.node < free)
+        .filter_map(|c| {
+            let n = Vector3::from(c.normal);
+            let v_t = v[c.node] - n * n.dot(&v[c.node]);
+            let coef = config.friction * c.normal_force_n / v_t.norm().max(stick_speed);
+            (coef > 0.0).then(|| FrictionDamping {
+                node: c.node,
+                normal: n,
+                damping: (Matrix3::identity() - n * n.transpose()) * coef,
+            })
+        })
+        .collect()
+}
+
+/// A position (m) in mm.
+pub(crate) fn mm(p: &Vector3<f64>) -> [f64; 3] {
+    (p * 1e3).into()
+}
+
+/// Node `node`'s clearance constraint, linearised at `p`, if its clearance there is below
+/// `threshold` (m). The wall is queried only when the node's cached sample cannot rule that
+/// out; 1 µm of slack covers parry's f32 arithmetic, so the cache never changes the outcome.
+pub(crate) fn probe(
+    wall: &Obstacle,
+    sample: &mut WallSample,
+    node: usize,
+    p: Vector3<f64>,
+    threshold: f64,
+) -> Option<Candidate> {
+    if sample.gap_m - (p - sample.at_m).norm() - 1e-6 >= threshold {
+        return None;
+    }
+    let c = wall.clearance(mm(&p));
+    *sample = WallSample {
+        at_m: p,
+        gap_m: c.gap_mm * 1e-3,
+    };
+    (sample.gap_m < threshold).then(|| Candidate {
+        node,
+        p_m: p,
+        gap_m: sample.gap_m,
+        normal: Vector3::from(c.inward_normal),
+    })
 }
 
 #[cfg(test)]

@@ -19,15 +19,15 @@
 //! `contact.margin_mm` of the wall gets a push-only constraint on its linearised clearance,
 //! g + nᵀ(x - p) ≥ 0, solved in the same complementarity problem as the cables (one more
 //! solve column per candidate, no re-factorization). A node that still ends beyond the wall
-//! joins the candidates and the constraint solve is repeated (at most twice), so fast
-//! insertion cannot tunnel. Coulomb friction is implicit and lagged: each node that touched
+//! joins the candidates (or, on the same face, is re-linearised where it ended) and the
+//! constraint solve is repeated, at most three times, so fast insertion cannot tunnel. Coulomb friction is implicit and lagged: each node that touched
 //! the wall in the last step gets a tangential damping μ F_n / max(|v_t|, v_stick) in the
 //! system matrix, which holds it (creeping below `stick_speed_mm_s`) while the load is under
 //! μ F_n and lets it slide at the friction bound above. Nodes inside the box never touch:
 //! their motion is prescribed.
 
 use super::config::WorldConfig;
-use super::contact::{Contact, ContactSummary, Obstacle};
+use super::contact::{Contact, ContactSummary, Obstacle, WallSample, lagged_friction, mm, probe};
 use super::fem::extract_rotation;
 use super::lcp::solve_lcp;
 use super::mesh::TetMesh;
@@ -81,30 +81,6 @@ pub struct WorldState {
     time_s: f64,
     steps: u64,
     contacts: Vec<Contact>,
-}
-
-/// The last exact clearance query of a node: since clearance is 1-Lipschitz, it bounds the
-/// clearance anywhere near, so most nodes skip the query.
-#[derive(Clone, Copy, Debug)]
-struct WallSample {
-    at_m: Vector3<f64>,
-    gap_m: f64,
-}
-
-impl WallSample {
-    const UNKNOWN: Self = Self {
-        at_m: Vector3::new(0.0, 0.0, 0.0),
-        gap_m: f64::NEG_INFINITY,
-    };
-}
-
-/// A contact constraint of one step: node `node` keeps g + nᵀ(x - p) ≥ 0.
-#[derive(Clone, Copy, Debug)]
-struct Candidate {
-    node: usize,
-    p_m: Vector3<f64>,
-    gap_m: f64,
-    normal: Vector3<f64>,
 }
 
 /// Scratch buffers reused every step.
@@ -559,18 +535,11 @@ impl World {
         // Lagged implicit Coulomb friction at last step's contacts (see the module docs):
         // a tangential damping C, fully implicit (weight h), so it never adds energy.
         let contact_cfg = &m.config.contact;
-        let stick_speed = contact_cfg.stick_speed_mm_s * 1e-3;
-        let mut friction: Vec<(usize, Vector3<f64>, Matrix3<f64>)> = Vec::new();
-        for c in st.contacts.iter().filter(|c| c.node < free) {
-            let n = Vector3::from(c.normal);
-            let v_t = st.v[c.node] - n * n.dot(&st.v[c.node]);
-            let coef = contact_cfg.friction * c.normal_force_n / v_t.norm().max(stick_speed);
-            let damping = (Matrix3::identity() - n * n.transpose()) * coef;
-            if coef > 0.0 {
-                w.matrix.add_node_block(&m.pattern, c.node, &(damping * h));
-                w.residual[c.node] -= damping * w.v_guess[c.node] * h;
-                friction.push((c.node, n, damping));
-            }
+        let friction = lagged_friction(&st.contacts, &st.v, free, contact_cfg);
+        for f in &friction {
+            w.matrix
+                .add_node_block(&m.pattern, f.node, &(f.damping * h));
+            w.residual[f.node] -= f.damping * w.v_guess[f.node] * h;
         }
         w.matrix.factorize(&m.pattern)?;
 
@@ -764,8 +733,8 @@ impl World {
                 let v = w.v_new[c.node];
                 let friction_force = friction
                     .iter()
-                    .find(|(node, n, _)| *node == c.node && n.dot(&c.normal) > 0.99)
-                    .map_or(Vector3::zeros(), |(.., damping)| -(damping * v));
+                    .find(|f| f.node == c.node && f.normal.dot(&c.normal) > 0.99)
+                    .map_or(Vector3::zeros(), |f| -(f.damping * v));
                 Contact {
                     node: c.node,
                     point_mm: mm(&x),
@@ -790,33 +759,3 @@ const TUNNEL_SLACK_M: f64 = 1e-5;
 
 /// Constraint re-solves per sub-step after the first.
 const MAX_CONTACT_ROUNDS: usize = 3;
-
-fn mm(p: &Vector3<f64>) -> [f64; 3] {
-    (p * 1e3).into()
-}
-
-/// Node `node`'s clearance constraint, linearised at `p`, if its clearance there is below
-/// `threshold` (m). The wall is queried only when the node's cached sample cannot rule that
-/// out; 1 µm of slack covers parry's f32 arithmetic, so the cache never changes the outcome.
-fn probe(
-    wall: &Obstacle,
-    sample: &mut WallSample,
-    node: usize,
-    p: Vector3<f64>,
-    threshold: f64,
-) -> Option<Candidate> {
-    if sample.gap_m - (p - sample.at_m).norm() - 1e-6 >= threshold {
-        return None;
-    }
-    let c = wall.clearance(mm(&p));
-    *sample = WallSample {
-        at_m: p,
-        gap_m: c.gap_mm * 1e-3,
-    };
-    (sample.gap_m < threshold).then(|| Candidate {
-        node,
-        p_m: p,
-        gap_m: sample.gap_m,
-        normal: Vector3::from(c.inward_normal),
-    })
-}
