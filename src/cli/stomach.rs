@@ -143,7 +143,12 @@ pub fn compute(
     let tips = sweep_tips(world, settings, threads, &progress);
     let triangles = triangles_near(wall.surface(), &tips, settings.radius_mm);
     let share = WallTargets::new(wall.surface(), &triangles)
-        .map_err(|e| CliError::input(format!("the sweep found {e}")))?
+        .map_err(|_| {
+            CliError::input(format!(
+                "no wall triangle came within {} mm of the tip in a {}-step sweep; sweep longer (endonav reach --steps N)",
+                settings.radius_mm, settings.steps
+            ))
+        })?
         .share();
     Ok(ReachCache {
         format: REACH_FORMAT.into(),
