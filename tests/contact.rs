@@ -4,6 +4,7 @@
 mod common;
 
 use common::{cuboid_cavity, default_world};
+use endonav::app::scene::{scene_of, wall_mesh};
 use endonav::sim::contact::Obstacle;
 use endonav::sim::{Controls, World, WorldConfig};
 use std::sync::Arc;
@@ -58,6 +59,30 @@ fn pressing_into_a_floor_at_the_fastest_insertion_stays_outside() {
     let summary = world.report().contact;
     assert_eq!(summary.count, contacts.len());
     assert!(summary.total_force_n >= summary.max_force_n && summary.max_force_n > 0.0);
+
+    // The renderer's scene data carries every contact point and force (the wall load the
+    // app shows), and a smooth-shaded robot in its three sections.
+    let scene = scene_of(&world, Some(wall_mesh(wall.surface())));
+    assert_eq!(scene.contacts.len(), contacts.len());
+    for (marker, c) in scene.contacts.iter().zip(contacts) {
+        assert_eq!(marker.point_mm, c.point_mm.map(|v| v as f32));
+        assert_eq!(marker.force_n, c.normal_force_n as f32);
+    }
+    assert!((f64::from(scene.wall_load_n()) - summary.total_force_n).abs() < 1e-5);
+    let surface_nodes = &world.model().surface_nodes;
+    for &i in surface_nodes {
+        let n = scene.robot.normals[i];
+        assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-5);
+    }
+    for section in 0..3 {
+        assert!(
+            surface_nodes
+                .iter()
+                .any(|&i| scene.robot.sections[i] == section)
+        );
+    }
+    assert_eq!(scene.tendons.len(), 4);
+    assert_eq!(scene.wall.as_ref().map(|w| w.triangles.len()), Some(12));
 }
 
 #[test]

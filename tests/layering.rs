@@ -33,3 +33,12 @@ fn sim_uses_no_gpu_ui_or_learning_crate() {
 fn rl_uses_no_gpu_or_ui_crate() {
     check_layer("src/rl", &["wgpu", "winit", "egui", "eframe"], 2);
 }
+
+#[test]
+fn render_knows_neither_the_simulator_nor_the_learning_code() {
+    check_layer(
+        "src/render",
+        &["crate::sim", "crate::rl", "crate::app", "burn"],
+        2,
+    );
+}

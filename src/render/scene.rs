@@ -1,0 +1,137 @@
+//! The plain data a frame is drawn from, in millimetres and the world frame: the deforming
+//! robot surface with smooth per-vertex normals and its section per vertex, the tendons as
+//! polylines, the wall, the contacts with their forces (the wall load), the target with its
+//! tolerance and the tip trail.
+
+use std::sync::Arc;
+
+/// The robot's boundary surface for one frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RobotMesh {
+    /// Vertex positions (mm).
+    pub positions_mm: Vec<[f32; 3]>,
+    /// Unit vertex normals, area-weighted over the adjacent triangles (zero for vertices on
+    /// no triangle).
+    pub normals: Vec<[f32; 3]>,
+    /// Section of each vertex: 0 back, 1 tendon-driven, 2 front (to colour them apart).
+    pub sections: Vec<u8>,
+    /// Outward triangles.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl RobotMesh {
+    /// A mesh with its normals computed from the triangles.
+    pub fn new(positions_mm: Vec<[f32; 3]>, sections: Vec<u8>, triangles: Vec<[u32; 3]>) -> Self {
+        let normals = smooth_normals(&positions_mm, &triangles);
+        Self {
+            positions_mm,
+            normals,
+            sections,
+            triangles,
+        }
+    }
+}
+
+/// A rigid wall (mm), shared between frames.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WallMesh {
+    /// Vertex positions (mm).
+    pub positions_mm: Vec<[f32; 3]>,
+    /// Unit vertex normals, pointing out of the cavity.
+    pub normals: Vec<[f32; 3]>,
+    /// Triangles.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// One contact of the robot with the wall.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactMarker {
+    /// Where the robot touches (mm).
+    pub point_mm: [f32; 3],
+    /// Unit direction the wall pushes.
+    pub normal: [f32; 3],
+    /// Normal force (N).
+    pub force_n: f32,
+    /// Friction force magnitude (N).
+    pub friction_n: f32,
+}
+
+/// Everything one frame shows.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneData {
+    /// The robot surface.
+    pub robot: RobotMesh,
+    /// Each tendon as a polyline through its cable points (mm).
+    pub tendons: Vec<Vec<[f32; 3]>>,
+    /// The wall, if the scene has one.
+    pub wall: Option<Arc<WallMesh>>,
+    /// The contacts of the last step.
+    pub contacts: Vec<ContactMarker>,
+    /// The target (mm) and its tolerance radius (mm).
+    pub target: Option<([f32; 3], f32)>,
+    /// Recent tip positions, oldest first (mm).
+    pub tip_trail_mm: Vec<[f32; 3]>,
+}
+
+impl SceneData {
+    /// Sum of the contacts' normal forces (N).
+    pub fn wall_load_n(&self) -> f32 {
+        self.contacts.iter().map(|c| c.force_n).sum()
+    }
+}
+
+/// Area-weighted vertex normals of a triangle mesh (unit, or zero where undefined).
+pub fn smooth_normals(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f32; 3]> {
+    let mut sum = vec![[0.0f32; 3]; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        let (u, v) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        // The cross product's length is twice the area: the weighting comes free.
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        for &i in t {
+            for k in 0..3 {
+                sum[i as usize][k] += n[k];
+            }
+        }
+    }
+    sum.into_iter()
+        .map(|n| {
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            if len > 0.0 {
+                n.map(|c| c / len)
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smooth_normals_of_a_closed_tetrahedron_point_outwards() {
+        let p = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        let t = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        let n = smooth_normals(&p, &t);
+        let centre = [0.25f32; 3];
+        for (v, n) in p.iter().zip(&n) {
+            let out: f32 = (0..3).map(|k| (v[k] - centre[k]) * n[k]).sum();
+            let len: f32 = n.iter().map(|c| c * c).sum::<f32>().sqrt();
+            assert!(out > 0.0 && (len - 1.0).abs() < 1e-6, "{v:?} {n:?}");
+        }
+    }
+}
