@@ -11,12 +11,10 @@ use std::sync::Arc;
 
 /// Deepest penetration (mm) of any robot surface node outside the box.
 fn deepest_penetration_mm(world: &World, wall: &Obstacle) -> f64 {
-    let free = world.model().free_nodes(world.insert_mm());
-    world
-        .model()
-        .surface_nodes
+    let model = world.model();
+    model
+        .free_surface_nodes(model.free_nodes(world.insert_mm()))
         .iter()
-        .filter(|&&i| i < free)
         .map(|&i| {
             let p = world.positions()[i] * 1e3;
             -wall.clearance([p.x, p.y, p.z]).gap_mm

@@ -11,7 +11,7 @@ use super::CliError;
 use crate::rl::reach::{SweepSettings, WallTargets, sweep_tips, triangles_near};
 use crate::sim::contact::Obstacle;
 use crate::sim::surface::TriSurface;
-use crate::sim::{RobotGeometry, World, WorldConfig};
+use crate::sim::{World, WorldConfig};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -70,11 +70,7 @@ pub fn load_wall(path: Option<&Path>) -> Result<Arc<Obstacle>, CliError> {
 
 /// The default robot inside the wall; fails when the robot cannot enter it.
 pub fn world_in(wall: Arc<Obstacle>, name: &str) -> Result<World, CliError> {
-    let mesh = RobotGeometry::default()
-        .build()
-        .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
-    let mut world = World::new(WorldConfig::default(), &mesh)
-        .map_err(|e| CliError::run(format!("world: {e}")))?;
+    let mut world = super::tasks::default_world()?;
     world
         .set_obstacle(Some(wall))
         .map_err(|e| CliError::input(format!("{name}: {e}")))?;

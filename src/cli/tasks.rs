@@ -85,11 +85,7 @@ pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<
     }
     let (world, region) = match task {
         Task::FreeCylinder | Task::FreeSphere => {
-            let mesh = RobotGeometry::default()
-                .build()
-                .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
-            let world = World::new(WorldConfig::default(), &mesh)
-                .map_err(|e| CliError::run(format!("world: {e}")))?;
+            let world = default_world()?;
             let region = if task == Task::FreeCylinder {
                 TargetRegion::free_cylinder()
             } else {
@@ -106,6 +102,14 @@ pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<
         }
     };
     Ok(NavEnv::new(world, region, config))
+}
+
+/// The default robot in the default world, in free space.
+pub fn default_world() -> Result<World, CliError> {
+    let mesh = RobotGeometry::default()
+        .build()
+        .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
+    World::new(WorldConfig::default(), &mesh).map_err(|e| CliError::run(format!("world: {e}")))
 }
 
 /// `n` Pendulum-v1 environments.

@@ -76,7 +76,7 @@ pub fn sweep_tips(
             .collect();
         let mut all: Vec<(usize, Vec<[f64; 3]>)> = handles
             .into_iter()
-            .flat_map(|h| h.join().unwrap_or_default())
+            .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
             .collect();
         all.sort_by_key(|(e, _)| *e);
         all.into_iter().map(|(_, tips)| tips).collect()

@@ -215,6 +215,18 @@ pub(crate) fn lagged_friction(
         .collect()
 }
 
+/// Exact clearance (mm) at `p` (m), from the node's sample when it was taken there (the
+/// end-of-step check often just queried it), else queried and kept.
+pub(crate) fn clearance_at(wall: &Obstacle, sample: &mut WallSample, p: Vector3<f64>) -> f64 {
+    if sample.at_m != p {
+        *sample = WallSample {
+            at_m: p,
+            gap_m: wall.clearance(mm(&p)).gap_mm * 1e-3,
+        };
+    }
+    sample.gap_m * 1e3
+}
+
 /// A position (m) in mm.
 pub(crate) fn mm(p: &Vector3<f64>) -> [f64; 3] {
     (p * 1e3).into()

@@ -325,6 +325,11 @@ impl RobotModel {
             .min(self.max_free_nodes)
     }
 
+    /// Surface nodes among the first `free` nodes (those outside the box).
+    pub fn free_surface_nodes(&self, free: usize) -> &[usize] {
+        &self.surface_nodes[..self.surface_nodes.partition_point(|&i| i < free)]
+    }
+
     /// Number of elements with at least one node among the first `free` nodes.
     pub fn active_elements(&self, free: usize) -> usize {
         self.element_min_node.partition_point(|&m| m < free)

@@ -27,7 +27,9 @@
 //! their motion is prescribed.
 
 use super::config::WorldConfig;
-use super::contact::{Contact, ContactSummary, Obstacle, WallSample, lagged_friction, mm, probe};
+use super::contact::{
+    Contact, ContactSummary, Obstacle, WallSample, clearance_at, lagged_friction, mm, probe,
+};
 use super::fem::extract_rotation;
 use super::lcp::solve_lcp;
 use super::mesh::TetMesh;
@@ -188,6 +190,7 @@ impl World {
         if let Some(wall) = &obstacle {
             let free = self.model.free_nodes(self.initial.insert_mm);
             let worst = self
+                .model
                 .free_surface_nodes(free)
                 .iter()
                 .map(|&i| (i, wall.clearance(mm(&self.initial.x[i]))))
@@ -220,12 +223,6 @@ impl World {
     /// Contacts of the last step: node, point, normal and forces.
     pub fn contacts(&self) -> &[Contact] {
         &self.state.contacts
-    }
-
-    /// Surface nodes outside the box when `free` nodes are.
-    fn free_surface_nodes(&self, free: usize) -> &[usize] {
-        let nodes = &self.model.surface_nodes;
-        &nodes[..nodes.partition_point(|&i| i < free)]
     }
 
     /// The shared immutable model.
@@ -447,7 +444,7 @@ impl World {
 
         // Contact candidates: surface nodes whose free-motion prediction nears the wall.
         let wall = self.obstacle.as_deref();
-        let surface_nodes = &m.surface_nodes[..m.surface_nodes.partition_point(|&i| i < free)];
+        let surface_nodes = m.free_surface_nodes(free);
         let mut candidates = Vec::new();
         if let Some(wall) = wall {
             let margin = contact_cfg.margin_mm * 1e-3;
@@ -493,7 +490,9 @@ impl World {
                 Vector3::new(rhs[(3 * i, j)], rhs[(3 * i + 1, j)], rhs[(3 * i + 2, j)])
             };
             let (lambda, impulses) = if candidates.is_empty() {
-                // W = J A⁻¹ Jᵀ and J z, then the pull-only tensions.
+                // W = J A⁻¹ Jᵀ and J z, then the pull-only tensions. The general solve below
+                // gives the same tensions up to round-off; this 4×4 path keeps free-space
+                // runs bit-identical to the shipped free-space results.
                 let mut wmat = Matrix4::zeros();
                 let mut jz = Vector4::zeros();
                 for a in 0..4 {
@@ -622,7 +621,7 @@ impl World {
                     normal: c.normal.into(),
                     normal_force_n: p / h,
                     friction_force_n: friction_force.into(),
-                    gap_mm: wall.map_or(0.0, |wall| wall.clearance(mm(&x)).gap_mm),
+                    gap_mm: wall.map_or(0.0, |wall| clearance_at(wall, &mut w.wall[c.node], x)),
                 }
             })
             .collect();
