@@ -1,8 +1,11 @@
-//! The `endonav` command line: headless simulation and benchmarks.
+//! The `endonav` command line: with no subcommand it opens the interactive app (or runs
+//! an autotest script through it); subcommands are the headless tools.
 
 use clap::{Parser, Subcommand};
+use endonav::app::scenes::SceneKind;
 use endonav::cli::tasks::{Task, parse_tolerance};
 use endonav::cli::{self, parse_finite, parse_four};
+use endonav::render::ViewMode;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -14,10 +17,70 @@ use std::path::PathBuf;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Drive the app through this script (see `tests/autotest/`), then exit.
+    #[arg(long)]
+    autotest: Option<PathBuf>,
+    /// Folder for the autotest's screenshots and autotest.json.
+    #[arg(long, requires = "autotest")]
+    out: Option<PathBuf>,
+    /// Run the autotest without a window (offscreen rendering).
+    #[arg(long, requires = "autotest")]
+    headless: bool,
+    /// Scene the app opens: free-cylinder, free-sphere or stomach.
+    #[arg(long, value_parser = SceneKind::parse, default_value = "free-cylinder")]
+    scene: SceneKind,
+    /// A stomach wall (OBJ or STL, mm) for the stomach scene instead of the shipped one.
+    #[arg(long)]
+    stomach: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Draw a scene offscreen to PNG: ramp as `sim` does, or drive a policy to a target.
+    Render {
+        /// Scene: free-cylinder, free-sphere or stomach.
+        #[arg(long, value_parser = SceneKind::parse, default_value = "free-cylinder")]
+        scene: SceneKind,
+        /// Accumulated tendon values C1,C2,C3,C4 in mm (clamped to [-7, 7]).
+        #[arg(long, value_parser = parse_four, default_value = "0,0,0,0", allow_hyphen_values = true)]
+        cables: [f64; 4],
+        /// Insertion in mm.
+        #[arg(long, value_parser = parse_finite, default_value = "0", allow_hyphen_values = true)]
+        insert: f64,
+        /// Gravity in m/s² along -z.
+        #[arg(long, value_parser = parse_finite, default_value = "9.81", allow_hyphen_values = true)]
+        gravity: f64,
+        /// Control steps (with --target: the most the policy gets).
+        #[arg(long, default_value_t = 120)]
+        steps: usize,
+        /// A Gmsh MSH 4.1 ASCII tetrahedral robot mesh (mm).
+        #[arg(long)]
+        mesh: Option<PathBuf>,
+        /// A stomach wall (OBJ or STL, mm) for the stomach scene.
+        #[arg(long)]
+        stomach: Option<PathBuf>,
+        /// Policy folder that drives to --target (default: the scene's shipped policy).
+        #[arg(long)]
+        policy: Option<PathBuf>,
+        /// Target X,Y,Z in mm: the policy drives the tip there from rest.
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+        target: Option<[f64; 3]>,
+        /// Robot view: surface, tets or cut.
+        #[arg(long, value_parser = ViewMode::parse, default_value = "surface")]
+        view: ViewMode,
+        /// Draw the app's panels around the 3D view.
+        #[arg(long)]
+        ui: bool,
+        /// Image width in pixels.
+        #[arg(long, default_value_t = 1280)]
+        width: u32,
+        /// Image height in pixels.
+        #[arg(long, default_value_t = 800)]
+        height: u32,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Ramp tendons and insertion from rest over the first half of the steps, hold, report.
     Sim {
         /// Accumulated tendon values C1,C2,C3,C4 in mm (clamped to [-7, 7]).
@@ -187,6 +250,15 @@ enum Command {
     },
 }
 
+/// Parses X,Y,Z (mm).
+fn parse_point(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|c| parse_finite(c.trim()))
+        .collect::<Result<_, _>>()?;
+    <[f64; 3]>::try_from(v).map_err(|_| format!("'{s}' is not X,Y,Z"))
+}
+
 fn main() {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -203,12 +275,56 @@ fn main() {
         }
     };
     let Some(command) = cli.command else {
-        // The interactive app is not built yet: show what the headless commands do.
-        use clap::CommandFactory;
-        let _ = Cli::command().print_help();
+        let result = match (&cli.autotest, &cli.out) {
+            (Some(script), Some(out)) => endonav::app::run_autotest(
+                script,
+                out,
+                cli.headless,
+                cli.scene,
+                cli.stomach.as_deref(),
+            )
+            .map(|report| println!("{report}")),
+            (Some(_), None) => Err("--autotest needs --out DIR".to_string()),
+            _ => endonav::app::run_window(cli.scene, cli.stomach.as_deref()),
+        };
+        if let Err(e) = result {
+            eprintln!("endonav: {e}");
+            std::process::exit(2);
+        }
         return;
     };
     let result = match command {
+        Command::Render {
+            scene,
+            cables,
+            insert,
+            gravity,
+            steps,
+            mesh,
+            stomach,
+            policy,
+            target,
+            view,
+            ui,
+            width,
+            height,
+            out,
+        } => cli::render::run(&cli::render::RenderArgs {
+            scene,
+            cables,
+            insert_mm: insert,
+            gravity,
+            steps,
+            mesh,
+            stomach,
+            policy,
+            target,
+            view,
+            ui,
+            width,
+            height,
+            out,
+        }),
         Command::Sim {
             cables,
             insert,

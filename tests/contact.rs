@@ -4,7 +4,7 @@
 mod common;
 
 use common::{cuboid_cavity, default_world};
-use endonav::app::scene::{scene_of, wall_mesh};
+use endonav::app::scene::{SceneStatics, scene_of};
 use endonav::sim::contact::Obstacle;
 use endonav::sim::{Controls, World, WorldConfig};
 use std::sync::Arc;
@@ -60,7 +60,8 @@ fn pressing_into_a_floor_at_the_fastest_insertion_stays_outside() {
 
     // The renderer's scene data carries every contact point and force (the wall load the
     // app shows), and a smooth-shaded robot in its three sections.
-    let scene = scene_of(&world, Some(wall_mesh(wall.surface())));
+    let scene = scene_of(&world, &SceneStatics::new(&world, None));
+    assert!(scene.wall.is_some());
     assert_eq!(scene.contacts.len(), contacts.len());
     for (marker, c) in scene.contacts.iter().zip(contacts) {
         assert_eq!(marker.point_mm, c.point_mm.map(|v| v as f32));

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod circle;
 pub mod eval;
 pub mod plot;
+pub mod render;
 pub mod sim;
 pub mod stomach;
 pub mod tasks;

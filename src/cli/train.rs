@@ -269,20 +269,31 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
 
 /// Policy metadata of a run; the trainer fills in sizes, statistics and counters.
 fn meta_for(info: &RunInfo, env: serde_json::Value) -> PolicyMeta {
+    policy_meta(info.task, info.tolerance_mm, info.seed, env)
+}
+
+/// Policy metadata for a run on `task` (the app's in-app training saves with it too); the
+/// trainer fills in sizes, statistics and counters.
+pub fn policy_meta(
+    task: Task,
+    tolerance_mm: Option<f64>,
+    seed: u64,
+    env: serde_json::Value,
+) -> PolicyMeta {
     PolicyMeta {
         format: POLICY_FORMAT.into(),
         version: 1,
-        task: info.task.name().into(),
-        observation_layout: info.task.observation_layout().into(),
+        task: task.name().into(),
+        observation_layout: task.observation_layout().into(),
         observation_dim: 0,
         action_dim: 0,
-        tolerance_mm: info.tolerance_mm,
+        tolerance_mm,
         env,
         ppo: PpoConfig::default(),
         obs_norm: crate::rl::normalize::ObsNormalizer::new(0),
         trained_steps: 0,
         trained_episodes: 0,
-        seed: info.seed,
+        seed,
     }
 }
 

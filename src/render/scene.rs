@@ -1,7 +1,8 @@
 //! The plain data a frame is drawn from, in millimetres and the world frame: the deforming
 //! robot surface with smooth per-vertex normals and its section per vertex, the tendons as
 //! polylines, the wall, the contacts with their forces (the wall load), the target with its
-//! tolerance and the tip trail.
+//! tolerance and the tip trail, the tetrahedra with their strain, the actuation box and the
+//! region targets are drawn from.
 
 use std::sync::Arc;
 
@@ -56,19 +57,98 @@ pub struct ContactMarker {
     pub friction_n: f32,
 }
 
+/// The tetrahedra of the robot: corners index [`RobotMesh::positions_mm`]. The topology
+/// does not change, so it is shared between frames.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TetTopology {
+    /// Corner indices of each tet.
+    pub tets: Vec<[u32; 4]>,
+    /// Every edge once.
+    pub edges: Vec<[u32; 2]>,
+}
+
+impl TetTopology {
+    /// The topology of `tets`, with each edge listed once.
+    pub fn new(tets: Vec<[u32; 4]>) -> Self {
+        let mut edges: Vec<[u32; 2]> = tets
+            .iter()
+            .flat_map(|t| {
+                [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                    .map(|(a, b)| [t[a].min(t[b]), t[a].max(t[b])])
+            })
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        Self { tets, edges }
+    }
+}
+
+/// The actuation box the robot leaves (mm): a cuboid behind its exit face.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BoxShape {
+    /// Centre of the exit face (mm).
+    pub exit_mm: [f32; 3],
+    /// Unit insertion direction (out of the box).
+    pub axis: [f32; 3],
+    /// Length along the axis (mm).
+    pub length_mm: f32,
+    /// Side of the square cross-section (mm).
+    pub width_mm: f32,
+}
+
+/// Where a free-space scene draws its targets (mm).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RegionShape {
+    /// The side of a vertical cylinder about the z axis.
+    CylinderSide {
+        /// Radius (mm).
+        radius_mm: f32,
+        /// Lowest and highest z (mm).
+        z_range_mm: [f32; 2],
+    },
+    /// A ball.
+    Ball {
+        /// Centre (mm).
+        center_mm: [f32; 3],
+        /// Radius (mm).
+        radius_mm: f32,
+    },
+}
+
+/// The target and whether the tip is within its tolerance.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TargetMarker {
+    /// Position (mm).
+    pub position_mm: [f32; 3],
+    /// Tolerance radius (mm).
+    pub tolerance_mm: f32,
+    /// The tip is within the tolerance.
+    pub reached: bool,
+}
+
 /// Everything one frame shows.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SceneData {
     /// The robot surface.
     pub robot: RobotMesh,
+    /// The robot's tetrahedra (for the tet and cut views).
+    pub tets: Option<Arc<TetTopology>>,
+    /// Equivalent (von Mises) Green–Lagrange strain of each tet, dimensionless.
+    pub tet_strain: Vec<f32>,
+    /// The robot's centreline point at each tet (mm): where the cut view's plane passes.
+    pub tet_axis_mm: Vec<[f32; 3]>,
     /// Each tendon as a polyline through its cable points (mm).
     pub tendons: Vec<Vec<[f32; 3]>>,
+    /// The actuation box.
+    pub actuation_box: Option<BoxShape>,
     /// The wall, if the scene has one.
     pub wall: Option<Arc<WallMesh>>,
     /// The contacts of the last step.
     pub contacts: Vec<ContactMarker>,
-    /// The target (mm) and its tolerance radius (mm).
-    pub target: Option<([f32; 3], f32)>,
+    /// The target region of a free-space scene.
+    pub region: Option<RegionShape>,
+    /// The target, its tolerance and whether it is reached.
+    pub target: Option<TargetMarker>,
     /// Recent tip positions, oldest first (mm).
     pub tip_trail_mm: Vec<[f32; 3]>,
 }
@@ -116,6 +196,13 @@ pub fn smooth_normals(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Vec<[f3
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tets_six_edges_are_listed_once_even_when_shared() {
+        let topo = TetTopology::new(vec![[0, 1, 2, 3], [1, 2, 3, 4]]);
+        assert_eq!(topo.edges.len(), 9);
+        assert!(topo.edges.iter().all(|e| e[0] < e[1]));
+    }
 
     #[test]
     fn smooth_normals_of_a_closed_tetrahedron_point_outwards() {

@@ -194,8 +194,14 @@ pub fn triangles_near(surface: &TriSurface, points: &[[f64; 3]], radius_mm: f64)
     near
 }
 
-/// Distance (mm) from a point to a triangle (Ericson, Real-Time Collision Detection 5.1.5).
+/// Distance (mm) from a point to a triangle.
 pub fn point_triangle_distance(p: [f64; 3], t: &[[f64; 3]; 3]) -> f64 {
+    let c = closest_point_on_triangle(p, t);
+    (0..3).map(|k| (p[k] - c[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// The point of a triangle nearest to `p` (Ericson, Real-Time Collision Detection 5.1.5).
+pub fn closest_point_on_triangle(p: [f64; 3], t: &[[f64; 3]; 3]) -> [f64; 3] {
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let at = |u: f64, v: f64| {
@@ -205,7 +211,7 @@ pub fn point_triangle_distance(p: [f64; 3], t: &[[f64; 3]; 3]) -> f64 {
     let (a, b, c) = (t[0], t[1], t[2]);
     let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
     let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    let closest = if d1 <= 0.0 && d2 <= 0.0 {
+    if d1 <= 0.0 && d2 <= 0.0 {
         a
     } else {
         let bp = sub(p, b);
@@ -230,9 +236,7 @@ pub fn point_triangle_distance(p: [f64; 3], t: &[[f64; 3]; 3]) -> f64 {
             let denom = 1.0 / (va + vb + vc);
             at(vb * denom, vc * denom)
         }
-    };
-    let d = sub(p, closest);
-    dot(d, d).sqrt()
+    }
 }
 
 /// Targets on part of a wall, drawn uniformly by area.
@@ -308,6 +312,16 @@ impl WallTargets {
         }
         let t = &self.triangles[i];
         [0, 1, 2].map(|k| t[0][k] + u * (t[1][k] - t[0][k]) + v * (t[2][k] - t[0][k]))
+    }
+
+    /// The reachable wall point nearest to `p` (mm).
+    pub fn nearest(&self, p: [f64; 3]) -> [f64; 3] {
+        let d2 = |q: [f64; 3]| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>();
+        self.triangles
+            .iter()
+            .map(|t| closest_point_on_triangle(p, t))
+            .min_by(|a, b| d2(*a).total_cmp(&d2(*b)))
+            .unwrap_or(p)
     }
 
     /// Whether a point lies on a reachable triangle (within 1e-6 mm).

@@ -529,12 +529,26 @@ impl<E: Environment> Trainer<E> {
     /// Runs slices until `budget` of wall time has passed (at least one slice).
     pub fn run_for(&mut self, budget: Duration) -> Vec<UpdateMetrics> {
         let start = Instant::now();
+        self.run_for_clock(budget, &mut || start.elapsed())
+    }
+
+    /// Runs slices until `now()` (time since the call began) reaches `budget`, at least
+    /// one slice: the work overshoots the budget by at most the last slice. The clock is a
+    /// parameter so the frame loop's budget can be checked with a simulated clock.
+    pub fn run_for_clock(
+        &mut self,
+        budget: Duration,
+        now: &mut dyn FnMut() -> Duration,
+    ) -> Vec<UpdateMetrics> {
         let mut out = Vec::new();
         loop {
+            if self.is_done() {
+                return out;
+            }
             if let Some(m) = self.step_slice() {
                 out.push(m);
             }
-            if start.elapsed() >= budget || self.is_done() {
+            if now() >= budget {
                 return out;
             }
         }

@@ -15,7 +15,7 @@ use super::config::ContactConfig;
 use super::surface::{SurfaceError, TriSurface};
 use nalgebra::{Matrix3, Vector3};
 use parry3d::math::{Pose, Vector};
-use parry3d::query::{PointQuery, Ray, RayCast};
+use parry3d::query::{PointQuery, Ray, RayCast, RayCullingMode};
 use parry3d::shape::{TriMesh, TriMeshFlags};
 
 /// Where a point is relative to the wall.
@@ -152,6 +152,32 @@ impl Obstacle {
             self.mesh
                 .cast_ray(&Pose::IDENTITY, &ray, max_mm as f32, false)?,
         );
+        Some(([0, 1, 2].map(|k| origin_mm[k] + t * unit[k]), t))
+    }
+
+    /// The first wall point where a ray (mm) leaves the cavity within `max_mm`: the first
+    /// wall seen from inside (faces whose outward normal points along the ray; walls the
+    /// ray enters through are passed), and its distance. A pick from a camera outside the
+    /// stomach lands on the far, inner side of the wall.
+    pub fn first_exit(
+        &self,
+        origin_mm: [f64; 3],
+        dir: [f64; 3],
+        max_mm: f64,
+    ) -> Option<([f64; 3], f64)> {
+        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+        if len < 1e-12 {
+            return None;
+        }
+        let unit = dir.map(|v| v / len);
+        let ray = Ray::new(vector(origin_mm), vector(unit));
+        let hit = self.mesh.cast_ray_with_culling(
+            &Pose::IDENTITY,
+            &ray,
+            max_mm as f32,
+            RayCullingMode::IgnoreFrontfaces,
+        )?;
+        let t = f64::from(hit.time_of_impact);
         Some(([0, 1, 2].map(|k| origin_mm[k] + t * unit[k]), t))
     }
 }
@@ -301,6 +327,19 @@ mod tests {
         assert!(
             wall.first_hit([0.0, 0.0, -130.0], [1.0, 0.0, 0.0], 5.0)
                 .is_none()
+        );
+        // From outside, the ray passes the wall it enters and stops where it leaves.
+        let outside = [-200.0, 0.0, -130.0];
+        let (enter, _) = wall.first_hit(outside, [1.0, 0.0, 0.0], 1000.0).unwrap();
+        let (leave, _) = wall.first_exit(outside, [1.0, 0.0, 0.0], 1000.0).unwrap();
+        assert!(
+            enter[0] < 0.0 && (hit[0] - leave[0]).abs() < 1e-3,
+            "{enter:?} {leave:?}"
+        );
+        assert_eq!(
+            wall.first_exit([0.0, 0.0, -130.0], [1.0, 0.0, 0.0], 500.0)
+                .map(|h| h.0),
+            Some(hit)
         );
     }
 }

@@ -1,0 +1,397 @@
+//! `endonav --autotest SCRIPT --out DIR [--headless]`: the real app driven by a script,
+//! one instruction per line (`#` starts a comment):
+//!
+//! ```text
+//! size 1280 800          window size (headless; first line only)
+//! scene stomach          free-cylinder, free-sphere or stomach
+//! mode policy            teleop, policy or training
+//! view cut               surface, tets or cut
+//! hold Q 30              hold keys (Q, or Q+ArrowUp) for 30 frames
+//! press Space            press a key for one frame
+//! frames 60              run frames with no input
+//! click 640 360          click the 3D view at a pixel (from its top-left corner)
+//! click-point 0,25,-150  click where a world point (mm) appears
+//! target 0,25,-150       set the target directly
+//! wait-policy 200        run frames until the policy reaches or gives up (at most 200)
+//! train 200              start training (from the loaded policy) and run 200 frames
+//! train-scratch 200      the same from scratch
+//! seed 7                 seed of the next training run
+//! screenshot NAME        save DIR/NAME.png (the whole window)
+//! ```
+//!
+//! Every frame advances 1/30 s of simulated time at speed 1 (one control step), whatever
+//! the machine, so a script gives the same run everywhere. After each instruction the
+//! runner logs the robot's state; the report (`DIR/autotest.json`) has that log, the
+//! screenshots, and the frame-time median and p95 (real time).
+
+use super::core::{Command, Mode};
+use super::keys;
+use super::scenes::SceneKind;
+use super::ui::AppUi;
+use crate::render::ViewMode;
+use glam::Vec3;
+use serde_json::{Value, json};
+
+/// One instruction of a script.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Instr {
+    /// Window size (headless).
+    Size(u32, u32),
+    /// A command for one frame.
+    Command(Command),
+    /// Hold keys for frames.
+    Hold(Vec<String>, u32),
+    /// Press a key for one frame.
+    Press(String),
+    /// Frames without input.
+    Frames(u32),
+    /// Click where a world point appears.
+    ClickPoint([f64; 3]),
+    /// Frames until the policy run ends (at most).
+    WaitPolicy(u32),
+    /// Start training and run frames.
+    Train {
+        /// From the loaded policy.
+        from_policy: bool,
+        /// Frames.
+        frames: u32,
+    },
+    /// Seed of the next training run.
+    Seed(u64),
+    /// Save a screenshot.
+    Screenshot(String),
+}
+
+/// A parsed script: instructions with their line numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Script {
+    /// (line number, source text, instruction).
+    pub lines: Vec<(usize, String, Instr)>,
+}
+
+fn point(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|c| {
+            c.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{s}' is not X,Y,Z"))
+        })
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => Err(format!("'{s}' is not X,Y,Z (three finite numbers)")),
+    }
+}
+
+fn count(s: Option<&str>, what: &str) -> Result<u32, String> {
+    let s = s.ok_or_else(|| format!("{what} needs a number"))?;
+    s.parse::<u32>()
+        .map_err(|_| format!("'{s}' is not a frame count"))
+}
+
+impl Script {
+    /// Parses a script; errors name the line.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut lines = Vec::new();
+        for (i, raw) in text.lines().enumerate() {
+            let line = raw.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let instr = parse_line(line).map_err(|e| format!("script line {}: {e}", i + 1))?;
+            lines.push((i + 1, line.to_string(), instr));
+        }
+        Ok(Self { lines })
+    }
+
+    /// The window size it asks for, if any.
+    pub fn size(&self) -> Option<(u32, u32)> {
+        self.lines.iter().find_map(|(_, _, i)| match i {
+            Instr::Size(w, h) => Some((*w, *h)),
+            _ => None,
+        })
+    }
+}
+
+fn parse_line(line: &str) -> Result<Instr, String> {
+    let mut words = line.split_whitespace();
+    let head = words.next().unwrap_or("");
+    let arg = words.next();
+    let rest: Vec<&str> = words.collect();
+    fn need<'a>(head: &str, a: Option<&'a str>) -> Result<&'a str, String> {
+        a.ok_or_else(|| format!("'{head}' needs an argument"))
+    }
+    Ok(match head {
+        "size" => {
+            let w = count(arg, "size")?;
+            let h = count(rest.first().copied(), "size")?;
+            if !(64..=8192).contains(&w) || !(64..=8192).contains(&h) {
+                return Err("size must be 64..8192 pixels each way".into());
+            }
+            Instr::Size(w, h)
+        }
+        "scene" => Instr::Command(Command::SetScene(SceneKind::parse(need(head, arg)?)?)),
+        "mode" => Instr::Command(Command::SetMode(match need(head, arg)? {
+            "teleop" => Mode::Teleop,
+            "policy" => Mode::Policy,
+            "training" => Mode::Training,
+            other => return Err(format!("unknown mode '{other}' (teleop, policy, training)")),
+        })),
+        "view" => Instr::Command(Command::SetView(ViewMode::parse(need(head, arg)?)?)),
+        "hold" => {
+            let names: Vec<String> = need(head, arg)?.split('+').map(str::to_string).collect();
+            for n in &names {
+                keys::parse(n)?;
+            }
+            Instr::Hold(names, count(rest.first().copied(), "hold")?)
+        }
+        "press" => {
+            let name = need(head, arg)?;
+            keys::parse(name)?;
+            Instr::Press(name.to_string())
+        }
+        "frames" => Instr::Frames(count(arg, "frames")?),
+        "click" => {
+            let px = |s: Option<&str>| {
+                s.and_then(|v| v.parse::<f32>().ok())
+                    .filter(|v| v.is_finite())
+                    .ok_or("click needs X Y pixels")
+            };
+            Instr::Command(Command::Click {
+                x: px(arg)?,
+                y: px(rest.first().copied())?,
+            })
+        }
+        "click-point" => Instr::ClickPoint(point(need(head, arg)?)?),
+        "target" => Instr::Command(Command::SetTarget(point(need(head, arg)?)?)),
+        "wait-policy" => Instr::WaitPolicy(count(arg, "wait-policy")?),
+        "train" => Instr::Train {
+            from_policy: true,
+            frames: count(arg, "train")?,
+        },
+        "train-scratch" => Instr::Train {
+            from_policy: false,
+            frames: count(arg, "train-scratch")?,
+        },
+        "seed" => Instr::Seed(
+            need(head, arg)?
+                .parse()
+                .map_err(|_| "seed needs a whole number".to_string())?,
+        ),
+        "screenshot" => {
+            let name = need(head, arg)?;
+            if name.contains(['/', '\\']) || name.starts_with('.') {
+                return Err(format!(
+                    "screenshot name '{name}' must be a plain file name"
+                ));
+            }
+            Instr::Screenshot(name.to_string())
+        }
+        other => return Err(format!("unknown instruction '{other}'")),
+    })
+}
+
+/// What the driver does next.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Next {
+    /// Run one frame (input is injected).
+    Frame,
+    /// Save a screenshot named so.
+    Screenshot(String),
+    /// The script is over.
+    Done,
+}
+
+/// Steps a script through the app, frame by frame.
+pub struct Runner {
+    script: Script,
+    index: usize,
+    frames_left: u32,
+    started: bool,
+    frames: u64,
+    /// State after each instruction.
+    pub log: Vec<Value>,
+}
+
+impl Runner {
+    /// A runner at the start of `script`.
+    pub fn new(script: Script) -> Self {
+        Self {
+            script,
+            index: 0,
+            frames_left: 0,
+            started: false,
+            frames: 0,
+            log: Vec::new(),
+        }
+    }
+
+    /// Prepares the next frame's input, or names the next non-frame action.
+    pub fn next(&mut self, app: &mut AppUi) -> Next {
+        loop {
+            let Some((_, _, instr)) = self.script.lines.get(self.index).cloned() else {
+                return Next::Done;
+            };
+            if !self.started {
+                self.started = true;
+                self.frames_left = match &instr {
+                    Instr::Hold(_, n) | Instr::Frames(n) | Instr::WaitPolicy(n) => *n,
+                    Instr::Train { frames, .. } => *frames,
+                    Instr::Command(_) | Instr::Press(_) | Instr::ClickPoint(_) => 1,
+                    Instr::Size(..) | Instr::Seed(_) | Instr::Screenshot(_) => 0,
+                };
+                match &instr {
+                    Instr::Seed(s) => app.core.train_seed = *s,
+                    Instr::Screenshot(name) => {
+                        self.finish(app);
+                        return Next::Screenshot(name.clone());
+                    }
+                    Instr::Train { from_policy, .. } => {
+                        let from_policy = *from_policy && app.core.scene.policy.is_some();
+                        app.injected
+                            .commands
+                            .push(Command::StartTraining { from_policy });
+                    }
+                    _ => {}
+                }
+            }
+            let waiting_done = matches!(instr, Instr::WaitPolicy(_))
+                && self.frames_left > 0
+                && !app.core.policy_running();
+            if self.frames_left == 0 || waiting_done {
+                self.finish(app);
+                continue;
+            }
+            self.frames_left -= 1;
+            self.frames += 1;
+            match &instr {
+                Instr::Hold(names, _) => app.injected.keys_down.extend(names.iter().cloned()),
+                Instr::Press(name) => {
+                    if let Ok(k) = keys::parse(name) {
+                        app.injected.pressed.push(k);
+                    }
+                }
+                Instr::Command(c) => app.injected.commands.push(c.clone()),
+                Instr::ClickPoint(p) => {
+                    let [w, h] = app.view_px;
+                    let at = Vec3::from_array(p.map(|v| v as f32));
+                    match app.core.camera.project(at, w, h) {
+                        Some([x, y]) => app.injected.commands.push(Command::Click { x, y }),
+                        None => app.core.status = format!("{p:?} is behind the camera"),
+                    }
+                }
+                _ => {}
+            }
+            return Next::Frame;
+        }
+    }
+
+    fn finish(&mut self, app: &AppUi) {
+        if let Some((line, text, _)) = self.script.lines.get(self.index) {
+            self.log.push(state_entry(*line, text, self.frames, app));
+        }
+        self.index += 1;
+        self.started = false;
+    }
+
+    /// Frames run so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+}
+
+fn round(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
+/// What a script can check after an instruction.
+fn state_entry(line: usize, text: &str, frames: u64, app: &AppUi) -> Value {
+    let core = &app.core;
+    let env = core.shown_env();
+    let world = env.world();
+    let training = core.training.as_ref().map(|t| {
+        json!({
+            "global_step": t.trainer.global_step(),
+            "updates": t.trainer.updates(),
+            "plot_points": t.metrics.len(),
+            "running": t.running,
+        })
+    });
+    json!({
+        "line": line,
+        "instruction": text,
+        "frames": frames,
+        "scene": core.scene.kind.name(),
+        "mode": core.mode.name(),
+        "view": core.view.mode.name(),
+        "tip_mm": world.tip_mm().map(round),
+        "target_mm": env.target_mm().map(round),
+        "distance_mm": round(core.distance_mm()),
+        "tendons_mm": world.tendon_values_mm().map(round),
+        "insert_mm": round(world.insert_mm()),
+        "sim_steps": world.steps(),
+        "contacts": world.contacts().len(),
+        "policy_running": core.policy_running(),
+        "training": training,
+        "status": core.status,
+    })
+}
+
+/// Median and 95th percentile (ms) of frame times (s).
+pub fn frame_stats_ms(times_s: &[f64]) -> Value {
+    if times_s.is_empty() {
+        return json!(null);
+    }
+    let mut t: Vec<f64> = times_s.iter().map(|s| s * 1e3).collect();
+    t.sort_by(f64::total_cmp);
+    let median = crate::cli::eval::median(&t);
+    let p95 = t[((t.len() as f64 * 0.95).ceil() as usize).clamp(1, t.len()) - 1];
+    json!({
+        "frames": t.len(),
+        "median_ms": round(median),
+        "p95_ms": round(p95),
+        "fps_at_median": round(1e3 / median.max(1e-9)),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_script_parses_and_bad_lines_name_themselves() {
+        let s = Script::parse(
+            "size 640 480\n# c\nhold Q+ArrowUp 3 # pull\nclick-point 0,25,-150\nscreenshot a\n",
+        )
+        .unwrap();
+        assert_eq!(s.size(), Some((640, 480)));
+        assert_eq!(s.lines.len(), 4);
+        assert_eq!(
+            s.lines[1].2,
+            Instr::Hold(vec!["Q".into(), "ArrowUp".into()], 3)
+        );
+        for (bad, why) in [
+            ("hold Qq 3", "unknown key"),
+            ("frames x", "frame count"),
+            ("click-point 1,2", "X,Y,Z"),
+            ("screenshot ../x", "plain file name"),
+            ("jump", "unknown instruction"),
+            ("scene moon", "unknown scene"),
+        ] {
+            let e = Script::parse(&format!("frames 1\n{bad}")).unwrap_err();
+            assert!(
+                e.starts_with("script line 2:") && e.contains(why),
+                "{bad}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn frame_statistics_are_the_median_and_the_95th_percentile() {
+        let t: Vec<f64> = (1..=100).map(|i| f64::from(i) / 1e3).collect();
+        let s = frame_stats_ms(&t);
+        assert_eq!(s["median_ms"], 50.5);
+        assert_eq!(s["p95_ms"], 95.0);
+    }
+}

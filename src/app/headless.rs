@@ -1,0 +1,178 @@
+//! The app without a window: the same [`AppUi::frame`] run in an egui context of a given
+//! size, drawn by egui's wgpu renderer into an offscreen texture on a headless device
+//! (Mesa lavapipe on a machine without a GPU). `--autotest --headless` and
+//! `endonav render --ui` use it; tests drive it frame by frame.
+
+use super::core::Clock;
+use super::ui::{AppUi, Gpu};
+use crate::render::gpu::{BACKGROUND, COLOR_FORMAT, read_texture};
+use crate::render::headless::HeadlessGpu;
+
+/// The app, its egui context and the offscreen window texture.
+pub struct HeadlessApp {
+    /// The app.
+    pub app: AppUi,
+    gpu: HeadlessGpu,
+    ctx: egui::Context,
+    egui_renderer: egui_wgpu::Renderer,
+    target: wgpu::Texture,
+    size: [u32; 2],
+    frames: u64,
+}
+
+impl HeadlessApp {
+    /// A `width`×`height` window (pixels, 1 pixel per point) around `app`.
+    pub fn new(app: AppUi, width: u32, height: u32) -> Result<Self, String> {
+        let gpu = HeadlessGpu::new()?;
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &gpu.device,
+            COLOR_FORMAT,
+            egui_wgpu::RendererOptions {
+                dithering: false,
+                ..Default::default()
+            },
+        );
+        let size = [width.max(64), height.max(64)];
+        let texture = |label, format, usage| {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        use wgpu::TextureUsages as U;
+        let target = texture(
+            "endonav headless window",
+            COLOR_FORMAT,
+            U::RENDER_ATTACHMENT | U::COPY_SRC,
+        );
+
+        let ctx = egui::Context::default();
+        ctx.set_visuals(egui::Visuals::dark());
+        Ok(Self {
+            app,
+            gpu,
+            ctx,
+            egui_renderer,
+            target,
+            size,
+            frames: 0,
+        })
+    }
+
+    /// The adapter it renders on.
+    pub fn adapter(&self) -> &str {
+        &self.gpu.adapter
+    }
+
+    /// Runs one frame of the app and draws the whole window offscreen.
+    pub fn frame(&mut self, clock: &dyn Clock) {
+        let [w, h] = self.size;
+        let raw = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(w as f32, h as f32),
+            )),
+            time: Some(clock.now().as_secs_f64()),
+            focused: true,
+            ..Default::default()
+        };
+        let app = &mut self.app;
+        let device = &self.gpu.device;
+        let renderer = &mut self.egui_renderer;
+        let output = self.ctx.run_ui(raw, |ui| {
+            let gpu = Gpu {
+                device,
+                egui_renderer: renderer,
+                format: COLOR_FORMAT,
+            };
+            app.frame(ui, Some(gpu), clock);
+        });
+        self.paint(output);
+        self.frames += 1;
+    }
+
+    fn paint(&mut self, output: egui::FullOutput) {
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        let jobs = self.ctx.tessellate(output.shapes, output.pixels_per_point);
+        for (id, deltas) in &output.textures_delta.set {
+            for delta in deltas {
+                self.egui_renderer.update_texture(device, queue, *id, delta);
+            }
+        }
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: self.size,
+            pixels_per_point: output.pixels_per_point,
+        };
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("endonav headless egui"),
+        });
+        let extra = self
+            .egui_renderer
+            .update_buffers(device, queue, &mut encoder, &jobs, &screen);
+        let view = self
+            .target
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        {
+            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("endonav headless egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: BACKGROUND[0],
+                            g: BACKGROUND[1],
+                            b: BACKGROUND[2],
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let mut pass = pass.forget_lifetime();
+            self.egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        queue.submit(extra.into_iter().chain([encoder.finish()]));
+        for id in &output.textures_delta.free {
+            self.egui_renderer.free_texture(id);
+        }
+    }
+
+    /// The window as RGBA8 rows (after the last frame).
+    pub fn read_window(&self) -> Result<(u32, u32, Vec<u8>), String> {
+        let rgba = read_texture(&self.gpu.device, &self.gpu.queue, &self.target, self.size)?;
+        Ok((self.size[0], self.size[1], rgba))
+    }
+
+    /// The 3D view alone as RGBA8 rows (after the last frame).
+    pub fn read_view(&self) -> Result<(u32, u32, Vec<u8>), String> {
+        let canvas = self
+            .egui_renderer
+            .callback_resources
+            .get::<super::viewport::ViewResources>()
+            .and_then(|v| v.canvas())
+            .ok_or("no 3D view drawn yet")?;
+        let rgba = canvas.read_rgba(&self.gpu.device, &self.gpu.queue)?;
+        Ok((canvas.size[0], canvas.size[1], rgba))
+    }
+
+    /// Frames run.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+}

@@ -1,0 +1,105 @@
+//! The window: eframe with its wgpu renderer runs [`AppUi::frame`] every frame (and an
+//! autotest script, when one is given, the same way the headless runner does).
+
+use super::autotest::{Next, Runner, frame_stats_ms};
+use super::core::SystemClock;
+use super::ui::{AppUi, Gpu};
+use std::path::PathBuf;
+
+/// An autotest running in the window.
+pub struct WindowScript {
+    /// The runner.
+    pub runner: Runner,
+    /// Where screenshots and the report go.
+    pub out: PathBuf,
+}
+
+struct WindowApp {
+    app: AppUi,
+    clock: SystemClock,
+    script: Option<WindowScript>,
+    shots: Vec<String>,
+}
+
+impl eframe::App for WindowApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        if let Some(s) = &mut self.script {
+            loop {
+                match s.runner.next(&mut self.app) {
+                    Next::Frame => break,
+                    Next::Screenshot(name) => {
+                        let path = s.out.join(format!("{name}.png"));
+                        self.shots.push(path.display().to_string());
+                        ui.ctx().request_screenshot(move |image| {
+                            let [w, h] = image.size;
+                            let rgba: Vec<u8> =
+                                image.pixels.iter().flat_map(|c| c.to_array()).collect();
+                            if let Err(e) = super::save_png(&path, w as u32, h as u32, &rgba) {
+                                eprintln!("autotest: {e}");
+                            }
+                        });
+                    }
+                    Next::Done => {
+                        let report = serde_json::json!({
+                            "mode": "window",
+                            "frame_time": frame_stats_ms(&self.app.frame_intervals_s),
+                            "screenshots": self.shots,
+                            "log": s.runner.log,
+                        });
+                        if let Err(e) = super::write_report(&s.out, &report) {
+                            eprintln!("autotest: {e}");
+                        }
+                        ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+                        self.script = None;
+                        break;
+                    }
+                }
+            }
+        }
+        match frame.wgpu_render_state() {
+            Some(rs) => {
+                let mut renderer = rs.renderer.write();
+                let gpu = Gpu {
+                    device: &rs.device,
+                    egui_renderer: &mut renderer,
+                    format: rs.target_format,
+                };
+                self.app.frame(ui, Some(gpu), &self.clock);
+            }
+            None => self.app.frame(ui, None, &self.clock),
+        }
+        ui.ctx().request_repaint();
+    }
+
+    fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {
+        let [r, g, b] = crate::render::gpu::BACKGROUND.map(|c| c as f32);
+        [r, g, b, 1.0]
+    }
+}
+
+/// Opens the window around `app` and runs until it closes.
+pub fn run(app: AppUi, script: Option<WindowScript>) -> Result<(), String> {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("endonav")
+            .with_inner_size([1280.0, 800.0]),
+        renderer: eframe::Renderer::Wgpu,
+        // As headless: dithering costs a software rasteriser and changes screenshots.
+        dithering: false,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "endonav",
+        options,
+        Box::new(move |cc| {
+            cc.egui_ctx.set_visuals(egui::Visuals::dark());
+            Ok(Box::new(WindowApp {
+                app,
+                clock: SystemClock::default(),
+                script,
+                shots: Vec::new(),
+            }))
+        }),
+    )
+    .map_err(|e| format!("cannot open the window: {e}"))
+}

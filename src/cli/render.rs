@@ -1,0 +1,230 @@
+//! `endonav render`: step a scene's world as `sim` does (ramp the tendons and the
+//! insertion over the first half of the steps, hold them), or run a policy toward a
+//! target from rest, then draw the final state offscreen through the app's renderer (with
+//! the panels under `--ui`) and write a PNG. No window is opened.
+
+use super::{CliError, load_mesh};
+use crate::app::core::{AppCore, SystemClock};
+use crate::app::headless::HeadlessApp;
+use crate::app::scene::SceneStatics;
+use crate::app::scenes::{SceneKind, load_policy};
+use crate::app::ui::AppUi;
+use crate::render::headless::HeadlessGpu;
+use crate::render::{Canvas, Renderer, ViewMode};
+use crate::rl::NavEnv;
+use crate::sim::{Controls, World, WorldConfig};
+use std::path::PathBuf;
+
+/// Options of `endonav render`.
+#[derive(Debug, Clone)]
+pub struct RenderArgs {
+    /// Scene.
+    pub scene: SceneKind,
+    /// Target accumulated tendon values (mm).
+    pub cables: [f64; 4],
+    /// Target insertion (mm).
+    pub insert_mm: f64,
+    /// Gravity (m/s²).
+    pub gravity: f64,
+    /// Control steps (the episode limit with a target).
+    pub steps: usize,
+    /// Optional Gmsh robot mesh.
+    pub mesh: Option<PathBuf>,
+    /// A user stomach wall (stomach scene).
+    pub stomach: Option<PathBuf>,
+    /// A policy folder (default: the scene's shipped policy) for `target`.
+    pub policy: Option<PathBuf>,
+    /// Drive the policy to this target (mm) from rest.
+    pub target: Option<[f64; 3]>,
+    /// Robot view mode.
+    pub view: ViewMode,
+    /// Draw the app's panels around the view.
+    pub ui: bool,
+    /// Image size (pixels).
+    pub width: u32,
+    /// Image height (pixels).
+    pub height: u32,
+    /// Output PNG.
+    pub out: PathBuf,
+}
+
+/// Runs the command and returns what to print.
+pub fn run(args: &RenderArgs) -> Result<String, CliError> {
+    if args.steps == 0 {
+        return Err(CliError::input("--steps must be at least 1"));
+    }
+    if !(16..=8192).contains(&args.width) || !(16..=8192).contains(&args.height) {
+        return Err(CliError::input(
+            "--width and --height must be 16..8192 pixels",
+        ));
+    }
+    if args.target.is_some() && (args.cables != [0.0; 4] || args.insert_mm != 0.0) {
+        return Err(CliError::input(
+            "--cables and --insert ramp the robot without a policy; with --target the policy drives from rest",
+        ));
+    }
+    if args.policy.is_some() && args.target.is_none() {
+        return Err(CliError::input("--policy needs --target X,Y,Z"));
+    }
+    let mut core = AppCore::new(args.scene, args.stomach.as_deref()).map_err(CliError::input)?;
+    if args.mesh.is_some() || args.gravity != WorldConfig::default().gravity_m_s2 {
+        replace_world(&mut core, args)?;
+    }
+    if let Some(p) = &args.policy {
+        let policy = load_policy(p, args.scene.task())
+            .map_err(|e| CliError::input(format!("--policy {}: {e}", p.display())))?;
+        core.scene.policy = Some(policy);
+    }
+    let trail = match args.target {
+        Some(t) => drive_policy(&mut core, t, args.steps)?,
+        None => ramp(&mut core.scene.env, args)?,
+    };
+    core.set_trail(&trail);
+    core.show_target = args.target.is_some();
+    core.paused = true;
+    core.view.mode = args.view;
+    let summary = if args.ui {
+        draw_with_ui(core, args)?
+    } else {
+        draw_view(&mut core, args)?
+    };
+    Ok(summary)
+}
+
+/// Rebuilds the scene's world with the user's mesh and gravity (same wall and region).
+fn replace_world(core: &mut AppCore, args: &RenderArgs) -> Result<(), CliError> {
+    let mesh = load_mesh(args.mesh.as_deref())?;
+    let config = WorldConfig {
+        gravity_m_s2: args.gravity,
+        ..WorldConfig::default()
+    };
+    let mut world = World::new(config, &mesh).map_err(|e| CliError::input(e.to_string()))?;
+    let old = &core.scene.env;
+    world
+        .set_obstacle(old.world().obstacle().cloned())
+        .map_err(|e| CliError::input(e.to_string()))?;
+    let mut env = NavEnv::new(world, old.region().clone(), old.config().clone());
+    env.reset(0);
+    core.scene.statics = SceneStatics::new(env.world(), Some(env.region()));
+    core.scene.env = env;
+    Ok(())
+}
+
+/// `sim`'s ramp on the environment's world; the environment is rebuilt around the result.
+fn ramp(env: &mut NavEnv, args: &RenderArgs) -> Result<Vec<[f32; 3]>, CliError> {
+    let mut world = env.world().clone();
+    let ramp = (args.steps / 2).max(1);
+    let insert0 = world.insert_mm();
+    let mut trail = Vec::new();
+    for k in 1..=args.steps {
+        let t = (k as f64 / ramp as f64).min(1.0);
+        let controls = Controls {
+            tendon_mm: args.cables.map(|c| c * t),
+            insert_mm: insert0 + (args.insert_mm - insert0) * t,
+        };
+        world
+            .step(&controls)
+            .map_err(|e| CliError::run(e.to_string()))?;
+        trail.push(world.tip_mm().map(|v| v as f32));
+    }
+    *env = NavEnv::new(world, env.region().clone(), env.config().clone());
+    Ok(trail)
+}
+
+/// The policy from rest toward `target` until it is reached or `steps` run out.
+fn drive_policy(
+    core: &mut AppCore,
+    target: [f64; 3],
+    steps: usize,
+) -> Result<Vec<[f32; 3]>, CliError> {
+    let policy = core.scene.policy.clone().ok_or_else(|| {
+        CliError::input(format!(
+            "{}: no policy to drive with",
+            core.scene.policy_source
+        ))
+    })?;
+    let env = &mut core.scene.env;
+    env.reset(0);
+    env.set_target(target);
+    let mut trail = Vec::new();
+    for _ in 0..steps {
+        let a = policy.act(&env.observation());
+        let r = env.step(&[a[0], a[1], a[2], a[3], a[4]]);
+        trail.push(env.world().tip_mm().map(|v| v as f32));
+        if let Some(e) = r.error {
+            return Err(CliError::run(format!("simulation error: {e}")));
+        }
+        if r.success {
+            break;
+        }
+    }
+    Ok(trail)
+}
+
+fn summary(core: &AppCore, args: &RenderArgs, adapter: &str, size: [u32; 2]) -> String {
+    let round = |v: f64| (v * 1e3).round() / 1e3;
+    let env = &core.scene.env;
+    let mut out = serde_json::json!({
+        "out": args.out.display().to_string(),
+        "scene": args.scene.name(),
+        "view": args.view.name(),
+        "ui": args.ui,
+        "size_px": size,
+        "adapter": adapter,
+        "steps": env.world().steps(),
+        "tip_mm": env.world().tip_mm().map(round),
+        "tendons_mm": env.world().tendon_values_mm().map(round),
+        "insert_mm": round(env.world().insert_mm()),
+    });
+    if args.target.is_some() {
+        out["target_mm"] = serde_json::json!(env.target_mm().map(round));
+        out["distance_mm"] = serde_json::json!(round(core.distance_mm()));
+    }
+    serde_json::to_string_pretty(&out).unwrap_or_default()
+}
+
+fn draw_view(core: &mut AppCore, args: &RenderArgs) -> Result<String, CliError> {
+    let gpu = HeadlessGpu::new().map_err(CliError::run)?;
+    let scene = core.scene_data();
+    core.view.strain_max = crate::render::geometry::strain_scale(&scene.tet_strain);
+    let canvas = Canvas::new(&gpu.device, args.width, args.height);
+    let mut renderer = Renderer::new(&gpu.device, crate::render::gpu::COLOR_FORMAT);
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("endonav render"),
+        });
+    renderer.draw(
+        &gpu.device,
+        &gpu.queue,
+        &mut encoder,
+        &canvas,
+        &scene,
+        &core.camera,
+        &core.view,
+    );
+    gpu.queue.submit([encoder.finish()]);
+    let rgba = canvas
+        .read_rgba(&gpu.device, &gpu.queue)
+        .map_err(CliError::run)?;
+    crate::app::save_png(&args.out, args.width, args.height, &rgba).map_err(CliError::input)?;
+    Ok(summary(core, args, &gpu.adapter, canvas.size))
+}
+
+fn draw_with_ui(core: AppCore, args: &RenderArgs) -> Result<String, CliError> {
+    let mut app = AppUi::new(core);
+    app.fixed_dt_s = Some(0.0);
+    let mut headless = HeadlessApp::new(app, args.width, args.height).map_err(CliError::run)?;
+    let clock = SystemClock::default();
+    // The first frame lays the panels out; the second draws the view at its final size.
+    headless.frame(&clock);
+    headless.frame(&clock);
+    let (w, h, rgba) = headless.read_window().map_err(CliError::run)?;
+    crate::app::save_png(&args.out, w, h, &rgba).map_err(CliError::input)?;
+    Ok(summary(
+        &headless.app.core,
+        args,
+        headless.adapter(),
+        [w, h],
+    ))
+}
