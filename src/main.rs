@@ -34,6 +34,27 @@ struct Cli {
     stomach: Option<PathBuf>,
 }
 
+/// The world and the ramp of `sim` and `render`.
+#[derive(clap::Args)]
+struct WorldArgs {
+    /// Accumulated tendon values C1,C2,C3,C4 in mm (clamped to [-7, 7]), reached by a ramp
+    /// over the first half of the steps.
+    #[arg(long, value_parser = parse_four, default_value = "0,0,0,0", allow_hyphen_values = true)]
+    cables: [f64; 4],
+    /// Insertion in mm (clamped to the insertion range).
+    #[arg(long, value_parser = parse_finite, default_value = "0", allow_hyphen_values = true)]
+    insert: f64,
+    /// Gravity in m/s² along -z (0 switches it off).
+    #[arg(long, value_parser = parse_finite, default_value = "9.81", allow_hyphen_values = true)]
+    gravity: f64,
+    /// Number of control steps, 1/30 s each (render --target: the most the policy gets).
+    #[arg(long, default_value_t = 120)]
+    steps: usize,
+    /// A Gmsh MSH 4.1 ASCII tetrahedral mesh (mm) instead of the generated robot.
+    #[arg(long)]
+    mesh: Option<PathBuf>,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Draw a scene offscreen to PNG: ramp as `sim` does, or drive a policy to a target.
@@ -41,21 +62,8 @@ enum Command {
         /// Scene: free-cylinder, free-sphere or stomach.
         #[arg(long, value_parser = SceneKind::parse, default_value = "free-cylinder")]
         scene: SceneKind,
-        /// Accumulated tendon values C1,C2,C3,C4 in mm (clamped to [-7, 7]).
-        #[arg(long, value_parser = parse_four, default_value = "0,0,0,0", allow_hyphen_values = true)]
-        cables: [f64; 4],
-        /// Insertion in mm.
-        #[arg(long, value_parser = parse_finite, default_value = "0", allow_hyphen_values = true)]
-        insert: f64,
-        /// Gravity in m/s² along -z.
-        #[arg(long, value_parser = parse_finite, default_value = "9.81", allow_hyphen_values = true)]
-        gravity: f64,
-        /// Control steps (with --target: the most the policy gets).
-        #[arg(long, default_value_t = 120)]
-        steps: usize,
-        /// A Gmsh MSH 4.1 ASCII tetrahedral robot mesh (mm).
-        #[arg(long)]
-        mesh: Option<PathBuf>,
+        #[command(flatten)]
+        world: WorldArgs,
         /// A stomach wall (OBJ or STL, mm) for the stomach scene.
         #[arg(long)]
         stomach: Option<PathBuf>,
@@ -83,21 +91,8 @@ enum Command {
     },
     /// Ramp tendons and insertion from rest over the first half of the steps, hold, report.
     Sim {
-        /// Accumulated tendon values C1,C2,C3,C4 in mm (clamped to [-7, 7]).
-        #[arg(long, value_parser = parse_four, default_value = "0,0,0,0", allow_hyphen_values = true)]
-        cables: [f64; 4],
-        /// Insertion in mm (clamped to the insertion range).
-        #[arg(long, value_parser = parse_finite, default_value = "0", allow_hyphen_values = true)]
-        insert: f64,
-        /// Gravity in m/s² along -z (0 switches it off).
-        #[arg(long, value_parser = parse_finite, default_value = "9.81", allow_hyphen_values = true)]
-        gravity: f64,
-        /// Number of control steps (1/30 s each).
-        #[arg(long, default_value_t = 120)]
-        steps: usize,
-        /// A Gmsh MSH 4.1 ASCII tetrahedral mesh (mm) instead of the generated robot.
-        #[arg(long)]
-        mesh: Option<PathBuf>,
+        #[command(flatten)]
+        world: WorldArgs,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -250,6 +245,12 @@ enum Command {
     },
 }
 
+/// Prints a command's result; a closed pipe (`| head`) is not an error worth a panic.
+fn print_out(text: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout(), "{text}");
+}
+
 /// Parses X,Y,Z (mm).
 fn parse_point(s: &str) -> Result<[f64; 3], String> {
     let v: Vec<f64> = s
@@ -283,7 +284,7 @@ fn main() {
                 cli.scene,
                 cli.stomach.as_deref(),
             )
-            .map(|report| println!("{report}")),
+            .map(|report| print_out(&report)),
             (Some(_), None) => Err("--autotest needs --out DIR".to_string()),
             _ => endonav::app::run_window(cli.scene, cli.stomach.as_deref()),
         };
@@ -296,11 +297,14 @@ fn main() {
     let result = match command {
         Command::Render {
             scene,
-            cables,
-            insert,
-            gravity,
-            steps,
-            mesh,
+            world:
+                WorldArgs {
+                    cables,
+                    insert,
+                    gravity,
+                    steps,
+                    mesh,
+                },
             stomach,
             policy,
             target,
@@ -326,11 +330,14 @@ fn main() {
             out,
         }),
         Command::Sim {
-            cables,
-            insert,
-            gravity,
-            steps,
-            mesh,
+            world:
+                WorldArgs {
+                    cables,
+                    insert,
+                    gravity,
+                    steps,
+                    mesh,
+                },
             json,
         } => cli::sim::run(&cli::sim::SimArgs {
             cables,
@@ -426,7 +433,7 @@ fn main() {
         }),
     };
     match result {
-        Ok(text) => println!("{text}"),
+        Ok(text) => print_out(&text),
         Err(e) => {
             eprintln!("endonav: {}", e.message);
             std::process::exit(e.code);

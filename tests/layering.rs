@@ -38,7 +38,15 @@ fn rl_uses_no_gpu_or_ui_crate() {
 fn render_knows_neither_the_simulator_nor_the_learning_code() {
     check_layer(
         "src/render",
-        &["crate::sim", "crate::rl", "crate::app", "burn"],
+        &[
+            "crate::sim",
+            "crate::rl",
+            "crate::app",
+            "burn",
+            "egui",
+            "winit",
+            "eframe",
+        ],
         2,
     );
 }

@@ -16,6 +16,7 @@
 //! train 200              start training (from the loaded policy) and run 200 frames
 //! train-scratch 200      the same from scratch
 //! seed 7                 seed of the next training run
+//! resolution 1           3D view resolution relative to the window (0.25 to 1)
 //! screenshot NAME        save DIR/NAME.png (the whole window)
 //! ```
 //!
@@ -58,6 +59,8 @@ pub enum Instr {
     },
     /// Seed of the next training run.
     Seed(u64),
+    /// 3D view resolution.
+    Resolution(f32),
     /// Save a screenshot.
     Screenshot(String),
 }
@@ -179,6 +182,15 @@ fn parse_line(line: &str) -> Result<Instr, String> {
                 .parse()
                 .map_err(|_| "seed needs a whole number".to_string())?,
         ),
+        "resolution" => {
+            let r: f32 = need(head, arg)?
+                .parse()
+                .map_err(|_| "resolution needs a number".to_string())?;
+            if !(0.25..=1.0).contains(&r) {
+                return Err("resolution must be 0.25 to 1".into());
+            }
+            Instr::Resolution(r)
+        }
         "screenshot" => {
             let name = need(head, arg)?;
             if name.contains(['/', '\\']) || name.starts_with('.') {
@@ -210,6 +222,8 @@ pub struct Runner {
     frames_left: u32,
     started: bool,
     frames: u64,
+    /// Frame intervals recorded when the current instruction began.
+    intervals_at_start: usize,
     /// State after each instruction.
     pub log: Vec<Value>,
 }
@@ -223,6 +237,7 @@ impl Runner {
             frames_left: 0,
             started: false,
             frames: 0,
+            intervals_at_start: 0,
             log: Vec::new(),
         }
     }
@@ -235,14 +250,19 @@ impl Runner {
             };
             if !self.started {
                 self.started = true;
+                self.intervals_at_start = app.frame_intervals_s.len();
                 self.frames_left = match &instr {
                     Instr::Hold(_, n) | Instr::Frames(n) | Instr::WaitPolicy(n) => *n,
                     Instr::Train { frames, .. } => *frames,
                     Instr::Command(_) | Instr::Press(_) | Instr::ClickPoint(_) => 1,
-                    Instr::Size(..) | Instr::Seed(_) | Instr::Screenshot(_) => 0,
+                    Instr::Size(..)
+                    | Instr::Seed(_)
+                    | Instr::Screenshot(_)
+                    | Instr::Resolution(_) => 0,
                 };
                 match &instr {
                     Instr::Seed(s) => app.core.train_seed = *s,
+                    Instr::Resolution(r) => app.render_scale = Some(*r),
                     Instr::Screenshot(name) => {
                         self.finish(app);
                         return Next::Screenshot(name.clone());
@@ -289,7 +309,15 @@ impl Runner {
 
     fn finish(&mut self, app: &AppUi) {
         if let Some((line, text, _)) = self.script.lines.get(self.index) {
-            self.log.push(state_entry(*line, text, self.frames, app));
+            let mut entry = state_entry(*line, text, self.frames, app);
+            let during = app
+                .frame_intervals_s
+                .get(self.intervals_at_start..)
+                .unwrap_or(&[]);
+            if during.len() >= 10 {
+                entry["frame_time"] = frame_stats_ms(during);
+            }
+            self.log.push(entry);
         }
         self.index += 1;
         self.started = false;

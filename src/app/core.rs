@@ -144,10 +144,11 @@ pub enum Command {
     ToggleTraining,
     /// Stop training and drive with the trained policy.
     UseTrainedPolicy,
-    /// Save the trained policy as a policy folder.
-    SavePolicy(PathBuf),
-    /// Load a policy folder for this scene.
-    LoadPolicy(PathBuf),
+    /// Save the training run as a run folder (checkpoint, policy, metrics), as
+    /// `endonav train --out` writes it.
+    SaveRun(PathBuf),
+    /// Load a run folder (resume its training) or a policy folder (drive with it).
+    Load(PathBuf),
     /// Draw the training environment or not.
     ToggleTrainingView,
 }
@@ -171,6 +172,8 @@ struct PolicyRun {
     steps: u32,
     circle: Vec<[f64; 3]>,
     next_circle_point: usize,
+    /// Tip-target distance (mm) when each circle point was left.
+    circle_errors: Vec<f64>,
 }
 
 /// Training state shown in the app.
@@ -200,13 +203,18 @@ pub struct FrameStats {
     pub train_s: f64,
 }
 
+/// Frame rate the automatic training budget aims for.
+pub const TARGET_FPS: f64 = 30.0;
+/// ... and with the training environment hidden (more training per frame).
+pub const HIDDEN_TARGET_FPS: f64 = 10.0;
+
 /// Most control steps one frame runs (a slow frame does not snowball).
 const MAX_STEPS_PER_FRAME: u32 = 4;
 /// Tip trail length (control steps).
 const TRAIL_LEN: usize = 400;
 /// The Fig. 8 circle: radius (mm) and number of points.
 const CIRCLE_RADIUS_MM: f64 = 50.0;
-const CIRCLE_POINTS: usize = 16;
+const CIRCLE_POINTS: usize = 20; // as `endonav circle`
 
 /// The state of the app.
 pub struct AppCore {
@@ -240,6 +248,8 @@ pub struct AppCore {
     pub step_time_s: f64,
     /// Per-frame training time budget.
     pub train_budget: Duration,
+    /// Fit the budget each frame so the window keeps [`TARGET_FPS`] (else it is fixed).
+    pub train_budget_auto: bool,
     /// The training run, if one was started.
     pub training: Option<TrainingSession>,
     /// Seed for the next training run.
@@ -284,6 +294,7 @@ impl AppCore {
             last_step: None,
             step_time_s: 0.0,
             train_budget: Duration::from_millis(20),
+            train_budget_auto: true,
             training: None,
             train_seed: 1,
             train_steps: 250_000,
@@ -312,6 +323,31 @@ impl AppCore {
             .map(|k| (tip[k] - target[k]).powi(2))
             .sum::<f64>()
             .sqrt()
+    }
+
+    /// With the automatic budget on, gives training what the last frame left of a
+    /// 1/[`TARGET_FPS`] frame, less one slice (the budget may be overshot by one), at most
+    /// 100 ms; at least one slice always runs. `frame_s` was the last frame's length.
+    pub fn fit_train_budget(&mut self, frame_s: f64) {
+        if !self.train_budget_auto || frame_s <= 0.0 {
+            return;
+        }
+        let slice = self.training.as_ref().map_or(0.0, |t| {
+            let c = t.trainer.slice_costs();
+            if t.trainer.is_collecting() {
+                c.env_step_s
+            } else {
+                c.minibatch_s
+            }
+        });
+        // With the training environment hidden, the user asked for speed: aim lower.
+        let fps = match &self.training {
+            Some(t) if !t.show_env => HIDDEN_TARGET_FPS,
+            _ => TARGET_FPS,
+        };
+        let other = (frame_s - self.last_frame.train_s).max(0.0);
+        let left = (1.0 / fps - other - slice).clamp(0.0, 0.1);
+        self.train_budget = Duration::from_secs_f64(left);
     }
 
     /// Whether the policy is driving toward a target now.
@@ -391,11 +427,28 @@ impl AppCore {
         if !done {
             return;
         }
+        if !run.circle.is_empty() {
+            run.circle_errors.push(result.distance_mm);
+        }
         if run.next_circle_point < run.circle.len() {
             let p = run.circle[run.next_circle_point];
             run.next_circle_point += 1;
             run.steps = 0;
             self.scene.env.retarget(p);
+            self.status = format!(
+                "Fig. 8 circle: point {} of {}",
+                run.next_circle_point,
+                run.circle.len()
+            );
+        } else if !run.circle.is_empty() {
+            let errors = &run.circle_errors;
+            self.status = format!(
+                "Fig. 8 circle: {} points, median error {:.1} mm, max {:.1} mm",
+                errors.len(),
+                crate::cli::eval::median(errors),
+                errors.iter().copied().fold(0.0, f64::max)
+            );
+            self.run = None;
         } else {
             self.status = format!(
                 "{} in {} steps, {:.1} mm from the target",
@@ -465,13 +518,8 @@ impl AppCore {
                 }
             }
             Command::UseTrainedPolicy => self.use_trained_policy()?,
-            Command::SavePolicy(dir) => self.save_policy(dir)?,
-            Command::LoadPolicy(dir) => {
-                let p = scenes::load_policy(dir, self.scene.kind.task())?;
-                self.scene.policy = Some(p);
-                self.scene.policy_source = dir.display().to_string();
-                self.status = format!("loaded policy {}", dir.display());
-            }
+            Command::SaveRun(dir) => self.save_run(dir)?,
+            Command::Load(dir) => self.load(dir)?,
             Command::ToggleTrainingView => {
                 if let Some(t) = &mut self.training {
                     t.show_env = !t.show_env;
@@ -527,6 +575,7 @@ impl AppCore {
                     steps: 0,
                     circle: Vec::new(),
                     next_circle_point: 0,
+                    circle_errors: Vec::new(),
                 });
             } else {
                 self.status = "no policy loaded: drive with the keys".into();
@@ -634,19 +683,66 @@ impl AppCore {
         Ok(())
     }
 
-    fn save_policy(&mut self, dir: &Path) -> Result<(), String> {
-        let policy = self.trained_policy().ok_or("nothing trained yet")?;
-        policy.save(dir)?;
-        if let Some(t) = &self.training {
-            let mut csv = format!("{}\n", UpdateMetrics::CSV_HEADER);
-            for m in &t.metrics {
-                csv.push_str(&m.csv_row());
-                csv.push('\n');
+    fn save_run(&mut self, dir: &Path) -> Result<(), String> {
+        let t = self.training.as_ref().ok_or("nothing trained yet")?;
+        crate::cli::train::save_run(
+            &t.trainer,
+            dir,
+            self.scene.kind.task(),
+            Some(self.scene.env.config().tolerance_mm),
+            t.seed,
+            &t.metrics,
+        )
+        .map_err(|e| e.message)?;
+        self.status = format!(
+            "saved the run to {} (endonav train --resume continues it)",
+            dir.display()
+        );
+        Ok(())
+    }
+
+    /// A run folder resumes its training (paused); a policy folder becomes the policy.
+    fn load(&mut self, dir: &Path) -> Result<(), String> {
+        if dir.join("run.json").is_file() {
+            let budget = Budget::default();
+            let c = crate::cli::train::load_checkpoint(dir, budget).map_err(|e| e.message)?;
+            if c.task != self.scene.kind.task() {
+                return Err(format!(
+                    "{} is a {} run, not {}",
+                    dir.display(),
+                    c.task.name(),
+                    self.scene.kind.name()
+                ));
             }
-            crate::cli::train::write_atomically(&dir.join("metrics.csv"), &csv)
-                .map_err(|e| e.to_string())?;
+            let seed = c.state.seed;
+            let n = c.state.config.num_envs;
+            let trainer =
+                Trainer::resume(vec![self.template.clone(); n], c.state, c.model, c.optim)?;
+            let metrics = read_metrics(&dir.join("metrics.csv"));
+            self.training = Some(TrainingSession {
+                trainer,
+                running: false,
+                metrics,
+                show_env: true,
+                seed,
+                from_policy: false,
+            });
+            self.mode = Mode::Training;
+            self.status = format!(
+                "resumed {} (paused: Y or the panel continues)",
+                dir.display()
+            );
+            return Ok(());
         }
-        self.status = format!("saved the policy to {}", dir.display());
+        let policy_dir = if dir.join("policy").join("policy.json").is_file() {
+            dir.join("policy")
+        } else {
+            dir.to_path_buf()
+        };
+        let p = scenes::load_policy(&policy_dir, self.scene.kind.task())?;
+        self.scene.policy = Some(p);
+        self.scene.policy_source = policy_dir.display().to_string();
+        self.status = format!("loaded policy {}", policy_dir.display());
         Ok(())
     }
 
@@ -676,6 +772,39 @@ impl AppCore {
     pub fn statics(&self) -> &SceneStatics {
         &self.scene.statics
     }
+}
+
+/// The metric rows of a run's `metrics.csv` (for the plots of a resumed run); rows that do
+/// not parse are skipped.
+fn read_metrics(path: &Path) -> Vec<UpdateMetrics> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    lines
+        .filter_map(|line| {
+            let value = |name: &str| -> f64 {
+                header
+                    .iter()
+                    .position(|h| *h == name)
+                    .and_then(|i| line.split(',').nth(i))
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(f64::NAN)
+            };
+            let update = value("update");
+            update.is_finite().then(|| UpdateMetrics {
+                update: update as u64,
+                global_step: value("global_step") as u64,
+                episodic_return: value("episodic_return"),
+                episodic_length: value("episodic_length"),
+                success_rate: value("success_rate"),
+                value_loss: value("value_loss"),
+                policy_loss: value("policy_loss"),
+                entropy: value("entropy"),
+                approx_kl: value("approx_kl"),
+                ..UpdateMetrics::default()
+            })
+        })
+        .collect()
 }
 
 /// Picks a target along a ray (mm) in `env`'s region; returns it and how far it was

@@ -4,8 +4,9 @@
 //! `endonav render --ui` use it; tests drive it frame by frame.
 
 use super::core::Clock;
+use super::ui::WINDOW_CLEAR;
 use super::ui::{AppUi, Gpu};
-use crate::render::gpu::{BACKGROUND, COLOR_FORMAT, read_texture};
+use crate::render::gpu::{COLOR_FORMAT, read_texture};
 use crate::render::headless::HeadlessGpu;
 
 /// The app, its egui context and the offscreen window texture.
@@ -33,31 +34,15 @@ impl HeadlessApp {
             },
         );
         let size = [width.max(64), height.max(64)];
-        let texture = |label, format, usage| {
-            gpu.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        use wgpu::TextureUsages as U;
-        let target = texture(
+        let target = crate::render::gpu::texture_2d(
+            &gpu.device,
             "endonav headless window",
+            size,
             COLOR_FORMAT,
-            U::RENDER_ATTACHMENT | U::COPY_SRC,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         );
-
         let ctx = egui::Context::default();
-        ctx.set_visuals(egui::Visuals::dark());
+        ctx.set_visuals(super::ui::visuals());
         Ok(Self {
             app,
             gpu,
@@ -87,6 +72,7 @@ impl HeadlessApp {
             ..Default::default()
         };
         let app = &mut self.app;
+        let gpu_software = self.gpu.software;
         let device = &self.gpu.device;
         let renderer = &mut self.egui_renderer;
         let output = self.ctx.run_ui(raw, |ui| {
@@ -94,6 +80,7 @@ impl HeadlessApp {
                 device,
                 egui_renderer: renderer,
                 format: COLOR_FORMAT,
+                software: gpu_software,
             };
             app.frame(ui, Some(gpu), clock);
         });
@@ -131,9 +118,9 @@ impl HeadlessApp {
                     resolve_target: None,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: BACKGROUND[0],
-                            g: BACKGROUND[1],
-                            b: BACKGROUND[2],
+                            r: WINDOW_CLEAR[0],
+                            g: WINDOW_CLEAR[1],
+                            b: WINDOW_CLEAR[2],
                             a: 1.0,
                         }),
                         store: wgpu::StoreOp::Store,

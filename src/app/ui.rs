@@ -22,6 +22,9 @@ pub struct Gpu<'a> {
     pub egui_renderer: &'a mut egui_wgpu::Renderer,
     /// Colour format of egui's target.
     pub format: wgpu::TextureFormat,
+    /// The adapter rasterises on the CPU (llvmpipe): the view then starts at a lower
+    /// resolution.
+    pub software: bool,
 }
 
 /// Input a script adds to a frame, as if typed.
@@ -34,6 +37,18 @@ pub struct Injected {
     /// Commands (clicks, scene changes, ...).
     pub commands: Vec<Command>,
 }
+
+/// The app's look: egui's dark theme with see-through panels. The window is cleared to
+/// the panel colour instead ([`WINDOW_CLEAR`]), which looks the same and saves a software
+/// rasteriser from shading every panel pixel (a third of the frame time on llvmpipe).
+pub fn visuals() -> egui::Visuals {
+    let mut v = egui::Visuals::dark();
+    v.panel_fill = Color32::TRANSPARENT;
+    v
+}
+
+/// The colour the window is cleared to: egui's dark panel fill (gamma-encoded RGB).
+pub const WINDOW_CLEAR: [f64; 3] = [27.0 / 255.0, 27.0 / 255.0, 27.0 / 255.0];
 
 /// Frames kept for the frame-rate display.
 const FPS_WINDOW: usize = 60;
@@ -60,7 +75,14 @@ pub struct AppUi {
     load_dir: String,
     /// The last scene drawn (for tests and screenshots).
     pub last_scene: Option<SceneData>,
+    /// Resolution of the 3D view relative to the window (0.25 to 1); `None` until the
+    /// first frame picks 1 for a GPU and [`SOFTWARE_RENDER_SCALE`] for a CPU rasteriser.
+    pub render_scale: Option<f32>,
 }
+
+/// The 3D view's resolution on a software rasteriser: 0.6 of the window's pixels each
+/// way (a third of the fill work), copied up to the window without filtering.
+pub const SOFTWARE_RENDER_SCALE: f32 = 0.6;
 
 impl AppUi {
     /// The app around `core`.
@@ -79,6 +101,7 @@ impl AppUi {
             load_dir: save_dir.clone(),
             save_dir,
             last_scene: None,
+            render_scale: None,
         }
     }
 
@@ -105,6 +128,7 @@ impl AppUi {
                 self.recent_frames.pop_front();
             }
         }
+        self.core.fit_train_budget(real_dt);
         let input = self.collect_input(ui.ctx(), self.fixed_dt_s.unwrap_or(real_dt.min(0.25)));
         self.core.frame(&input, clock);
         if self.core.screenshot_requested {
@@ -278,9 +302,16 @@ impl AppUi {
         }
         ui.separator();
         ui.heading("Timing");
-        ui.label(format!("sim step {:.2} ms", core.step_time_s * 1e3));
+        let step_ms = match &core.training {
+            Some(t) if core.mode == Mode::Training => t.trainer.slice_costs().env_step_s * 1e3,
+            _ => core.step_time_s * 1e3,
+        };
+        ui.label(format!("sim step {step_ms:.2} ms"));
         ui.label(format!("frame rate {:.0} FPS", self.fps()));
         ui.label(format!("speed x{}", core.speed));
+        if let Some(scale) = &mut self.render_scale {
+            ui.add(egui::Slider::new(scale, 0.25..=1.0).text("3D resolution"));
+        }
         ui.horizontal(|ui| {
             if ui
                 .button(if core.paused { "resume" } else { "pause" })
@@ -321,13 +352,17 @@ impl AppUi {
             ui.label("steps");
             ui.add(egui::DragValue::new(&mut self.core.train_steps).range(2048..=10_000_000));
         });
-        let mut budget_ms = self.core.train_budget.as_secs_f64() * 1e3;
-        if ui
-            .add(egui::Slider::new(&mut budget_ms, 2.0..=30.0).text("ms per frame"))
-            .changed()
-        {
-            self.core.train_budget = Duration::from_secs_f64(budget_ms / 1e3);
-        }
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.core.train_budget_auto, "auto");
+            let mut budget_ms = self.core.train_budget.as_secs_f64() * 1e3;
+            let slider = egui::Slider::new(&mut budget_ms, 2.0..=30.0).text("ms per frame");
+            if ui
+                .add_enabled(!self.core.train_budget_auto, slider)
+                .changed()
+            {
+                self.core.train_budget = Duration::from_secs_f64(budget_ms / 1e3);
+            }
+        });
         ui.horizontal(|ui| {
             if ui.button("train from scratch").clicked() {
                 self.pending
@@ -378,17 +413,17 @@ impl AppUi {
             }
             ui.horizontal(|ui| {
                 ui.text_edit_singleline(&mut self.save_dir);
-                if ui.button("save").clicked() {
+                if ui.button("save run").clicked() {
                     self.pending
-                        .push(Command::SavePolicy(PathBuf::from(&self.save_dir)));
+                        .push(Command::SaveRun(PathBuf::from(&self.save_dir)));
                 }
             });
         }
         ui.horizontal(|ui| {
             ui.text_edit_singleline(&mut self.load_dir);
-            if ui.button("load policy").clicked() {
+            if ui.button("load").clicked() {
                 self.pending
-                    .push(Command::LoadPolicy(PathBuf::from(&self.load_dir)));
+                    .push(Command::Load(PathBuf::from(&self.load_dir)));
             }
         });
     }
@@ -416,10 +451,17 @@ impl AppUi {
                         .map(|m| [m.global_step as f64, f(m)])
                         .filter(|p| p[1].is_finite())
                         .collect();
-                    egui_plot::Plot::new(*name)
-                        .width(width)
+                    let mut plot = egui_plot::Plot::new(*name);
+                    // Rates and lengths read best against zero (and success against one).
+                    plot = match i {
+                        1 => plot.include_y(0.0).include_y(1.0),
+                        2 => plot.include_y(0.0),
+                        _ => plot,
+                    };
+                    plot.width(width)
                         .height(height)
                         .allow_scroll(false)
+                        .show_background(false)
                         .show(ui, |plot| {
                             plot.line(egui_plot::Line::new(*name, points));
                             if i == 3 {
@@ -454,11 +496,17 @@ impl AppUi {
                     crate::render::geometry::strain_scale(&scene.tet_strain);
                 if let Some(gpu) = gpu {
                     install(gpu.device, gpu.egui_renderer, gpu.format);
+                    let software = gpu.software;
+                    let scale = *self.render_scale.get_or_insert(if software {
+                        SOFTWARE_RENDER_SCALE
+                    } else {
+                        1.0
+                    });
                     let callback = ViewCallback {
                         scene: scene.clone(),
                         camera: self.core.camera,
                         options: self.core.view,
-                        size_px: self.view_px.map(|v| v.round().max(1.0) as u32),
+                        size_px: self.view_px.map(|v| (v * scale).round().max(1.0) as u32),
                     };
                     ui.painter()
                         .add(egui_wgpu::Callback::new_paint_callback(rect, callback));

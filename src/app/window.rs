@@ -19,43 +19,57 @@ struct WindowApp {
     clock: SystemClock,
     script: Option<WindowScript>,
     shots: Vec<String>,
+    /// Frames to run without script input after a screenshot request: egui captures a
+    /// later frame, which must still show the same state.
+    settle: u32,
+}
+
+/// Frames a screenshot waits in the window (egui captures "the next frame").
+const SCREENSHOT_SETTLE_FRAMES: u32 = 2;
+
+impl WindowApp {
+    /// Feeds the script's next frame, screenshot or end to the app (one per frame: a
+    /// screenshot is taken of a later frame, so the script then waits a few frames).
+    fn step_script(&mut self, ctx: &egui::Context) {
+        if self.settle > 0 {
+            self.settle -= 1;
+            return;
+        }
+        let Some(s) = &mut self.script else { return };
+        match s.runner.next(&mut self.app) {
+            Next::Frame => {}
+            Next::Screenshot(name) => {
+                let path = s.out.join(format!("{name}.png"));
+                self.shots.push(path.display().to_string());
+                ctx.request_screenshot(move |image| {
+                    let [w, h] = image.size;
+                    let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+                    if let Err(e) = super::save_png(&path, w as u32, h as u32, &rgba) {
+                        eprintln!("autotest: {e}");
+                    }
+                });
+                self.settle = SCREENSHOT_SETTLE_FRAMES;
+            }
+            Next::Done => {
+                let report = serde_json::json!({
+                    "mode": "window",
+                    "frame_time": frame_stats_ms(&self.app.frame_intervals_s),
+                    "screenshots": self.shots,
+                    "log": s.runner.log,
+                });
+                if let Err(e) = super::write_report(&s.out, &report) {
+                    eprintln!("autotest: {e}");
+                }
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                self.script = None;
+            }
+        }
+    }
 }
 
 impl eframe::App for WindowApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        if let Some(s) = &mut self.script {
-            loop {
-                match s.runner.next(&mut self.app) {
-                    Next::Frame => break,
-                    Next::Screenshot(name) => {
-                        let path = s.out.join(format!("{name}.png"));
-                        self.shots.push(path.display().to_string());
-                        ui.ctx().request_screenshot(move |image| {
-                            let [w, h] = image.size;
-                            let rgba: Vec<u8> =
-                                image.pixels.iter().flat_map(|c| c.to_array()).collect();
-                            if let Err(e) = super::save_png(&path, w as u32, h as u32, &rgba) {
-                                eprintln!("autotest: {e}");
-                            }
-                        });
-                    }
-                    Next::Done => {
-                        let report = serde_json::json!({
-                            "mode": "window",
-                            "frame_time": frame_stats_ms(&self.app.frame_intervals_s),
-                            "screenshots": self.shots,
-                            "log": s.runner.log,
-                        });
-                        if let Err(e) = super::write_report(&s.out, &report) {
-                            eprintln!("autotest: {e}");
-                        }
-                        ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
-                        self.script = None;
-                        break;
-                    }
-                }
-            }
-        }
+        self.step_script(ui.ctx());
         match frame.wgpu_render_state() {
             Some(rs) => {
                 let mut renderer = rs.renderer.write();
@@ -63,6 +77,7 @@ impl eframe::App for WindowApp {
                     device: &rs.device,
                     egui_renderer: &mut renderer,
                     format: rs.target_format,
+                    software: rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu,
                 };
                 self.app.frame(ui, Some(gpu), &self.clock);
             }
@@ -72,7 +87,7 @@ impl eframe::App for WindowApp {
     }
 
     fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {
-        let [r, g, b] = crate::render::gpu::BACKGROUND.map(|c| c as f32);
+        let [r, g, b] = super::ui::WINDOW_CLEAR.map(|c| c as f32);
         [r, g, b, 1.0]
     }
 }
@@ -86,18 +101,28 @@ pub fn run(app: AppUi, script: Option<WindowScript>) -> Result<(), String> {
         renderer: eframe::Renderer::Wgpu,
         // As headless: dithering costs a software rasteriser and changes screenshots.
         dithering: false,
+        // The frame loop paces itself (the sim by elapsed time, training by its budget);
+        // waiting for vertical sync would only take time from the trainer.
+        wgpu_options: egui_wgpu::WgpuConfiguration {
+            surface: egui_wgpu::SurfaceConfig {
+                present_mode: wgpu::PresentMode::AutoNoVsync,
+                desired_maximum_frame_latency: Some(2),
+            },
+            ..Default::default()
+        },
         ..Default::default()
     };
     eframe::run_native(
         "endonav",
         options,
         Box::new(move |cc| {
-            cc.egui_ctx.set_visuals(egui::Visuals::dark());
+            cc.egui_ctx.set_visuals(super::ui::visuals());
             Ok(Box::new(WindowApp {
                 app,
                 clock: SystemClock::default(),
                 script,
                 shots: Vec::new(),
+                settle: 0,
             }))
         }),
     )

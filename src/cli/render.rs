@@ -12,7 +12,7 @@ use crate::app::ui::AppUi;
 use crate::render::headless::HeadlessGpu;
 use crate::render::{Canvas, Renderer, ViewMode};
 use crate::rl::NavEnv;
-use crate::sim::{Controls, World, WorldConfig};
+use crate::sim::{World, WorldConfig};
 use std::path::PathBuf;
 
 /// Options of `endonav render`.
@@ -113,20 +113,10 @@ fn replace_world(core: &mut AppCore, args: &RenderArgs) -> Result<(), CliError> 
 /// `sim`'s ramp on the environment's world; the environment is rebuilt around the result.
 fn ramp(env: &mut NavEnv, args: &RenderArgs) -> Result<Vec<[f32; 3]>, CliError> {
     let mut world = env.world().clone();
-    let ramp = (args.steps / 2).max(1);
-    let insert0 = world.insert_mm();
     let mut trail = Vec::new();
-    for k in 1..=args.steps {
-        let t = (k as f64 / ramp as f64).min(1.0);
-        let controls = Controls {
-            tendon_mm: args.cables.map(|c| c * t),
-            insert_mm: insert0 + (args.insert_mm - insert0) * t,
-        };
-        world
-            .step(&controls)
-            .map_err(|e| CliError::run(e.to_string()))?;
-        trail.push(world.tip_mm().map(|v| v as f32));
-    }
+    super::sim::ramp(&mut world, args.cables, args.insert_mm, args.steps, |w| {
+        trail.push(w.tip_mm().map(|v| v as f32));
+    })?;
     *env = NavEnv::new(world, env.region().clone(), env.config().clone());
     Ok(trail)
 }

@@ -23,6 +23,32 @@ pub struct SimArgs {
     pub json: bool,
 }
 
+/// Ramps the tendons and the insertion linearly from the world's state to `cables` and
+/// `insert_mm` over the first half of `steps`, then holds them; `each` sees the world
+/// after every step.
+pub fn ramp(
+    world: &mut World,
+    cables: [f64; 4],
+    insert_mm: f64,
+    steps: usize,
+    mut each: impl FnMut(&World),
+) -> Result<(), CliError> {
+    let ramp = (steps / 2).max(1);
+    let insert0 = world.insert_mm();
+    for k in 1..=steps {
+        let t = (k as f64 / ramp as f64).min(1.0);
+        let controls = Controls {
+            tendon_mm: cables.map(|c| c * t),
+            insert_mm: insert0 + (insert_mm - insert0) * t,
+        };
+        world
+            .step(&controls)
+            .map_err(|e| CliError::run(e.to_string()))?;
+        each(world);
+    }
+    Ok(())
+}
+
 /// Runs the command and returns what to print.
 pub fn run(args: &SimArgs) -> Result<String, CliError> {
     if args.steps == 0 {
@@ -37,18 +63,7 @@ pub fn run(args: &SimArgs) -> Result<String, CliError> {
         World::new(config.clone(), &mesh).map_err(|e| CliError::input(e.to_string()))?;
     let model = world.model().clone();
     let start = Instant::now();
-    let ramp = (args.steps / 2).max(1);
-    let insert0 = world.insert_mm();
-    for k in 1..=args.steps {
-        let t = (k as f64 / ramp as f64).min(1.0);
-        let controls = Controls {
-            tendon_mm: args.cables.map(|c| c * t),
-            insert_mm: insert0 + (args.insert_mm - insert0) * t,
-        };
-        world
-            .step(&controls)
-            .map_err(|e| CliError::run(e.to_string()))?;
-    }
+    ramp(&mut world, args.cables, args.insert_mm, args.steps, |_| {})?;
     let wall = start.elapsed().as_secs_f64();
     let r = world.report();
     let m = &config.material;

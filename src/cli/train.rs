@@ -180,7 +180,25 @@ fn act_dim(task: Task) -> usize {
     if task == Task::Pendulum { 1 } else { 5 }
 }
 
-fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
+/// A run folder's checkpoint, ready for [`Trainer::resume`].
+pub struct Checkpoint {
+    /// The task trained.
+    pub task: Task,
+    /// Training tolerance (mm).
+    pub tolerance_mm: Option<f64>,
+    /// The stomach wall of a stomach run (None: the shipped one).
+    pub stomach: Option<PathBuf>,
+    /// Trainer counters, settings and generators.
+    pub state: TrainerState,
+    /// Actor and critic.
+    pub model: crate::rl::policy::ActorCritic,
+    /// Adam's state.
+    pub optim: burn::optim::ModuleOptimizer,
+}
+
+/// Reads the checkpoint of a run folder (`endonav train --out`, or the app's save);
+/// `budget` replaces the run's budget when given.
+pub fn load_checkpoint(dir: &Path, budget: Budget) -> Result<Checkpoint, CliError> {
     let text = std::fs::read_to_string(dir.join("run.json"))
         .map_err(|e| CliError::input(format!("--resume {}: no run.json ({e})", dir.display())))?;
     let info: RunInfo = serde_json::from_str(&text)
@@ -216,6 +234,65 @@ fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
         ))
     })?
     .map_err(|e| CliError::input(format!("--resume {}: optimizer.bpk: {e:?}", dir.display())))?;
+    Ok(Checkpoint {
+        task: info.task,
+        tolerance_mm: info.tolerance_mm,
+        stomach: info.stomach,
+        state,
+        model,
+        optim,
+    })
+}
+
+/// Writes a whole run folder from a trainer (the app's save): `run.json`, `metrics.csv`,
+/// `checkpoint/` and `policy/`, so `endonav train --resume DIR` continues it and
+/// `eval --policy DIR/policy` evaluates it. Every file is written atomically.
+pub fn save_run<E: Environment>(
+    trainer: &Trainer<E>,
+    dir: &Path,
+    task: Task,
+    tolerance_mm: Option<f64>,
+    seed: u64,
+    metrics: &[UpdateMetrics],
+) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::input(format!("cannot create {}: {e}", dir.display())))?;
+    let info = RunInfo {
+        task,
+        tolerance_mm,
+        seed,
+        init_from: None,
+        stomach: None,
+    };
+    write_atomically(
+        &dir.join("run.json"),
+        &serde_json::to_string_pretty(&info).unwrap_or_default(),
+    )?;
+    let mut csv = format!("{}\n", UpdateMetrics::CSV_HEADER);
+    for m in metrics {
+        csv.push_str(&m.csv_row());
+        csv.push('\n');
+    }
+    write_atomically(&dir.join("metrics.csv"), &csv)?;
+    save_all(trainer, dir, &info, &trainer.describe_env())
+}
+
+fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
+    let Checkpoint {
+        task,
+        tolerance_mm,
+        stomach,
+        state,
+        model,
+        optim,
+    } = load_checkpoint(dir, budget)?;
+    let info = RunInfo {
+        task,
+        tolerance_mm,
+        seed: state.seed,
+        init_from: None,
+        stomach,
+    };
     keep_metrics_up_to(&dir.join("metrics.csv"), state.updates)?;
     let n = state.config.num_envs;
     match info.task {

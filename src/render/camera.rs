@@ -91,6 +91,12 @@ impl Camera {
         }
     }
 
+    /// The unit vector pointing right on screen (horizontal).
+    pub fn right(&self) -> Vec3 {
+        let forward = (self.focus_mm - self.eye()).normalize();
+        forward.cross(Vec3::Z).normalize_or(Vec3::X)
+    }
+
     /// Turns the camera by a mouse drag of `(dx, dy)` pixels.
     pub fn orbit(&mut self, dx: f32, dy: f32) {
         self.yaw -= dx * 0.008;
@@ -101,7 +107,7 @@ impl Camera {
     /// `height` pixels high, so the point under the mouse follows it.
     pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
         let forward = (self.focus_mm - self.eye()).normalize();
-        let right = forward.cross(Vec3::Z).normalize_or(Vec3::X);
+        let right = self.right();
         let up = right.cross(forward);
         let mm_per_px = 2.0 * self.distance_mm * (self.fov_y / 2.0).tan() / height.max(1.0);
         self.focus_mm += (-dx * right + dy * up) * mm_per_px;

@@ -124,9 +124,9 @@ pub const TENDON_COLORS: [[f32; 3]; 4] = [
 /// through the cavity) and on the near side (seen from outside, mostly see-through).
 pub const WALL_COLOR: [f32; 3] = [0.85, 0.45, 0.42];
 /// Opacity of the far, inner side of the wall.
-pub const WALL_FAR_ALPHA: f32 = 0.45;
+pub const WALL_FAR_ALPHA: f32 = 0.35;
 /// Opacity of the near side of the wall.
-pub const WALL_NEAR_ALPHA: f32 = 0.10;
+pub const WALL_NEAR_ALPHA: f32 = 0.07;
 const TRAIL_COLOR: [f32; 4] = [1.0, 0.9, 0.3, 1.0];
 const CONTACT_COLOR: [f32; 4] = [1.0, 0.5, 0.0, 1.0];
 const BOX_COLOR: [f32; 4] = [0.45, 0.46, 0.50, 1.0];
@@ -486,7 +486,9 @@ mod tests {
     #[test]
     fn each_view_mode_draws_the_robot_its_own_way() {
         let scene = one_tet_scene();
-        let eye = Vec3::new(0.0, 50.0, 0.0);
+        // The tet's centroid (y = 0.25) lies beyond the plane through the origin facing an
+        // eye at -y.
+        let eye = Vec3::new(0.0, -50.0, 0.0);
         let draw = |mode| {
             build(
                 &scene,
@@ -525,7 +527,7 @@ mod tests {
             cut_offset_mm: -1.0,
             ..Default::default()
         };
-        let cut = build(&scene, &options, Vec3::new(0.0, 50.0, 0.0), Vec3::ZERO);
+        let cut = build(&scene, &options, Vec3::new(0.0, -50.0, 0.0), Vec3::ZERO);
         assert!(cut.opaque.is_empty());
     }
 
@@ -539,9 +541,10 @@ mod tests {
 
     #[test]
     fn the_strain_scale_rounds_the_maximum_up() {
-        assert_eq!(strain_scale(&[0.0031, 0.001]), 0.005);
-        assert_eq!(strain_scale(&[0.012]), 0.02);
-        assert_eq!(strain_scale(&[]), 1e-5);
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-6 * b;
+        assert!(close(strain_scale(&[0.0031, 0.001]), 0.005));
+        assert!(close(strain_scale(&[0.012]), 0.02));
+        assert!(close(strain_scale(&[]), 1e-5));
     }
 
     #[test]

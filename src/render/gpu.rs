@@ -38,26 +38,35 @@ pub struct Canvas {
     pub size: [u32; 2],
 }
 
+/// A plain 2D texture of `size` pixels (one mip level, no multisampling).
+pub fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
 impl Canvas {
     /// A canvas of `width`×`height` pixels (at least 1×1).
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
-        let size = wgpu::Extent3d {
-            width: width.max(1),
-            height: height.max(1),
-            depth_or_array_layers: 1,
-        };
-        let texture = |label, format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let size = [width.max(1), height.max(1)];
+        let texture = |label, format, usage| texture_2d(device, label, size, format, usage);
         use wgpu::TextureUsages as U;
         let color = texture(
             "endonav canvas colour",
@@ -69,7 +78,7 @@ impl Canvas {
             color_view: color.create_view(&wgpu::TextureViewDescriptor::default()),
             depth_view: depth.create_view(&wgpu::TextureViewDescriptor::default()),
             color,
-            size: [size.width, size.height],
+            size,
         }
     }
 

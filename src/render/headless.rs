@@ -10,6 +10,8 @@ pub struct HeadlessGpu {
     pub queue: wgpu::Queue,
     /// Adapter name and backend, for reports.
     pub adapter: String,
+    /// The adapter rasterises on the CPU (lavapipe, llvmpipe).
+    pub software: bool,
 }
 
 impl HeadlessGpu {
@@ -19,22 +21,36 @@ impl HeadlessGpu {
     }
 
     async fn open() -> Result<Self, String> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = instance
-            .request_adapter(&wgpu::RequestAdapterOptions {
+        // Vulkan, Metal or DX12 first; GL only when none of them has an adapter (its EGL
+        // probing prints warnings without a display). WGPU_BACKEND overrides both.
+        let chosen = std::env::var_os("WGPU_BACKEND").is_some();
+        let mut found = Err(String::from("no backend tried"));
+        for backends in [wgpu::Backends::PRIMARY, wgpu::Backends::GL] {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+            if !chosen {
+                desc.backends = backends;
+            }
+            let instance = wgpu::Instance::new(desc);
+            let options = wgpu::RequestAdapterOptions {
                 power_preference: wgpu::PowerPreference::default(),
                 compatible_surface: None,
                 force_fallback_adapter: false,
                 apply_limit_buckets: false,
-            })
-            .await
-            .map_err(|e| {
-                format!(
-                    "no GPU adapter for offscreen rendering ({e}); on Debian without a GPU \
-                     install Mesa's CPU Vulkan driver: apt-get install mesa-vulkan-drivers"
-                )
-            })?;
+            };
+            found = instance
+                .request_adapter(&options)
+                .await
+                .map_err(|e| e.to_string());
+            if found.is_ok() || chosen {
+                break;
+            }
+        }
+        let adapter = found.map_err(|e| {
+            format!(
+                "no GPU adapter for offscreen rendering ({e}); on Debian without a GPU \
+                 install Mesa's CPU Vulkan driver: apt-get install mesa-vulkan-drivers"
+            )
+        })?;
         let info = adapter.get_info();
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
@@ -50,6 +66,7 @@ impl HeadlessGpu {
             device,
             queue,
             adapter: format!("{} ({:?})", info.name, info.backend),
+            software: info.device_type == wgpu::DeviceType::Cpu,
         })
     }
 }

@@ -142,17 +142,10 @@ impl Obstacle {
         dir: [f64; 3],
         max_mm: f64,
     ) -> Option<([f64; 3], f64)> {
-        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-        if len < 1e-12 {
-            return None;
-        }
-        let unit = dir.map(|v| v / len);
-        let ray = Ray::new(vector(origin_mm), vector(unit));
-        let t = f64::from(
+        cast(origin_mm, dir, |ray| {
             self.mesh
-                .cast_ray(&Pose::IDENTITY, &ray, max_mm as f32, false)?,
-        );
-        Some(([0, 1, 2].map(|k| origin_mm[k] + t * unit[k]), t))
+                .cast_ray(&Pose::IDENTITY, ray, max_mm as f32, false)
+        })
     }
 
     /// The first wall point where a ray (mm) leaves the cavity within `max_mm`: the first
@@ -165,21 +158,30 @@ impl Obstacle {
         dir: [f64; 3],
         max_mm: f64,
     ) -> Option<([f64; 3], f64)> {
-        let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-        if len < 1e-12 {
-            return None;
-        }
-        let unit = dir.map(|v| v / len);
-        let ray = Ray::new(vector(origin_mm), vector(unit));
-        let hit = self.mesh.cast_ray_with_culling(
-            &Pose::IDENTITY,
-            &ray,
-            max_mm as f32,
-            RayCullingMode::IgnoreFrontfaces,
-        )?;
-        let t = f64::from(hit.time_of_impact);
-        Some(([0, 1, 2].map(|k| origin_mm[k] + t * unit[k]), t))
+        cast(origin_mm, dir, |ray| {
+            let culling = RayCullingMode::IgnoreFrontfaces;
+            let hit =
+                self.mesh
+                    .cast_ray_with_culling(&Pose::IDENTITY, ray, max_mm as f32, culling)?;
+            Some(hit.time_of_impact)
+        })
     }
+}
+
+/// Casts a ray (mm; `dir` of any non-zero length) with `hit`, which returns the distance
+/// along the unit ray; gives the point and the distance.
+fn cast(
+    origin_mm: [f64; 3],
+    dir: [f64; 3],
+    hit: impl FnOnce(&Ray) -> Option<f32>,
+) -> Option<([f64; 3], f64)> {
+    let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+    if len < 1e-12 {
+        return None;
+    }
+    let unit = dir.map(|v| v / len);
+    let t = f64::from(hit(&Ray::new(vector(origin_mm), vector(unit)))?);
+    Some(([0, 1, 2].map(|k| origin_mm[k] + t * unit[k]), t))
 }
 
 // ---- Per-step contact constraints, used by `World::step` (in SI units). ----

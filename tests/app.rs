@@ -1,0 +1,344 @@
+//! The app's frame loop driven without a window: keys, clicks and training frames go in
+//! through the same `AppCore::frame` the window calls, with a simulated clock.
+
+mod common;
+
+use endonav::app::core::{AppCore, Clock, Command, FrameInput, Mode};
+use endonav::app::keys;
+use endonav::app::scenes::SceneKind;
+use endonav::render::Camera;
+use endonav::rl::TargetRegion;
+use glam::Vec3;
+use std::cell::Cell;
+use std::time::Duration;
+
+/// A clock that moves forward by `tick` every time it is read: each trainer slice then
+/// "costs" one tick, whatever the machine.
+struct TickClock {
+    now: Cell<Duration>,
+    tick: Duration,
+}
+
+impl TickClock {
+    fn new(tick_ms: u64) -> Self {
+        Self {
+            now: Cell::new(Duration::ZERO),
+            tick: Duration::from_millis(tick_ms),
+        }
+    }
+}
+
+impl Clock for TickClock {
+    fn now(&self) -> Duration {
+        let t = self.now.get() + self.tick;
+        self.now.set(t);
+        t
+    }
+}
+
+const VIEW: [f32; 2] = [800.0, 600.0];
+
+fn frame(
+    core: &mut AppCore,
+    clock: &dyn Clock,
+    keys: endonav::app::core::HeldKeys,
+    commands: Vec<Command>,
+) {
+    let input = FrameInput {
+        dt_s: 1.0 / 30.0,
+        keys,
+        commands,
+        viewport_px: VIEW,
+    };
+    core.frame(&input, clock);
+}
+
+#[test]
+fn holding_a_tendons_key_bends_the_tip_toward_that_tendon() {
+    // The documented pull keys, in tendon order.
+    let pull_keys = [egui::Key::Q, egui::Key::W, egui::Key::E, egui::Key::R];
+    let clock = TickClock::new(1);
+    for (k, key) in pull_keys.into_iter().enumerate() {
+        let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+        frame(
+            &mut core,
+            &clock,
+            Default::default(),
+            vec![Command::SetMode(Mode::Teleop)],
+        );
+        let start = core.scene.env.world().tip_mm();
+        let dir = core.scene.env.world().model().tendon_dirs()[k];
+        let held = keys::held(|pressed| pressed == key);
+        for _ in 0..30 {
+            frame(&mut core, &clock, held, Vec::new());
+        }
+        let tip = core.scene.env.world().tip_mm();
+        let moved = [0, 1, 2].map(|i| tip[i] - start[i]);
+        let along = moved[0] * dir.x + moved[1] * dir.y + moved[2] * dir.z;
+        let lateral = (moved[0].powi(2) + moved[1].powi(2) - along.powi(2))
+            .max(0.0)
+            .sqrt();
+        assert!(
+            along > 10.0 && lateral < 0.2 * along,
+            "tendon {k} ({key:?}): tip moved {moved:?}, {along:.1} mm toward the tendon"
+        );
+        let values = core.scene.env.world().tendon_values_mm();
+        assert!(
+            (values[k] - 7.0).abs() < 1e-9,
+            "30 steps of 0.5 mm clamp at 7 mm: {values:?}"
+        );
+    }
+}
+
+#[test]
+fn a_click_on_a_wall_points_projection_sets_the_target_there() {
+    let mut core = AppCore::new(SceneKind::Stomach, None).unwrap();
+    let clock = TickClock::new(1);
+    let TargetRegion::Wall(targets) = core.scene.env.region().clone() else {
+        panic!("the stomach's targets are on its wall")
+    };
+    let wall = core.scene.env.world().obstacle().unwrap().clone();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(77);
+    let mut checked = 0;
+    for _ in 0..200 {
+        if checked == 6 {
+            break;
+        }
+        let p = targets.sample(&mut rng);
+        // Look at the point from 15 mm inside the stomach, straight at the wall: along the
+        // outward normal of the triangle it lies on.
+        let surface = wall.surface();
+        let corners = surface
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| surface.vertices_mm[i as usize]))
+            .find(|c| endonav::rl::reach::point_triangle_distance(p, c) < 1e-6)
+            .unwrap();
+        let v = corners.map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32));
+        let out = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+        let mut camera = Camera::framing(Vec3::from_array(p.map(|v| v as f32)), 5.0, 0.0, 0.0);
+        camera.distance_mm = 15.0;
+        camera.yaw = (-out.y).atan2(-out.x);
+        camera.pitch = (-out.z).clamp(-1.0, 1.0).asin();
+        if camera.pitch.abs() > 1.4 {
+            continue; // the orbit camera cannot look straight up or down
+        }
+        core.camera = camera;
+        let [x, y] = camera.project(camera.focus_mm, VIEW[0], VIEW[1]).unwrap();
+        frame(
+            &mut core,
+            &clock,
+            Default::default(),
+            vec![Command::Click { x, y }],
+        );
+        let t = core.scene.env.target_mm();
+        let miss = (0..3).map(|k| (t[k] - p[k]).powi(2)).sum::<f64>().sqrt();
+        assert!(miss < 1.0, "clicked {p:?}, target {t:?} ({miss:.3} mm off)");
+        checked += 1;
+    }
+    assert_eq!(checked, 6, "only {checked} points checked");
+    // The pick in policy mode hands the target to π3.
+    assert!(core.policy_running(), "{}", core.status);
+}
+
+#[test]
+fn a_click_on_the_free_space_cylinder_sets_the_target_on_its_side() {
+    let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let clock = TickClock::new(1);
+    let p = Vec3::new(0.0, 25.0, -150.0); // on the side facing the default camera
+    let [x, y] = core.camera.project(p, VIEW[0], VIEW[1]).unwrap();
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::Click { x, y }],
+    );
+    let t = core.scene.env.target_mm();
+    let miss = (Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32) - p).length();
+    assert!(miss < 1.0, "target {t:?}, {miss} mm from the clicked point");
+    // A click past the region is refused with a message, the target unchanged.
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::Click { x: 2.0, y: 2.0 }],
+    );
+    assert_eq!(core.scene.env.target_mm(), t);
+    assert!(core.status.contains("missed"), "{}", core.status);
+}
+
+#[test]
+fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command() {
+    let dir = common::scratch("app-train");
+    let steps = 2048;
+    let seed = 7;
+    let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    core.train_seed = seed;
+    core.train_steps = steps;
+    core.train_budget_auto = false;
+    core.train_budget = Duration::from_millis(20);
+    // Each clock read advances 3 ms: a 20 ms budget fits ceil(20 / 3) = 7 slices.
+    let clock = TickClock::new(3);
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::StartTraining { from_policy: false }],
+    );
+    let mut frames = 1;
+    let mut last_step = core.training.as_ref().unwrap().trainer.global_step();
+    let mut stalled = 0;
+    while core.training.as_ref().unwrap().running {
+        frame(&mut core, &clock, Default::default(), Vec::new());
+        frames += 1;
+        let t = &core.training.as_ref().unwrap().trainer;
+        let spent = core.last_frame.train_s;
+        // The budget is overshot by at most one slice (3 ms), plus the frame's own read.
+        assert!(
+            spent <= 0.020 + 0.003 + 0.003 + 1e-9,
+            "frame {frames} spent {spent} s"
+        );
+        // 7 environment steps a frame: a vector step of 8 completes at least every second
+        // collecting frame.
+        stalled = if t.global_step() > last_step || !t.is_collecting() {
+            0
+        } else {
+            stalled + 1
+        };
+        assert!(stalled < 2, "frame {frames}: no progress");
+        last_step = t.global_step();
+        assert!(frames < 2000, "training did not finish");
+    }
+    let session = core.training.as_ref().unwrap();
+    assert_eq!(session.trainer.global_step(), steps);
+    assert_eq!(
+        session.metrics.len(),
+        1,
+        "one update of 2048 steps gives one plot point"
+    );
+
+    // The same run headless.
+    let out = dir.join("run");
+    let (code, _, err) = common::endonav(&[
+        "train",
+        "--env",
+        "free-cylinder",
+        "--steps",
+        "2048",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let headless: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let app_row = session.metrics[0].csv_row();
+    let app: Vec<&str> = app_row.split(',').collect();
+    for ((name, a), b) in header.iter().zip(&app).zip(&headless) {
+        if *name == "wall_s" || *name == "SPS" {
+            continue; // timing
+        }
+        assert_eq!(a, b, "{name}: app {a} vs train {b}");
+    }
+    // Saved from the app, the run is a run folder: `train --resume` continues it, and the
+    // app loads it back as a paused training run with its plots.
+    let saved = dir.join("app-run");
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::SaveRun(saved.clone())],
+    );
+    for f in [
+        "run.json",
+        "metrics.csv",
+        "checkpoint/state.json",
+        "policy/policy.json",
+    ] {
+        assert!(saved.join(f).is_file(), "{f} missing: {}", core.status);
+    }
+    let mut reloaded = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    frame(
+        &mut reloaded,
+        &clock,
+        Default::default(),
+        vec![Command::Load(saved.clone())],
+    );
+    let resumed = reloaded
+        .training
+        .as_ref()
+        .expect("a run folder resumes training");
+    assert_eq!(
+        (resumed.trainer.global_step(), resumed.metrics.len()),
+        (steps, 1)
+    );
+    assert!(!resumed.running);
+    let (code, _, err) = common::endonav(&[
+        "train",
+        "--resume",
+        saved.to_str().unwrap(),
+        "--steps",
+        "4096",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(saved.join("metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "header and two updates:\n{csv}");
+
+    // The trained policy can drive at once.
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::UseTrainedPolicy, Command::RandomTarget],
+    );
+    assert_eq!(core.mode, Mode::Policy);
+    assert!(core.policy_running());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn pause_single_step_and_speed_follow_the_keys() {
+    let mut core = AppCore::new(SceneKind::FreeSphere, None).unwrap();
+    let clock = TickClock::new(1);
+    let press = |k| keys::pressed(k).unwrap();
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![press(egui::Key::Space)],
+    );
+    let steps = core.scene.env.world().steps();
+    frame(&mut core, &clock, Default::default(), Vec::new());
+    assert_eq!(core.scene.env.world().steps(), steps, "paused");
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![press(egui::Key::ArrowRight)],
+    );
+    assert_eq!(core.scene.env.world().steps(), steps + 1, "one step");
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![press(egui::Key::Space), press(egui::Key::Equals)],
+    );
+    assert_eq!(core.speed, 2.0);
+    let before = core.scene.env.world().steps();
+    frame(&mut core, &clock, Default::default(), Vec::new());
+    assert_eq!(
+        core.scene.env.world().steps(),
+        before + 2,
+        "two control steps per 1/30 s at speed 2"
+    );
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![press(egui::Key::F1), press(egui::Key::V)],
+    );
+    assert!(core.help);
+    assert_eq!(core.view.mode, endonav::render::ViewMode::Tets);
+}
