@@ -447,15 +447,15 @@ fn region(r: &RegionShape, out: &mut DrawList) {
     }
 }
 
-/// The wall as translucent triangles of opacity `alpha` (built once per wall by the
-/// renderer).
+/// The wall's vertices at opacity `alpha`, drawn indexed by its triangles (built once per
+/// wall by the renderer; shared vertices are shaded once).
 pub fn wall_vertices(wall: &super::scene::WallMesh, alpha: f32) -> Vec<MeshVertex> {
-    wall.triangles
+    wall.positions_mm
         .iter()
-        .flat_map(|t| t.iter())
-        .map(|&i| MeshVertex {
-            position: wall.positions_mm[i as usize],
-            normal: wall.normals[i as usize],
+        .zip(&wall.normals)
+        .map(|(p, n)| MeshVertex {
+            position: *p,
+            normal: *n,
             color: rgba(WALL_COLOR, alpha),
         })
         .collect()

@@ -157,6 +157,8 @@ struct GrowingBuffer {
     buffer: Option<wgpu::Buffer>,
     capacity: u64,
     count: u32,
+    /// Draw through this index buffer and count instead.
+    indices: Option<(wgpu::Buffer, u32)>,
 }
 
 impl GrowingBuffer {
@@ -190,8 +192,25 @@ impl GrowingBuffer {
         if let (Some(b), true) = (&self.buffer, self.count > 0) {
             pass.set_pipeline(pipeline);
             pass.set_vertex_buffer(0, b.slice(..));
-            pass.draw(0..self.count, 0..1);
+            match &self.indices {
+                Some((indices, n)) => {
+                    pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..*n, 0, 0..1);
+                }
+                None => pass.draw(0..self.count, 0..1),
+            }
         }
+    }
+
+    /// Makes the buffer draw through `indices` (triangle corners).
+    fn set_indices(&mut self, device: &wgpu::Device, label: &str, indices: &[u32]) {
+        use wgpu::util::DeviceExt;
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytemuck::cast_slice(indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        self.indices = Some((buffer, indices.len() as u32));
     }
 }
 
@@ -593,12 +612,17 @@ impl Renderer {
         }
         match wall {
             Some(w) => {
+                let indices: Vec<u32> = w.triangles.iter().flatten().copied().collect();
                 let far = geometry::wall_vertices(w, geometry::WALL_FAR_ALPHA);
                 self.wall_far
                     .upload(device, queue, "endonav wall far", &far);
+                self.wall_far
+                    .set_indices(device, "endonav wall indices", &indices);
                 let near = geometry::wall_vertices(w, geometry::WALL_NEAR_ALPHA);
                 self.wall_near
                     .upload(device, queue, "endonav wall near", &near);
+                self.wall_near
+                    .set_indices(device, "endonav wall indices", &indices);
             }
             None => {
                 self.wall_far.count = 0;
