@@ -257,7 +257,12 @@ fn parse_point(s: &str) -> Result<[f64; 3], String> {
         .split(',')
         .map(|c| parse_finite(c.trim()))
         .collect::<Result<_, _>>()?;
-    <[f64; 3]>::try_from(v).map_err(|_| format!("'{s}' is not X,Y,Z"))
+    let p = <[f64; 3]>::try_from(v).map_err(|_| format!("'{s}' is not X,Y,Z"))?;
+    let limit = endonav::app::autotest::MAX_COORD_MM;
+    if p.iter().any(|c| c.abs() > limit) {
+        return Err(format!("'{s}' is beyond ±{limit} mm"));
+    }
+    Ok(p)
 }
 
 fn main() {
@@ -265,12 +270,20 @@ fn main() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => e.exit(), // --help, --version
         Err(e) => {
-            // One line naming the problem, as for every other bad input.
+            // One line naming the problem, as for every other bad input: clap's first
+            // paragraph (a missing argument's name is on the lines after the first).
             let text = e.to_string();
-            let line = text
+            let first: Vec<&str> = text
                 .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("invalid arguments");
+                .skip_while(|l| l.trim().is_empty())
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            let line = if first.is_empty() {
+                "invalid arguments".to_string()
+            } else {
+                first.join(" ")
+            };
             eprintln!("endonav: {}", line.trim_start_matches("error: "));
             std::process::exit(2);
         }

@@ -72,6 +72,9 @@ pub struct Script {
     pub lines: Vec<(usize, String, Instr)>,
 }
 
+/// Coordinates beyond this (mm) are typing mistakes, not places the robot could go.
+pub const MAX_COORD_MM: f64 = 10_000.0;
+
 fn point(s: &str) -> Result<[f64; 3], String> {
     let v: Vec<f64> = s
         .split(',')
@@ -82,8 +85,10 @@ fn point(s: &str) -> Result<[f64; 3], String> {
         })
         .collect::<Result<_, _>>()?;
     match v.as_slice() {
-        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
-        _ => Err(format!("'{s}' is not X,Y,Z (three finite numbers)")),
+        [x, y, z] if v.iter().all(|c| c.is_finite() && c.abs() <= MAX_COORD_MM) => Ok([*x, *y, *z]),
+        _ => Err(format!(
+            "'{s}' is not X,Y,Z (three numbers within ±{MAX_COORD_MM} mm)"
+        )),
     }
 }
 
@@ -94,15 +99,21 @@ fn count(s: Option<&str>, what: &str) -> Result<u32, String> {
 }
 
 impl Script {
-    /// Parses a script; errors name the line.
+    /// Parses a script; errors name the line. `size` may only be the first instruction.
     pub fn parse(text: &str) -> Result<Self, String> {
-        let mut lines = Vec::new();
+        let mut lines: Vec<(usize, String, Instr)> = Vec::new();
         for (i, raw) in text.lines().enumerate() {
             let line = raw.split('#').next().unwrap_or("").trim();
             if line.is_empty() {
                 continue;
             }
             let instr = parse_line(line).map_err(|e| format!("script line {}: {e}", i + 1))?;
+            if matches!(instr, Instr::Size(..)) && !lines.is_empty() {
+                return Err(format!(
+                    "script line {}: size must be the first instruction",
+                    i + 1
+                ));
+            }
             lines.push((i + 1, line.to_string(), instr));
         }
         Ok(Self { lines })
@@ -117,11 +128,32 @@ impl Script {
     }
 }
 
+/// How many arguments each instruction takes.
+fn arity(head: &str) -> Option<usize> {
+    Some(match head {
+        "size" | "hold" | "click" => 2,
+        "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "target"
+        | "wait-policy" | "train" | "train-scratch" | "seed" | "resolution" | "screenshot" => 1,
+        _ => return None,
+    })
+}
+
 fn parse_line(line: &str) -> Result<Instr, String> {
     let mut words = line.split_whitespace();
     let head = words.next().unwrap_or("");
     let arg = words.next();
     let rest: Vec<&str> = words.collect();
+    let given = usize::from(arg.is_some()) + rest.len();
+    match arity(head) {
+        None => return Err(format!("unknown instruction '{head}'")),
+        Some(n) if n != given => {
+            return Err(format!(
+                "'{head}' takes {n} argument{}, not {given}",
+                if n == 1 { "" } else { "s" }
+            ));
+        }
+        Some(_) => {}
+    }
     fn need<'a>(head: &str, a: Option<&'a str>) -> Result<&'a str, String> {
         a.ok_or_else(|| format!("'{head}' needs an argument"))
     }
@@ -263,6 +295,12 @@ impl Runner {
                 match &instr {
                     Instr::Seed(s) => app.core.train_seed = *s,
                     Instr::Resolution(r) => app.render_scale = Some(*r),
+                    Instr::Screenshot(_) if self.frames == 0 => {
+                        // Nothing is drawn before the first frame: draw one.
+                        self.started = false;
+                        self.frames += 1;
+                        return Next::Frame;
+                    }
                     Instr::Screenshot(name) => {
                         self.finish(app);
                         return Next::Screenshot(name.clone());
@@ -405,6 +443,9 @@ mod tests {
             ("click-point 1,2", "X,Y,Z"),
             ("screenshot ../x", "plain file name"),
             ("jump", "unknown instruction"),
+            ("frames 2 3", "takes 1 argument, not 2"),
+            ("size 640 480", "first instruction"),
+            ("target 1e300,0,0", "within"),
             ("scene moon", "unknown scene"),
         ] {
             let e = Script::parse(&format!("frames 1\n{bad}")).unwrap_err();

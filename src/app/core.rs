@@ -238,6 +238,9 @@ pub struct AppCore {
     pub help: bool,
     /// Draw the target (off for `render` without a target).
     pub show_target: bool,
+    /// Nothing advances (neither the simulation nor the trainer) and input is ignored:
+    /// a windowed autotest holds the state still while egui takes a screenshot.
+    pub frozen: bool,
     /// A screenshot was asked for this frame.
     pub screenshot_requested: bool,
     trail: VecDeque<[f32; 3]>,
@@ -288,6 +291,7 @@ impl AppCore {
             view: ViewOptions::default(),
             help: false,
             show_target: true,
+            frozen: false,
             screenshot_requested: false,
             trail: VecDeque::new(),
             run: None,
@@ -359,6 +363,10 @@ impl AppCore {
     pub fn frame(&mut self, input: &FrameInput, clock: &dyn Clock) -> FrameStats {
         let mut stats = FrameStats::default();
         self.screenshot_requested = false;
+        if self.frozen {
+            self.last_frame = stats;
+            return stats;
+        }
         for c in &input.commands {
             if let Err(e) = self.apply(c, input.viewport_px) {
                 self.status = e;
@@ -490,7 +498,8 @@ impl AppCore {
                 self.paused = true;
                 self.single_step = true;
             }
-            Command::Faster => self.speed = (self.speed * 2.0).min(8.0),
+            // ×4 is what MAX_STEPS_PER_FRAME allows at 30 FPS.
+            Command::Faster => self.speed = (self.speed * 2.0).min(4.0),
             Command::Slower => self.speed = (self.speed / 2.0).max(1.0 / 16.0),
             Command::ResetRobot => self.reset_robot(),
             Command::CycleView => self.view.mode = self.view.mode.next(),
@@ -546,10 +555,19 @@ impl AppCore {
         }
         let fresh = Self::new(kind, self.stomach_path.as_deref())?;
         let (view, speed, budget) = (self.view, self.speed, self.train_budget);
+        let dropped = self.training.as_ref().map(|t| t.trainer.global_step());
+        let old = self.scene.kind;
         *self = fresh;
         self.view = view;
         self.speed = speed;
         self.train_budget = budget;
+        if let Some(steps) = dropped {
+            self.status = format!(
+                "{}: the training run of {} ({steps} steps) was closed; save a run before switching to keep it",
+                kind.name(),
+                old.name()
+            );
+        }
         Ok(())
     }
 
@@ -591,6 +609,9 @@ impl AppCore {
     }
 
     fn circle(&mut self) -> Result<(), String> {
+        if self.scene.kind == SceneKind::Stomach {
+            return Err("the Fig. 8 circle is a free-space task: open free-sphere (π2)".into());
+        }
         if self.scene.policy.is_none() {
             return Err("the circle needs a policy".into());
         }
@@ -867,13 +888,16 @@ pub fn pick(env: &NavEnv, origin: Vec3, dir: Vec3) -> Option<([f64; 3], f64)> {
 pub fn default_camera(scene: &LoadedScene) -> Camera {
     let (yaw, pitch) = (0.9, 0.25);
     match scene.env.region() {
-        TargetRegion::Wall(_) => match scene.env.world().obstacle() {
-            Some(wall) => {
-                let (lo, hi) = bounds(wall.surface().vertices_mm.iter().copied());
-                Camera::framing_box(lo, hi, yaw, pitch)
-            }
-            None => Camera::framing(Vec3::new(0.0, 0.0, -150.0), 80.0, yaw, pitch),
-        },
+        // The reachable wall and the robot's free part: the region the targets come from.
+        TargetRegion::Wall(targets) => {
+            let (lo, hi) = targets.bounds();
+            let (rlo, rhi) = bounds(scene.env.world().positions().iter().filter_map(|p| {
+                let mm: [f64; 3] = (p * 1e3).into();
+                (mm[2] < 0.0).then_some(mm)
+            }));
+            let f = |v: [f64; 3]| Vec3::from_array(v.map(|c| c as f32));
+            Camera::framing_box(f(lo).min(rlo), f(hi).max(rhi), yaw, pitch)
+        }
         // The free-space regions hang below the box (z = 0): frame from the box exit to
         // the region's bottom, so the distal sections and the region fill the view.
         TargetRegion::CylinderSide { z_range_mm, .. } => {

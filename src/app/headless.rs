@@ -22,7 +22,8 @@ pub struct HeadlessApp {
 }
 
 impl HeadlessApp {
-    /// A `width`×`height` window (pixels, 1 pixel per point) around `app`.
+    /// A `width`×`height` window (pixels, at least 16 each way, 1 pixel per point) around
+    /// `app`.
     pub fn new(app: AppUi, width: u32, height: u32) -> Result<Self, String> {
         let gpu = HeadlessGpu::new()?;
         let egui_renderer = egui_wgpu::Renderer::new(
@@ -33,7 +34,7 @@ impl HeadlessApp {
                 ..Default::default()
             },
         );
-        let size = [width.max(64), height.max(64)];
+        let size = [width.max(16), height.max(16)];
         let target = crate::render::gpu::texture_2d(
             &gpu.device,
             "endonav headless window",

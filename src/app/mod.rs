@@ -52,8 +52,12 @@ mod native {
             writer.write_image_data(rgba).map_err(|e| e.to_string())?;
             writer.finish().map_err(|e| e.to_string())
         };
-        write().map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        let done = write().and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
+        if let Err(e) = done {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(format!("cannot write {}: {e}", path.display()));
+        }
+        Ok(())
     }
 
     /// Where the screenshot key saves: `screenshots/endonav-<unix seconds>-<n>.png`.
@@ -97,13 +101,18 @@ mod native {
             .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
         let mut app = AppUi::new(AppCore::new(scene, stomach)?);
         app.fixed_dt_s = Some(app.core.scene.env.world().model().config.control_dt_s);
+        let report_path = out.join("autotest.json");
+        let _ = std::fs::remove_file(&report_path);
         if !headless {
             let script = super::window::WindowScript {
                 runner: Runner::new(script),
                 out: out.to_path_buf(),
             };
             super::window::run(app, Some(script))?;
-            return Ok(out.join("autotest.json").display().to_string());
+            if !report_path.is_file() {
+                return Err("the window closed before the script ended: no autotest.json".into());
+            }
+            return Ok(report_path.display().to_string());
         }
         let (w, h) = script.size().unwrap_or((1280, 800));
         let mut headless = HeadlessApp::new(app, w, h)?;
@@ -117,6 +126,13 @@ mod native {
                     let start = Instant::now();
                     headless.frame(&clock);
                     frame_s.push(start.elapsed().as_secs_f64());
+                    if headless.app.core.screenshot_requested {
+                        // The screenshot key, headless: the window goes beside the report.
+                        let path = out.join(format!("key-screenshot-{}.png", shots.len()));
+                        let (w, h, rgba) = headless.read_window()?;
+                        save_png(&path, w, h, &rgba)?;
+                        shots.push(path.display().to_string());
+                    }
                 }
                 Next::Screenshot(name) => {
                     let path = out.join(format!("{name}.png"));
@@ -136,6 +152,6 @@ mod native {
             "log": runner.log,
         });
         write_report(out, &report)?;
-        Ok(out.join("autotest.json").display().to_string())
+        Ok(report_path.display().to_string())
     }
 }

@@ -75,6 +75,10 @@ pub struct AppUi {
     load_dir: String,
     /// The last scene drawn (for tests and screenshots).
     pub last_scene: Option<SceneData>,
+    /// The scene the folder fields were named after.
+    folders_for: SceneKind,
+    /// Draw the 3D view alone, without panels (`endonav render` without `--ui`).
+    pub view_only: bool,
     /// Resolution of the 3D view relative to the window (0.25 to 1); `None` until the
     /// first frame picks 1 for a GPU and [`SOFTWARE_RENDER_SCALE`] for a CPU rasteriser.
     pub render_scale: Option<f32>,
@@ -87,7 +91,8 @@ pub const SOFTWARE_RENDER_SCALE: f32 = 0.6;
 impl AppUi {
     /// The app around `core`.
     pub fn new(core: AppCore) -> Self {
-        let save_dir = format!("runs/app-{}", core.scene.kind.name());
+        let kind = core.scene.kind;
+        let save_dir = default_run_dir(kind);
         Self {
             core,
             pending: Vec::new(),
@@ -101,6 +106,8 @@ impl AppUi {
             load_dir: save_dir.clone(),
             save_dir,
             last_scene: None,
+            folders_for: kind,
+            view_only: false,
             render_scale: None,
         }
     }
@@ -118,6 +125,31 @@ impl AppUi {
 
     /// One frame: input, the core's frame, panels, 3D view.
     pub fn frame(&mut self, ui: &mut egui::Ui, gpu: Option<Gpu<'_>>, clock: &dyn Clock) {
+        // egui may run a frame's pass twice (it discards the first when a layout first
+        // appears). The app's own frame runs on the first pass only; a later pass replays
+        // the same input, so what the panels asked for is asked again.
+        let first_pass = ui.ctx().current_pass_index() == 0;
+        if first_pass {
+            self.app_frame(ui.ctx(), clock);
+        } else {
+            self.pending.clear();
+        }
+        if self.folders_for != self.core.scene.kind {
+            self.folders_for = self.core.scene.kind;
+            self.save_dir = default_run_dir(self.folders_for);
+            self.load_dir = self.save_dir.clone();
+        }
+        if !self.view_only {
+            self.panels(ui);
+        }
+        self.view(ui, gpu, first_pass);
+        if self.core.help && !self.view_only {
+            help_window(ui.ctx());
+        }
+    }
+
+    /// Timing, input and the core's frame.
+    fn app_frame(&mut self, ctx: &egui::Context, clock: &dyn Clock) {
         let now = clock.now();
         let real_dt = self.last_frame_at.map_or(0.0, |t| (now - t).as_secs_f64());
         self.last_frame_at = Some(now);
@@ -129,15 +161,10 @@ impl AppUi {
             }
         }
         self.core.fit_train_budget(real_dt);
-        let input = self.collect_input(ui.ctx(), self.fixed_dt_s.unwrap_or(real_dt.min(0.25)));
+        let input = self.collect_input(ctx, self.fixed_dt_s.unwrap_or(real_dt.min(0.25)));
         self.core.frame(&input, clock);
         if self.core.screenshot_requested {
-            request_window_screenshot(ui.ctx());
-        }
-        self.panels(ui);
-        self.view(ui, gpu);
-        if self.core.help {
-            help_window(ui.ctx());
+            request_window_screenshot(ctx);
         }
     }
 
@@ -293,7 +320,13 @@ impl AppUi {
             ui.label(format!("pick snapped {snap:.1} mm to the reachable wall"));
         }
         if world.obstacle().is_some() {
-            let load: f64 = world.contacts().iter().map(|c| c.normal_force_n).sum();
+            // + 0.0: no "-0.0000" from the sum of no forces or rounding.
+            let load: f64 = world
+                .contacts()
+                .iter()
+                .map(|c| c.normal_force_n)
+                .sum::<f64>()
+                + 0.0;
             ui.label(format!(
                 "contacts {}, wall load {:.4} N",
                 world.contacts().len(),
@@ -481,7 +514,7 @@ impl AppUi {
         });
     }
 
-    fn view(&mut self, ui: &mut egui::Ui, gpu: Option<Gpu<'_>>) {
+    fn view(&mut self, ui: &mut egui::Ui, gpu: Option<Gpu<'_>>, first_pass: bool) {
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
             .show(ui, |ui| {
@@ -490,7 +523,7 @@ impl AppUi {
                 let ppp = ui.ctx().pixels_per_point();
                 self.view_rect = rect;
                 self.view_px = [rect.width() * ppp, rect.height() * ppp];
-                self.mouse(ui, &response, rect, ppp);
+                self.mouse(ui, &response, rect, ppp, first_pass);
                 let mut scene = self.core.scene_data();
                 self.core.view.strain_max =
                     crate::render::geometry::strain_scale(&scene.tet_strain);
@@ -519,7 +552,16 @@ impl AppUi {
             });
     }
 
-    fn mouse(&mut self, ui: &egui::Ui, response: &egui::Response, rect: Rect, ppp: f32) {
+    /// Clicks become commands; drags and the wheel move the camera (once per frame, on
+    /// its first pass).
+    fn mouse(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        rect: Rect,
+        ppp: f32,
+        first_pass: bool,
+    ) {
         if response.clicked()
             && let Some(p) = response.interact_pointer_pos()
         {
@@ -528,6 +570,9 @@ impl AppUi {
                 x: local.x,
                 y: local.y,
             });
+        }
+        if !first_pass {
+            return;
         }
         let delta = response.drag_delta();
         if response.dragged_by(egui::PointerButton::Primary) {
@@ -546,6 +591,11 @@ impl AppUi {
             }
         }
     }
+}
+
+/// Where the panel proposes to save a run of `kind`.
+fn default_run_dir(kind: SceneKind) -> String {
+    format!("runs/app-{}", kind.name())
 }
 
 fn request_window_screenshot(ctx: &egui::Context) {

@@ -33,6 +33,7 @@ impl WindowApp {
     fn step_script(&mut self, ctx: &egui::Context) {
         if self.settle > 0 {
             self.settle -= 1;
+            self.app.core.frozen = self.settle > 0;
             return;
         }
         let Some(s) = &mut self.script else { return };
@@ -49,6 +50,7 @@ impl WindowApp {
                     }
                 });
                 self.settle = SCREENSHOT_SETTLE_FRAMES;
+                self.app.core.frozen = true;
             }
             Next::Done => {
                 let report = serde_json::json!({

@@ -1,16 +1,16 @@
 //! `endonav render`: step a scene's world as `sim` does (ramp the tendons and the
 //! insertion over the first half of the steps, hold them), or run a policy toward a
-//! target from rest, then draw the final state offscreen through the app's renderer (with
-//! the panels under `--ui`) and write a PNG. No window is opened.
+//! target from rest through the app's frame loop, then draw the final state offscreen
+//! through the app's own window code (the panels under `--ui`, the view alone otherwise,
+//! with the strain colour bar in the cut view) and write a PNG. No window is opened.
 
 use super::{CliError, load_mesh};
-use crate::app::core::{AppCore, SystemClock};
+use crate::app::core::{AppCore, Command, FrameInput, Mode, SystemClock};
 use crate::app::headless::HeadlessApp;
 use crate::app::scene::SceneStatics;
 use crate::app::scenes::{SceneKind, load_policy};
 use crate::app::ui::AppUi;
-use crate::render::headless::HeadlessGpu;
-use crate::render::{Canvas, Renderer, ViewMode};
+use crate::render::ViewMode;
 use crate::rl::NavEnv;
 use crate::sim::{World, WorldConfig};
 use std::path::PathBuf;
@@ -58,6 +58,17 @@ pub fn run(args: &RenderArgs) -> Result<String, CliError> {
             "--width and --height must be 16..8192 pixels",
         ));
     }
+    if args.ui && (args.width < 640 || args.height < 400) {
+        return Err(CliError::input(
+            "--ui needs at least 640×400 pixels (the side panel alone is 270 wide)",
+        ));
+    }
+    if args.stomach.is_some() && args.scene != SceneKind::Stomach {
+        return Err(CliError::input(format!(
+            "--stomach only applies to --scene stomach, not {}",
+            args.scene.name()
+        )));
+    }
     if args.target.is_some() && (args.cables != [0.0; 4] || args.insert_mm != 0.0) {
         return Err(CliError::input(
             "--cables and --insert ramp the robot without a policy; with --target the policy drives from rest",
@@ -75,20 +86,17 @@ pub fn run(args: &RenderArgs) -> Result<String, CliError> {
             .map_err(|e| CliError::input(format!("--policy {}: {e}", p.display())))?;
         core.scene.policy = Some(policy);
     }
-    let trail = match args.target {
+    match args.target {
         Some(t) => drive_policy(&mut core, t, args.steps)?,
-        None => ramp(&mut core.scene.env, args)?,
-    };
-    core.set_trail(&trail);
-    core.show_target = args.target.is_some();
+        None => {
+            let trail = ramp(&mut core.scene.env, args)?;
+            core.set_trail(&trail);
+            core.show_target = false;
+        }
+    }
     core.paused = true;
     core.view.mode = args.view;
-    let summary = if args.ui {
-        draw_with_ui(core, args)?
-    } else {
-        draw_view(&mut core, args)?
-    };
-    Ok(summary)
+    draw(core, args)
 }
 
 /// Rebuilds the scene's world with the user's mesh and gravity (same wall and region).
@@ -121,34 +129,37 @@ fn ramp(env: &mut NavEnv, args: &RenderArgs) -> Result<Vec<[f32; 3]>, CliError> 
     Ok(trail)
 }
 
-/// The policy from rest toward `target` until it is reached or `steps` run out.
-fn drive_policy(
-    core: &mut AppCore,
-    target: [f64; 3],
-    steps: usize,
-) -> Result<Vec<[f32; 3]>, CliError> {
-    let policy = core.scene.policy.clone().ok_or_else(|| {
-        CliError::input(format!(
+/// The policy from rest toward `target`, through the app's own frame loop (one control
+/// step a frame), until it is reached or `steps` run out.
+fn drive_policy(core: &mut AppCore, target: [f64; 3], steps: usize) -> Result<(), CliError> {
+    if core.scene.policy.is_none() {
+        return Err(CliError::input(format!(
             "{}: no policy to drive with",
             core.scene.policy_source
-        ))
-    })?;
-    let env = &mut core.scene.env;
-    env.reset(0);
-    env.set_target(target);
-    let mut trail = Vec::new();
+        )));
+    }
+    let clock = SystemClock::default();
+    let dt_s = core.scene.env.world().model().config.control_dt_s;
+    let mut input = FrameInput {
+        dt_s,
+        commands: vec![
+            Command::SetMode(Mode::Policy),
+            Command::ResetRobot,
+            Command::SetTarget(target),
+        ],
+        ..FrameInput::default()
+    };
     for _ in 0..steps {
-        let a = policy.act(&env.observation());
-        let r = env.step(&[a[0], a[1], a[2], a[3], a[4]]);
-        trail.push(env.world().tip_mm().map(|v| v as f32));
-        if let Some(e) = r.error {
-            return Err(CliError::run(format!("simulation error: {e}")));
-        }
-        if r.success {
+        core.frame(&input, &clock);
+        input.commands.clear();
+        if !core.policy_running() {
             break;
         }
     }
-    Ok(trail)
+    if core.status.starts_with("simulation error") {
+        return Err(CliError::run(core.status.clone()));
+    }
+    Ok(())
 }
 
 fn summary(core: &AppCore, args: &RenderArgs, adapter: &str, size: [u32; 2]) -> String {
@@ -173,37 +184,12 @@ fn summary(core: &AppCore, args: &RenderArgs, adapter: &str, size: [u32; 2]) -> 
     serde_json::to_string_pretty(&out).unwrap_or_default()
 }
 
-fn draw_view(core: &mut AppCore, args: &RenderArgs) -> Result<String, CliError> {
-    let gpu = HeadlessGpu::new().map_err(CliError::run)?;
-    let scene = core.scene_data();
-    core.view.strain_max = crate::render::geometry::strain_scale(&scene.tet_strain);
-    let canvas = Canvas::new(&gpu.device, args.width, args.height);
-    let mut renderer = Renderer::new(&gpu.device, crate::render::gpu::COLOR_FORMAT);
-    let mut encoder = gpu
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("endonav render"),
-        });
-    renderer.draw(
-        &gpu.device,
-        &gpu.queue,
-        &mut encoder,
-        &canvas,
-        &scene,
-        &core.camera,
-        &core.view,
-    );
-    gpu.queue.submit([encoder.finish()]);
-    let rgba = canvas
-        .read_rgba(&gpu.device, &gpu.queue)
-        .map_err(CliError::run)?;
-    crate::app::save_png(&args.out, args.width, args.height, &rgba).map_err(CliError::input)?;
-    Ok(summary(core, args, &gpu.adapter, canvas.size))
-}
-
-fn draw_with_ui(core: AppCore, args: &RenderArgs) -> Result<String, CliError> {
+/// Draws the app's window offscreen: the panels and the view, or the view alone.
+fn draw(core: AppCore, args: &RenderArgs) -> Result<String, CliError> {
     let mut app = AppUi::new(core);
     app.fixed_dt_s = Some(0.0);
+    app.view_only = !args.ui;
+    app.render_scale = Some(1.0);
     let mut headless = HeadlessApp::new(app, args.width, args.height).map_err(CliError::run)?;
     let clock = SystemClock::default();
     // The first frame lays the panels out; the second draws the view at its final size.
