@@ -21,7 +21,9 @@
 //! ```
 //!
 //! Every frame advances 1/30 s of simulated time at speed 1 (one control step), whatever
-//! the machine, so a script gives the same run everywhere. After each instruction the
+//! the machine, so a script gives the same run everywhere, in the window and headless.
+//! Training frames are the exception: the trainer's share of a frame is wall time, so how
+//! far it gets in N frames depends on the machine. After each instruction the
 //! runner logs the robot's state; the report (`DIR/autotest.json`) has that log, the
 //! screenshots, and the frame-time median and p95 (real time).
 

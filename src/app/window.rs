@@ -33,8 +33,10 @@ impl WindowApp {
     fn step_script(&mut self, ctx: &egui::Context) {
         if self.settle > 0 {
             self.settle -= 1;
-            self.app.core.frozen = self.settle > 0;
-            return;
+            if self.settle > 0 {
+                return; // still frozen: the screenshot's frame is being drawn
+            }
+            self.app.core.frozen = false;
         }
         let Some(s) = &mut self.script else { return };
         match s.runner.next(&mut self.app) {
@@ -71,7 +73,10 @@ impl WindowApp {
 
 impl eframe::App for WindowApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        self.step_script(ui.ctx());
+        // egui may run a frame's pass twice; the script advances once per frame.
+        if ui.ctx().current_pass_index() == 0 {
+            self.step_script(ui.ctx());
+        }
         match frame.wgpu_render_state() {
             Some(rs) => {
                 let mut renderer = rs.renderer.write();
