@@ -247,3 +247,26 @@ fn the_headless_app_runs_the_autotest_script_with_every_effect() {
     assert!(report["frame_time"]["median_ms"].as_f64().unwrap() > 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn one_app_frame_is_one_control_step_even_when_egui_reruns_its_pass() {
+    // The first frames lay out grids, for which egui discards a pass and runs it again.
+    let core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let mut app = endonav::app::ui::AppUi::new(core);
+    app.fixed_dt_s = Some(1.0 / 30.0);
+    let mut headless = endonav::app::headless::HeadlessApp::new(app, 1280, 800).unwrap();
+    let clock = endonav::app::core::SystemClock::default();
+    for n in 1..=3 {
+        headless.frame(&clock);
+        assert_eq!(
+            headless.app.core.scene.env.world().steps(),
+            n,
+            "after frame {n}"
+        );
+    }
+    assert_eq!(
+        headless.app.frame_intervals_s.len(),
+        2,
+        "one interval between each frame"
+    );
+}
