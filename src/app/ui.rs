@@ -7,8 +7,8 @@ use super::core::{AppCore, Clock, Command, FrameInput, Mode};
 use super::keys;
 use super::scenes::SceneKind;
 use super::viewport::{ViewCallback, install};
+use crate::render::ViewMode;
 use crate::render::geometry::strain_color;
-use crate::render::{SceneData, ViewMode};
 use egui::{Color32, Key, Pos2, Rect, Sense, Vec2};
 use std::collections::{BTreeSet, VecDeque};
 use std::path::PathBuf;
@@ -73,8 +73,6 @@ pub struct AppUi {
     pub injected: Injected,
     save_dir: String,
     load_dir: String,
-    /// The last scene drawn (for tests and screenshots).
-    pub last_scene: Option<SceneData>,
     /// The scene the folder fields were named after.
     folders_for: SceneKind,
     /// Draw the 3D view alone, without panels (`endonav render` without `--ui`).
@@ -105,7 +103,6 @@ impl AppUi {
             injected: Injected::default(),
             load_dir: save_dir.clone(),
             save_dir,
-            last_scene: None,
             folders_for: kind,
             view_only: false,
             render_scale: None,
@@ -415,11 +412,16 @@ impl AppUi {
         if let Some(t) = &self.core.training {
             let tr = &t.trainer;
             ui.label(format!(
-                "{} steps, {} updates, {} episodes ({:.0} %)",
+                "{} steps, {} updates, {} episodes ({:.0} %), from {}",
                 tr.global_step(),
                 tr.updates(),
                 tr.episodes(),
-                100.0 * tr.progress()
+                100.0 * tr.progress(),
+                if t.from_policy {
+                    "the loaded policy"
+                } else {
+                    "scratch"
+                }
             ));
             let show = t.show_env;
             let running = t.running;
@@ -524,7 +526,7 @@ impl AppUi {
                 self.view_rect = rect;
                 self.view_px = [rect.width() * ppp, rect.height() * ppp];
                 self.mouse(ui, &response, rect, ppp, first_pass);
-                let mut scene = self.core.scene_data();
+                let scene = self.core.scene_data();
                 self.core.view.strain_max =
                     crate::render::geometry::strain_scale(&scene.tet_strain);
                 if let Some(gpu) = gpu {
@@ -536,7 +538,7 @@ impl AppUi {
                         1.0
                     });
                     let callback = ViewCallback {
-                        scene: scene.clone(),
+                        scene,
                         camera: self.core.camera,
                         options: self.core.view,
                         size_px: self.view_px.map(|v| (v * scale).round().max(1.0) as u32),
@@ -547,8 +549,6 @@ impl AppUi {
                 if self.core.view.mode == ViewMode::Cut {
                     colour_bar(ui, rect, self.core.view.strain_max);
                 }
-                scene.wall = None; // the wall is shared and large: keep it out of the copy
-                self.last_scene = Some(scene);
             });
     }
 
