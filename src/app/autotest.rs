@@ -413,7 +413,7 @@ pub fn frame_stats_ms(times_s: &[f64]) -> Value {
     }
     let mut t: Vec<f64> = times_s.iter().map(|s| s * 1e3).collect();
     t.sort_by(f64::total_cmp);
-    let median = crate::cli::eval::median(&t);
+    let median = crate::rl::evaluate::median(&t);
     let p95 = t[((t.len() as f64 * 0.95).ceil() as usize).clamp(1, t.len()) - 1];
     json!({
         "frames": t.len(),

@@ -453,7 +453,7 @@ impl AppCore {
             self.status = format!(
                 "Fig. 8 circle: {} points, median error {:.1} mm, max {:.1} mm",
                 errors.len(),
-                crate::cli::eval::median(errors),
+                crate::rl::evaluate::median(errors),
                 errors.iter().copied().fold(0.0, f64::max)
             );
             self.run = None;
@@ -615,7 +615,7 @@ impl AppCore {
         if self.scene.policy.is_none() {
             return Err("the circle needs a policy".into());
         }
-        let points = crate::cli::circle::circle_points(CIRCLE_RADIUS_MM, CIRCLE_POINTS);
+        let points = crate::rl::evaluate::circle_points(CIRCLE_RADIUS_MM, CIRCLE_POINTS);
         self.mode = Mode::Policy;
         self.drive_to(points[0]);
         if let Some(run) = &mut self.run {

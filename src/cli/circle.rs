@@ -13,8 +13,7 @@ use crate::rl::evaluate::drive_to_target;
 use crate::rl::policy_file::NAV_OBSERVATION_LAYOUT;
 use std::path::PathBuf;
 
-/// Centre of the Fig. 8 circle (world frame, mm).
-pub const CIRCLE_CENTER_MM: [f64; 3] = [0.0, 0.0, -150.0];
+pub use crate::rl::evaluate::{CIRCLE_CENTER_MM, circle_points};
 
 /// What `circle` was asked to do.
 #[derive(Clone, Debug)]
@@ -29,20 +28,6 @@ pub struct CircleArgs {
     pub out: Option<PathBuf>,
     /// Print one JSON object.
     pub json: bool,
-}
-
-/// The planned points, starting on +x and going counter-clockwise seen from above.
-pub fn circle_points(radius_mm: f64, n: usize) -> Vec<[f64; 3]> {
-    (0..n)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            [
-                CIRCLE_CENTER_MM[0] + radius_mm * a.cos(),
-                CIRCLE_CENTER_MM[1] + radius_mm * a.sin(),
-                CIRCLE_CENTER_MM[2],
-            ]
-        })
-        .collect()
 }
 
 /// Runs `endonav circle`.

@@ -138,20 +138,7 @@ fn wall_load_json(results: &[EpisodeOutcome]) -> serde_json::Value {
     })
 }
 
-/// Median of the finite values (NaN when there are none).
-pub fn median(v: &[f64]) -> f64 {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return f64::NAN;
-    }
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
-}
+pub use crate::rl::evaluate::median;
 
 /// Runs `endonav eval`.
 pub fn run(args: &EvalArgs) -> Result<String, CliError> {

@@ -123,3 +123,36 @@ pub fn drive_to_target(
         obs = r.observation.to_vec();
     }
 }
+
+/// Median of the finite values (NaN when there are none).
+pub fn median(v: &[f64]) -> f64 {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+/// Centre of the Fig. 8 circle (world frame, mm): the centre of the free-sphere region.
+pub const CIRCLE_CENTER_MM: [f64; 3] = [0.0, 0.0, -150.0];
+
+/// The Fig. 8 circle's planned points: horizontal, about [`CIRCLE_CENTER_MM`], starting on
+/// +x and going counter-clockwise seen from above.
+pub fn circle_points(radius_mm: f64, n: usize) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            [
+                CIRCLE_CENTER_MM[0] + radius_mm * a.cos(),
+                CIRCLE_CENTER_MM[1] + radius_mm * a.sin(),
+                CIRCLE_CENTER_MM[2],
+            ]
+        })
+        .collect()
+}
