@@ -6,7 +6,7 @@
 //! tests all drive this same function; time comes in through a [`Clock`] so tests can
 //! simulate it.
 
-use super::scene::{SceneStatics, scene_of};
+use super::scene::{SceneStatics, add_cut_data, scene_of};
 use super::scenes::{self, LoadedScene, SceneKind};
 use crate::render::{Camera, SceneData, TargetMarker, ViewMode, ViewOptions};
 use crate::rl::{
@@ -771,6 +771,9 @@ impl AppCore {
     pub fn scene_data(&self) -> SceneData {
         let env = self.shown_env();
         let mut data = scene_of(env.world(), &self.scene.statics);
+        if self.view.mode == ViewMode::Cut {
+            add_cut_data(&mut data, env.world(), &self.scene.statics);
+        }
         let target = env.target_mm();
         let tolerance = env.config().tolerance_mm;
         data.target = self.show_target.then(|| TargetMarker {

@@ -118,7 +118,8 @@ fn tet_axis_mm(world: &World, statics: &SceneStatics) -> Vec<[f32; 3]> {
         .collect()
 }
 
-/// The robot, its tendons, strain and contacts as they are now, with the statics.
+/// The robot, its tendons and contacts as they are now, with the statics (the cut view's
+/// strain comes from [`add_cut_data`]).
 pub fn scene_of(world: &World, statics: &SceneStatics) -> SceneData {
     let model = world.model();
     let [back, tendon, _] = model.section_lengths_m;
@@ -156,12 +157,8 @@ pub fn scene_of(world: &World, statics: &SceneStatics) -> SceneData {
     SceneData {
         robot: RobotMesh::new(world.positions_mm_f32(), sections, triangles),
         tets: Some(statics.tets.clone()),
-        tet_strain: tet_strain(world),
-        tet_axis_mm: if statics.layers > 0 {
-            tet_axis_mm(world, statics)
-        } else {
-            Vec::new()
-        },
+        tet_strain: Vec::new(),
+        tet_axis_mm: Vec::new(),
         tendons,
         actuation_box: statics.actuation_box,
         wall: statics.wall.clone(),
@@ -169,6 +166,15 @@ pub fn scene_of(world: &World, statics: &SceneStatics) -> SceneData {
         region: statics.region,
         target: None,
         tip_trail_mm: Vec::new(),
+    }
+}
+
+/// Adds what only the cut view draws: each tet's strain and centreline point. Kept out of
+/// [`scene_of`] because the frame loop needs it in one view mode only.
+pub fn add_cut_data(scene: &mut SceneData, world: &World, statics: &SceneStatics) {
+    scene.tet_strain = tet_strain(world);
+    if statics.layers > 0 {
+        scene.tet_axis_mm = tet_axis_mm(world, statics);
     }
 }
 
