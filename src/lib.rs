@@ -11,5 +11,4 @@ pub mod render;
 pub mod rl;
 pub mod sim;
 
-#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;

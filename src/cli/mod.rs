@@ -1,14 +1,26 @@
 //! Headless commands: `sim`, `bench`, `train`, `eval`, `circle` and `plot`. Argument
 //! errors exit with code 2 and a one-line message naming the problem.
+//!
+//! [`tasks`], [`stomach`] and [`run_folder`] are the task catalogue and the run files that
+//! the app shares with the commands; they are the only parts built for the web.
 
-pub mod bench;
-pub mod circle;
-pub mod eval;
-pub mod plot;
-pub mod render;
-pub mod sim;
+pub mod run_folder;
 pub mod stomach;
 pub mod tasks;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod bench;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod circle;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod eval;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod plot;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod render;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod sim;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod train;
 
 use crate::sim::{RobotGeometry, TetMesh, gmsh};

@@ -449,7 +449,7 @@ pub fn compare_evals(
             .collect();
         table += &format!("{tol},{}\n", row.join(","));
     }
-    super::train::write_atomically(&out.with_extension("csv"), &table)?;
+    super::run_folder::write_atomically(&out.with_extension("csv"), &table)?;
     Ok(table)
 }
 

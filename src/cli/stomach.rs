@@ -166,7 +166,7 @@ pub fn cache_path(mesh: &Path) -> PathBuf {
 /// Writes a cache atomically.
 pub fn write_cache(path: &Path, cache: &ReachCache) -> Result<(), CliError> {
     let text = serde_json::to_string(cache).map_err(|e| CliError::run(e.to_string()))?;
-    super::train::write_atomically(path, &text)
+    super::run_folder::write_atomically(path, &text)
 }
 
 /// FNV-1a over the wall's numbers and the world configuration.
