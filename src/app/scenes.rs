@@ -1,6 +1,11 @@
 //! The app's three scenes and what each loads on start: the environment (the same
 //! [`NavEnv`] the headless commands build), its drawable statics and the shipped policy
 //! (free-cylinder π1, free-sphere π2, stomach π3).
+//!
+//! The shipped policies are built into the binary, so the app (and the browser build,
+//! which has no file system) can drive clicked targets wherever it runs; on the desktop a
+//! policy folder in `assets/policies` takes precedence, so a retrained policy saved there
+//! is picked up without a rebuild.
 
 use super::scene::SceneStatics;
 use crate::cli::tasks::{Task, nav_env};
@@ -71,6 +76,23 @@ pub struct LoadedScene {
     pub policy_source: String,
 }
 
+/// The shipped policy of each scene: its `policy.json` and `model.bpk`, built in.
+fn embedded_policy(kind: SceneKind) -> (&'static str, &'static [u8]) {
+    macro_rules! policy {
+        ($name:literal) => {
+            (
+                include_str!(concat!("../../assets/policies/", $name, "/policy.json")),
+                include_bytes!(concat!("../../assets/policies/", $name, "/model.bpk")).as_slice(),
+            )
+        };
+    }
+    match kind {
+        SceneKind::FreeCylinder => policy!("pi1-free-cylinder"),
+        SceneKind::FreeSphere => policy!("pi2-free-sphere"),
+        SceneKind::Stomach => policy!("pi3-stomach-retrained"),
+    }
+}
+
 /// `assets/` of this checkout: the working directory's when it has one, else the one the
 /// binary was built from.
 pub fn assets_dir() -> PathBuf {
@@ -91,9 +113,8 @@ pub fn load(kind: SceneKind, stomach: Option<&Path>) -> Result<LoadedScene, Stri
     let mut env = nav_env(task, tolerance, stomach).map_err(|e| e.to_string())?;
     env.reset(0);
     let statics = SceneStatics::new(env.world(), Some(env.region()));
-    let dir = assets_dir().join("policies").join(kind.shipped_policy());
-    let (policy, policy_source) = match load_policy(&dir, task) {
-        Ok(p) => (Some(p), dir.display().to_string()),
+    let (policy, policy_source) = match shipped_policy(kind) {
+        Ok((p, source)) => (Some(p), source),
         Err(e) => (None, format!("no policy: {e}")),
     };
     Ok(LoadedScene {
@@ -103,6 +124,20 @@ pub fn load(kind: SceneKind, stomach: Option<&Path>) -> Result<LoadedScene, Stri
         policy,
         policy_source,
     })
+}
+
+/// The scene's shipped policy and where it came from: the folder in `assets/policies`
+/// when there is one (desktop), else the built-in copy.
+fn shipped_policy(kind: SceneKind) -> Result<(Policy, String), String> {
+    let dir = assets_dir().join("policies").join(kind.shipped_policy());
+    if cfg!(not(target_arch = "wasm32")) && dir.join("policy.json").is_file() {
+        return Ok((load_policy(&dir, kind.task())?, dir.display().to_string()));
+    }
+    let (json, bpk) = embedded_policy(kind);
+    let policy = Policy::from_parts(json, bpk.to_vec())
+        .map_err(|e| format!("built-in {}: {e}", kind.shipped_policy()))?;
+    policy.check_layout(kind.task().observation_layout(), 12, 5)?;
+    Ok((policy, format!("{} (built in)", kind.shipped_policy())))
 }
 
 /// Loads a policy folder and checks that it fits `task`.

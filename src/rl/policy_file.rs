@@ -112,36 +112,35 @@ impl Policy {
                 meta_path.display()
             )
         })?;
-        let meta: PolicyMeta = serde_json::from_str(&text).map_err(|e| {
+        let meta = parse_meta(&text).map_err(|e| format!("policy {}: {e}", path.display()))?;
+        let model_path = dir.join("model.bpk");
+        if !model_path.is_file() {
+            return Err(format!(
+                "policy {}: {} is missing",
+                path.display(),
+                model_path.display()
+            ));
+        }
+        let bytes = std::fs::read(&model_path).map_err(|e| {
             format!(
-                "policy {}: policy.json is not a policy: {e}",
-                path.display()
+                "policy {}: cannot read {}: {e}",
+                path.display(),
+                model_path.display()
             )
         })?;
-        if meta.format != POLICY_FORMAT || meta.version != 1 {
-            return Err(format!(
-                "policy {}: format '{}' version {} (expected '{POLICY_FORMAT}' version 1)",
-                path.display(),
-                meta.format,
-                meta.version
-            ));
-        }
-        if meta.obs_norm.mean.len() != meta.observation_dim {
-            return Err(format!(
-                "policy {}: normalisation statistics have {} components for {} observations",
-                path.display(),
-                meta.obs_norm.mean.len(),
-                meta.observation_dim
-            ));
-        }
+        Self::with_model(meta, bytes).map_err(|e| format!("policy {}: {e}", path.display()))
+    }
+
+    /// A policy from the text of its `policy.json` and the bytes of its `model.bpk` (the
+    /// app embeds the shipped policies this way, for the browser above all).
+    pub fn from_parts(policy_json: &str, model_bpk: Vec<u8>) -> Result<Self, String> {
+        Self::with_model(parse_meta(policy_json)?, model_bpk)
+    }
+
+    fn with_model(meta: PolicyMeta, model_bpk: Vec<u8>) -> Result<Self, String> {
         let device = Device::flex();
-        let model = load_model(
-            &dir.join("model.bpk"),
-            meta.observation_dim,
-            meta.action_dim,
-            &device,
-        )
-        .map_err(|e| format!("policy {}: {e}", path.display()))?;
+        let model = model_from_bytes(model_bpk, meta.observation_dim, meta.action_dim, &device)
+            .map_err(|e| format!("model.bpk: {e}"))?;
         Ok(Self {
             meta,
             model,
@@ -174,6 +173,26 @@ impl Policy {
     }
 }
 
+/// Parses and checks a `policy.json`.
+fn parse_meta(policy_json: &str) -> Result<PolicyMeta, String> {
+    let meta: PolicyMeta = serde_json::from_str(policy_json)
+        .map_err(|e| format!("policy.json is not a policy: {e}"))?;
+    if meta.format != POLICY_FORMAT || meta.version != 1 {
+        return Err(format!(
+            "format '{}' version {} (expected '{POLICY_FORMAT}' version 1)",
+            meta.format, meta.version
+        ));
+    }
+    if meta.obs_norm.mean.len() != meta.observation_dim {
+        return Err(format!(
+            "normalisation statistics have {} components for {} observations",
+            meta.obs_norm.mean.len(),
+            meta.observation_dim
+        ));
+    }
+    Ok(meta)
+}
+
 /// One observation through the normaliser (or unchanged when normalisation is off).
 pub fn normalized(norm: &ObsNormalizer, observation: &[f32], enabled: bool) -> Vec<f32> {
     if !enabled {
@@ -201,6 +220,18 @@ pub fn load_model(
     if !path.is_file() {
         return Err(format!("{} is missing", path.display()));
     }
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    model_from_bytes(bytes, obs_dim, act_dim, device)
+        .map_err(|e| format!("cannot load {}: {e}", path.display()))
+}
+
+/// Actor and critic of the given sizes from the bytes of a burnpack file.
+pub fn model_from_bytes(
+    bytes: Vec<u8>,
+    obs_dim: usize,
+    act_dim: usize,
+    device: &Device,
+) -> Result<ActorCritic, String> {
     let mut rng = rand::SeedableRng::seed_from_u64(0); // overwritten by the file
     let fresh = ActorCritic {
         actor: super::policy::Actor::new(obs_dim, act_dim, 0.0, &mut rng, device),
@@ -208,17 +239,15 @@ pub fn load_model(
     };
     // burn validates shapes and names; a foreign or corrupt file is an error, but guard
     // against a panic inside the reader as well.
-    let path_owned = path.to_path_buf();
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
-        fresh.try_load_file(&path_owned)
+        let record =
+            burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))?;
+        fresh.try_load_record(record)
     }));
     match result {
         Ok(Ok(model)) => Ok(model),
-        Ok(Err(e)) => Err(format!("cannot load {}: {e:?}", path.display())),
-        Err(_) => Err(format!(
-            "cannot load {}: the file is corrupt",
-            path.display()
-        )),
+        Ok(Err(e)) => Err(format!("{e:?}")),
+        Err(_) => Err("the file is corrupt".into()),
     }
 }
 
