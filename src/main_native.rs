@@ -265,7 +265,8 @@ fn parse_point(s: &str) -> Result<[f64; 3], String> {
     Ok(p)
 }
 
-fn main() {
+/// Parses the command line and runs the app or a command; exits non-zero on failure.
+pub fn main() {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => e.exit(), // --help, --version

@@ -18,6 +18,8 @@
 //! seed 7                 seed of the next training run
 //! resolution 1           3D view resolution relative to the window (0.25 to 1)
 //! screenshot NAME        save DIR/NAME.png (the whole window)
+//! bench 60               time 60 control steps of a copy of the scene, back to back
+//! real-time              from here on frames advance by the real clock, not 1/30 s
 //! ```
 //!
 //! Every frame advances 1/30 s of simulated time at speed 1 (one control step), whatever
@@ -65,6 +67,10 @@ pub enum Instr {
     Resolution(f32),
     /// Save a screenshot.
     Screenshot(String),
+    /// Time control steps of a copy of the scene's environment (logs steps per second).
+    Bench(u32),
+    /// Frames advance by the real clock from here on.
+    RealTime,
 }
 
 /// A parsed script: instructions with their line numbers.
@@ -134,8 +140,10 @@ impl Script {
 fn arity(head: &str) -> Option<usize> {
     Some(match head {
         "size" | "hold" | "click" => 2,
+        "real-time" => 0,
         "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "target"
-        | "wait-policy" | "train" | "train-scratch" | "seed" | "resolution" | "screenshot" => 1,
+        | "wait-policy" | "train" | "train-scratch" | "seed" | "resolution" | "screenshot"
+        | "bench" => 1,
         _ => return None,
     })
 }
@@ -225,6 +233,8 @@ fn parse_line(line: &str) -> Result<Instr, String> {
             }
             Instr::Resolution(r)
         }
+        "bench" => Instr::Bench(count(arg, "bench")?.max(1)),
+        "real-time" => Instr::RealTime,
         "screenshot" => {
             let name = need(head, arg)?;
             if name.contains(['/', '\\']) || name.starts_with('.') {
@@ -258,6 +268,8 @@ pub struct Runner {
     frames: u64,
     /// Frame intervals recorded when the current instruction began.
     intervals_at_start: usize,
+    /// Control steps per second of the last `bench` (for its log entry).
+    bench: Option<f64>,
     /// State after each instruction.
     pub log: Vec<Value>,
 }
@@ -272,6 +284,7 @@ impl Runner {
             started: false,
             frames: 0,
             intervals_at_start: 0,
+            bench: None,
             log: Vec::new(),
         }
     }
@@ -292,10 +305,14 @@ impl Runner {
                     Instr::Size(..)
                     | Instr::Seed(_)
                     | Instr::Screenshot(_)
-                    | Instr::Resolution(_) => 0,
+                    | Instr::Resolution(_)
+                    | Instr::Bench(_)
+                    | Instr::RealTime => 0,
                 };
                 match &instr {
                     Instr::Seed(s) => app.core.train_seed = *s,
+                    Instr::RealTime => app.fixed_dt_s = None,
+                    Instr::Bench(n) => self.bench = Some(app.core.bench_steps(*n)),
                     Instr::Resolution(r) => app.render_scale = Some(*r),
                     Instr::Screenshot(_) if self.frames == 0 => {
                         // Nothing is drawn before the first frame: draw one.
@@ -356,6 +373,10 @@ impl Runner {
                 .unwrap_or(&[]);
             if during.len() >= 10 {
                 entry["frame_time"] = frame_stats_ms(during);
+            }
+            entry["wall_s"] = json!(round(during.iter().sum::<f64>()));
+            if let Some(rate) = self.bench.take() {
+                entry["bench_steps_per_s"] = json!(round(rate));
             }
             self.log.push(entry);
         }
@@ -428,6 +449,14 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_browser_script_parses_with_its_timing_instructions() {
+        let s = Script::parse(include_str!("../../web/autotest.txt")).unwrap();
+        let instrs: Vec<&Instr> = s.lines.iter().map(|(_, _, i)| i).collect();
+        assert!(instrs.contains(&&Instr::Bench(60)));
+        assert!(instrs.contains(&&Instr::RealTime));
+    }
+
+    #[test]
     fn a_script_parses_and_bad_lines_name_themselves() {
         let s = Script::parse(
             "size 640 480\n# c\nhold Q+ArrowUp 3 # pull\nclick-point 0,25,-150\nscreenshot a\n",
@@ -449,6 +478,8 @@ mod tests {
             ("size 640 480", "first instruction"),
             ("target 1e300,0,0", "within"),
             ("scene moon", "unknown scene"),
+            ("bench", "takes 1 argument, not 0"),
+            ("real-time 3", "takes 0 arguments"),
         ] {
             let e = Script::parse(&format!("frames 1\n{bad}")).unwrap_err();
             assert!(

@@ -15,7 +15,8 @@ use crate::rl::{
 use glam::Vec3;
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use web_time::Instant;
 
 /// Time since some fixed start, injectable for tests.
 pub trait Clock {
@@ -207,6 +208,10 @@ pub struct FrameStats {
 pub const TARGET_FPS: f64 = 30.0;
 /// ... and with the training environment hidden (more training per frame).
 pub const HIDDEN_TARGET_FPS: f64 = 10.0;
+/// In the browser, when drawing alone takes more than a 1/[`TARGET_FPS`] frame (a
+/// software WebGL, as in headless Chromium), training still gets what keeps the page at
+/// this frame rate; otherwise it would get one slice a frame and hardly move.
+pub const WEB_SLOW_DRAWING_TRAINING_FPS: f64 = 11.0;
 
 /// Most control steps one frame runs (a slow frame does not snowball).
 const MAX_STEPS_PER_FRAME: u32 = 4;
@@ -350,6 +355,12 @@ impl AppCore {
             _ => TARGET_FPS,
         };
         let other = (frame_s - self.last_frame.train_s).max(0.0);
+        let slow_drawing = other + slice >= 1.0 / fps;
+        let fps = if cfg!(target_arch = "wasm32") && slow_drawing {
+            WEB_SLOW_DRAWING_TRAINING_FPS.min(fps)
+        } else {
+            fps
+        };
         let left = (1.0 / fps - other - slice).clamp(0.0, 0.1);
         self.train_budget = Duration::from_secs_f64(left);
     }
@@ -398,6 +409,17 @@ impl AppCore {
             self.control_step(&input.keys);
         }
         steps
+    }
+
+    /// Control steps per second of the scene: `n` steps of a copy of its environment back
+    /// to back, with the tendons held still (the app's own robot does not move).
+    pub fn bench_steps(&self, n: u32) -> f64 {
+        let mut env = self.scene.env.clone();
+        let start = Instant::now();
+        for _ in 0..n {
+            env.step(&HeldKeys::default().action());
+        }
+        f64::from(n) / start.elapsed().as_secs_f64().max(1e-9)
     }
 
     /// One control step of the app's environment: the policy's action while it drives
@@ -683,7 +705,7 @@ impl AppCore {
     pub fn trained_policy(&self) -> Option<Policy> {
         let t = self.training.as_ref()?;
         let task = self.scene.kind.task();
-        let meta = crate::cli::train::policy_meta(
+        let meta = crate::cli::run_folder::policy_meta(
             task,
             Some(self.scene.env.config().tolerance_mm),
             t.seed,
@@ -706,7 +728,7 @@ impl AppCore {
 
     fn save_run(&mut self, dir: &Path) -> Result<(), String> {
         let t = self.training.as_ref().ok_or("nothing trained yet")?;
-        crate::cli::train::save_run(
+        crate::cli::run_folder::save_run(
             &t.trainer,
             dir,
             self.scene.kind.task(),
@@ -726,7 +748,7 @@ impl AppCore {
     fn load(&mut self, dir: &Path) -> Result<(), String> {
         if dir.join("run.json").is_file() {
             let budget = Budget::default();
-            let c = crate::cli::train::load_checkpoint(dir, budget).map_err(|e| e.message)?;
+            let c = crate::cli::run_folder::load_checkpoint(dir, budget).map_err(|e| e.message)?;
             if c.task != self.scene.kind.task() {
                 return Err(format!(
                     "{} is a {} run, not {}",

@@ -2,26 +2,22 @@
 //! app built from them. [`scene`] turns a world into the renderer's plain data; [`core`]
 //! is the frame loop's state and step (no window, GPU or egui); [`ui`] is the egui frame
 //! around it; [`window`] runs it in a window (eframe), [`headless`] offscreen, and
-//! [`autotest`] drives either through a script.
+//! [`autotest`] drives either through a script. In the browser, [`web`] starts the same
+//! window code on the page's canvas; only start-up, files and screenshots differ there.
 
-pub mod scene;
-
-#[cfg(not(target_arch = "wasm32"))]
 pub mod autotest;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod core;
+pub mod keys;
+pub mod scene;
+pub mod scenes;
+pub mod ui;
+pub mod viewport;
+pub mod window;
+
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod keys;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod scenes;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod ui;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod viewport;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod window;
+#[cfg(target_arch = "wasm32")]
+pub mod web;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::*;
@@ -34,7 +30,7 @@ mod native {
     use super::scenes::SceneKind;
     use super::ui::AppUi;
     use std::path::{Path, PathBuf};
-    use std::time::Instant;
+    use web_time::Instant;
 
     /// Writes an RGBA8 image as PNG, atomically (temp file, then rename).
     pub fn save_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), String> {
@@ -76,7 +72,7 @@ mod native {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         let text = serde_json::to_string_pretty(report).map_err(|e| e.to_string())? + "\n";
-        crate::cli::train::write_atomically(&dir.join("autotest.json"), &text)
+        crate::cli::run_folder::write_atomically(&dir.join("autotest.json"), &text)
             .map_err(|e| e.message)
     }
 

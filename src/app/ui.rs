@@ -446,13 +446,20 @@ impl AppUi {
             if ui.button("use trained policy").clicked() {
                 self.pending.push(Command::UseTrainedPolicy);
             }
-            ui.horizontal(|ui| {
-                ui.text_edit_singleline(&mut self.save_dir);
-                if ui.button("save run").clicked() {
-                    self.pending
-                        .push(Command::SaveRun(PathBuf::from(&self.save_dir)));
-                }
-            });
+            if cfg!(not(target_arch = "wasm32")) {
+                ui.horizontal(|ui| {
+                    ui.text_edit_singleline(&mut self.save_dir);
+                    if ui.button("save run").clicked() {
+                        self.pending
+                            .push(Command::SaveRun(PathBuf::from(&self.save_dir)));
+                    }
+                });
+            }
+        }
+        if cfg!(target_arch = "wasm32") {
+            // The page has no file system: run folders are the desktop app's.
+            ui.weak("saving and loading run folders: desktop app");
+            return;
         }
         ui.horizontal(|ui| {
             ui.text_edit_singleline(&mut self.load_dir);
@@ -598,6 +605,12 @@ fn default_run_dir(kind: SceneKind) -> String {
     format!("runs/app-{}", kind.name())
 }
 
+#[cfg(target_arch = "wasm32")]
+fn request_window_screenshot(_ctx: &egui::Context) {
+    super::web::log("screenshots: use the browser's (the page has no file system)");
+}
+
+#[cfg(not(target_arch = "wasm32"))]
 fn request_window_screenshot(ctx: &egui::Context) {
     ctx.request_screenshot(|image| {
         let path = super::screenshot_path();

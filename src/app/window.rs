@@ -1,5 +1,7 @@
 //! The window: eframe with its wgpu renderer runs [`AppUi::frame`] every frame (and an
-//! autotest script, when one is given, the same way the headless runner does).
+//! autotest script, when one is given, the same way the headless runner does). The same
+//! [`WindowApp`] runs in a desktop window ([`run`]) and on the browser page's canvas
+//! (`app::web`); only where screenshots and the report go differs.
 
 use super::autotest::{Next, Runner, frame_stats_ms};
 use super::core::SystemClock;
@@ -14,7 +16,8 @@ pub struct WindowScript {
     pub out: PathBuf,
 }
 
-struct WindowApp {
+/// The eframe app around [`AppUi`]: the desktop window's and the browser page's.
+pub struct WindowApp {
     app: AppUi,
     clock: SystemClock,
     script: Option<WindowScript>,
@@ -28,9 +31,24 @@ struct WindowApp {
 const SCREENSHOT_SETTLE_FRAMES: u32 = 2;
 
 impl WindowApp {
+    /// The app, with a script to run when given.
+    pub fn new(app: AppUi, script: Option<WindowScript>) -> Self {
+        Self {
+            app,
+            clock: SystemClock::default(),
+            script,
+            shots: Vec::new(),
+            settle: 0,
+        }
+    }
+
     /// Feeds the script's next frame, screenshot or end to the app (one per frame: a
     /// screenshot is taken of a later frame, so the script then waits a few frames).
     fn step_script(&mut self, ctx: &egui::Context) {
+        #[cfg(target_arch = "wasm32")]
+        if super::web::shot_pending() {
+            return; // the page's test is taking the screenshot: stay frozen
+        }
         if self.settle > 0 {
             self.settle -= 1;
             if self.settle > 0 {
@@ -44,27 +62,26 @@ impl WindowApp {
             Next::Screenshot(name) => {
                 let path = s.out.join(format!("{name}.png"));
                 self.shots.push(path.display().to_string());
-                ctx.request_screenshot(move |image| {
-                    let [w, h] = image.size;
-                    let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-                    if let Err(e) = super::save_png(&path, w as u32, h as u32, &rgba) {
-                        eprintln!("autotest: {e}");
-                    }
-                });
+                save_screenshot(ctx, path);
                 self.settle = SCREENSHOT_SETTLE_FRAMES;
                 self.app.core.frozen = true;
             }
             Next::Done => {
                 let report = serde_json::json!({
-                    "mode": "window",
+                    "mode": if cfg!(target_arch = "wasm32") { "browser" } else { "window" },
                     "frame_time": frame_stats_ms(&self.app.frame_intervals_s),
                     "screenshots": self.shots,
                     "log": s.runner.log,
                 });
-                if let Err(e) = super::write_report(&s.out, &report) {
-                    eprintln!("autotest: {e}");
+                #[cfg(not(target_arch = "wasm32"))]
+                {
+                    if let Err(e) = super::write_report(&s.out, &report) {
+                        eprintln!("autotest: {e}");
+                    }
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 }
-                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                #[cfg(target_arch = "wasm32")]
+                super::web::report(&report);
                 self.script = None;
             }
         }
@@ -99,7 +116,30 @@ impl eframe::App for WindowApp {
     }
 }
 
+/// Saves the window as it is drawn a frame later (egui's screenshot) to `path`.
+#[cfg(not(target_arch = "wasm32"))]
+fn save_screenshot(ctx: &egui::Context, path: PathBuf) {
+    ctx.request_screenshot(move |image| {
+        let [w, h] = image.size;
+        let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+        if let Err(e) = super::save_png(&path, w as u32, h as u32, &rgba) {
+            eprintln!("autotest: {e}");
+        }
+    });
+}
+
+/// In the browser the page's test takes the screenshot (the page cannot write files): the
+/// app asks for it and holds still until it is taken.
+#[cfg(target_arch = "wasm32")]
+fn save_screenshot(_ctx: &egui::Context, path: PathBuf) {
+    let name = path
+        .file_stem()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    super::web::request_shot(&name);
+}
+
 /// Opens the window around `app` and runs until it closes.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run(app: AppUi, script: Option<WindowScript>) -> Result<(), String> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
@@ -124,13 +164,7 @@ pub fn run(app: AppUi, script: Option<WindowScript>) -> Result<(), String> {
         options,
         Box::new(move |cc| {
             cc.egui_ctx.set_visuals(super::ui::visuals());
-            Ok(Box::new(WindowApp {
-                app,
-                clock: SystemClock::default(),
-                script,
-                shots: Vec::new(),
-                settle: 0,
-            }))
+            Ok(Box::new(WindowApp::new(app, script)))
         }),
     )
     .map_err(|e| format!("cannot open the window: {e}"))

@@ -25,7 +25,8 @@ use burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use web_time::Instant;
 
 /// When a run ends: after this many environment steps and/or episodes (the first reached).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
