@@ -199,19 +199,24 @@ fn renders_with_tendon_0_at_0_and_5_mm_differ_at_the_projected_tip() {
     );
 }
 
-#[test]
-fn the_headless_app_runs_the_autotest_script_with_every_effect() {
-    let dir = common::scratch("autotest");
+/// Runs `endonav --autotest SCRIPT --headless` into a scratch folder; its report.
+fn headless_autotest(script: &str, name: &str) -> (std::path::PathBuf, serde_json::Value) {
+    let dir = common::scratch(name);
     let (code, _, err) = common::endonav(&[
         "--autotest",
-        "tests/autotest/smoke.txt",
+        script,
         "--out",
         dir.to_str().unwrap(),
         "--headless",
     ]);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("autotest.json")).unwrap()).unwrap();
+    let text = std::fs::read_to_string(dir.join("autotest.json")).unwrap();
+    (dir, serde_json::from_str(&text).unwrap())
+}
+
+#[test]
+fn the_headless_app_runs_the_autotest_script_with_every_effect() {
+    let (dir, report) = headless_autotest("tests/autotest/smoke.txt", "autotest");
     let log = report["log"].as_array().unwrap();
     let after = |prefix: &str| {
         log.iter()
@@ -245,6 +250,41 @@ fn the_headless_app_runs_the_autotest_script_with_every_effect() {
         );
     }
     assert!(report["frame_time"]["median_ms"].as_f64().unwrap() > 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_browser_autotest_script_has_its_effects_in_the_headless_app_too() {
+    // web/test.sh runs web/autotest.txt in Chromium and checks these effects there; the
+    // same script runs here natively, so a change that breaks it fails without a browser.
+    let (dir, report) = headless_autotest("web/autotest.txt", "web-autotest");
+    let log = report["log"].as_array().unwrap();
+    let at = |instruction: &str| {
+        log.iter()
+            .find(|e| e["instruction"] == instruction)
+            .unwrap_or_else(|| panic!("no log entry for {instruction}"))
+    };
+    let num = |e: &serde_json::Value, key: &str| e[key].as_f64().unwrap();
+    let dy = at("hold W 30")["tip_mm"][1].as_f64().unwrap()
+        - at("frames 5")["tip_mm"][1].as_f64().unwrap();
+    assert!(dy < -5.0, "W bends the tip toward -y: {dy} mm");
+    assert!(num(at("bench 60"), "bench_steps_per_s") > 30.0);
+    let clicked = at("click-point 10.71,-33.84,-133.21");
+    assert_eq!(clicked["scene"], "stomach");
+    let miss: f64 = [10.71, -33.84, -133.21]
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (clicked["target_mm"][i].as_f64().unwrap() - p).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        miss < 3.0,
+        "the click's target is {miss} mm from the wall point"
+    );
+    let reached = at("wait-policy 200");
+    assert_eq!(reached["policy_running"], false, "{reached}");
+    assert!(num(reached, "distance_mm") <= 5.0, "{reached}");
+    assert!(at("train 200")["training"]["global_step"].as_u64().unwrap() > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# The browser test: builds the release bundle with trunk, serves it on 127.0.0.1, loads it
+# in Debian's headless Chromium with ?autotest=1 (the app presses a tendon key, clicks a
+# stomach wall point, runs the policy to it and trains for 200 frames, then reports), checks
+# every effect and the screenshot, then loads it again with WebGL and WebGPU turned off and
+# checks the page says so. Prints the step rate, the frame rates and the bundle size, and
+# the time of each phase.
+#
+#   web/test.sh [OUT_DIR]        (default: web/test-out)
+#
+# Installs what it needs when missing (web/tools.sh; as root on Debian): the wasm32
+# target, trunk and wasm-bindgen-cli (outside the clone, so CI reuses them) and chromium.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out="$(realpath -m "${1:-web/test-out}")"
+mkdir -p "$out"
+
+phase_start=$(date +%s)
+phase() { # prints the time of the phase that just ended
+    local now; now=$(date +%s)
+    echo "-- phase '$1': $((now - phase_start)) s"
+    phase_start=$now
+}
+
+echo "== web: tools"
+source web/tools.sh chromium
+echo "trunk $(trunk --version | cut -d' ' -f2), wasm-bindgen $bindgen, $(chromium --version 2>/dev/null)"
+phase tools
+
+echo "== web: trunk build --release"
+(cd web && trunk build --release --offline)
+phase build
+
+echo "== web: bundle"
+wasm=$(ls web/dist/*.wasm)
+js=$(ls web/dist/endonav*.js)
+size() { # raw and gzip -9 bytes of the files
+    local raw gz
+    raw=$(cat "$@" | wc -c)
+    gz=$(cat "$@" | gzip -9 | wc -c)
+    awk -v r="$raw" -v g="$gz" 'BEGIN { printf "%.2f MB raw, %.2f MB gzipped", r / 1e6, g / 1e6 }'
+}
+echo "bundle (wasm + js): $(size "$wasm" "$js")"
+echo "  wasm $(size "$wasm"); js $(size "$js")"
+
+port=$((18000 + RANDOM % 1000))
+python3 -m http.server "$port" --bind 127.0.0.1 --directory web/dist >/dev/null 2>&1 &
+server=$!
+trap 'kill $server 2>/dev/null || true' EXIT
+for _ in $(seq 50); do
+    python3 -c "import urllib.request; urllib.request.urlopen('http://127.0.0.1:$port/')" 2>/dev/null && break
+    sleep 0.2
+done
+phase bundle
+
+echo "== web: the autotest in headless Chromium"
+python3 web/browser.py autotest "http://127.0.0.1:$port/index.html?autotest=1" "$out"
+phase autotest
+
+echo "== web: the page without WebGL and WebGPU"
+python3 web/browser.py nogl "http://127.0.0.1:$port/index.html" "$out"
+phase no-webgl
+echo "web test passed; report, console and screenshots in $out"
