@@ -6,6 +6,8 @@ standard library is needed) for web/test.sh.
                                      #autotest, save it and a screenshot, check the effects
   browser.py nogl URL OUT_DIR       load the page with WebGL and WebGPU off and check that
                                      it says so in words
+  browser.py loading URL OUT_DIR    load the page over a throttled connection (2 MB/s) and
+                                     check that the download's progress is shown
 
 Exit status 0 when every check holds; each failed check is printed."""
 
@@ -333,8 +335,35 @@ def nogl(url, out):
     return 0
 
 
+def loading(url, out):
+    browser = Browser([])
+    try:
+        browser.call("Network.enable", session=True)
+        browser.call("Network.emulateNetworkConditions",
+                     {"offline": False, "latency": 0, "downloadThroughput": 2e6,
+                      "uploadThroughput": 1e6}, session=True)
+        browser.call("Page.navigate", {"url": url}, session=True)
+        seen = []
+        deadline = time.time() + 60
+        while time.time() < deadline and len(seen) < 3:
+            status = browser.page_state()["status"]
+            if status.startswith("downloading endonav:") and status not in seen:
+                seen.append(status)
+                if len(seen) == 1:
+                    browser.screenshot(os.path.join(out, "loading.png"))
+            time.sleep(0.5)
+    finally:
+        browser.close()
+    print("while loading at 2 MB/s the page says: " + " | ".join(seen))
+    if len(seen) < 2:
+        print("FAIL: the page did not show the download's progress")
+        return 1
+    return 0
+
+
 if __name__ == "__main__":
-    if len(sys.argv) != 4 or sys.argv[1] not in ("autotest", "nogl"):
+    commands = {"autotest": autotest, "nogl": nogl, "loading": loading}
+    if len(sys.argv) != 4 or sys.argv[1] not in commands:
         sys.exit(__doc__)
     os.makedirs(sys.argv[3], exist_ok=True)
-    sys.exit({"autotest": autotest, "nogl": nogl}[sys.argv[1]](sys.argv[2], sys.argv[3]))
+    sys.exit(commands[sys.argv[1]](sys.argv[2], sys.argv[3]))

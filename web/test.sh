@@ -2,8 +2,9 @@
 # The browser test: builds the release bundle with trunk, serves it on 127.0.0.1, loads it
 # in Debian's headless Chromium with ?autotest=1 (the app presses a tendon key, clicks a
 # stomach wall point, runs the policy to it and trains for 200 frames, then reports), checks
-# every effect and the screenshot, then loads it again with WebGL and WebGPU turned off and
-# checks the page says so. Prints the step rate, the frame rates and the bundle size, and
+# every effect and the screenshots, then loads it over a throttled connection (the
+# download's progress must show) and with WebGL and WebGPU turned off (the page must say
+# so). Prints the step rate, the frame rates and the bundle size, and
 # the time of each phase.
 #
 #   web/test.sh [OUT_DIR]        (default: web/test-out)
@@ -56,6 +57,10 @@ phase bundle
 echo "== web: the autotest in headless Chromium"
 python3 web/browser.py autotest "http://127.0.0.1:$port/index.html?autotest=1" "$out"
 phase autotest
+
+echo "== web: loading progress over a throttled connection"
+python3 web/browser.py loading "http://127.0.0.1:$port/index.html" "$out"
+phase loading
 
 echo "== web: the page without WebGL and WebGPU"
 python3 web/browser.py nogl "http://127.0.0.1:$port/index.html" "$out"

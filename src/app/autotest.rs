@@ -374,7 +374,8 @@ impl Runner {
             if during.len() >= 10 {
                 entry["frame_time"] = frame_stats_ms(during);
             }
-            entry["wall_s"] = json!(round(during.iter().sum::<f64>()));
+            // (+ 0.0: an empty f64 sum is -0.0)
+            entry["wall_s"] = json!(round(during.iter().sum::<f64>() + 0.0));
             if let Some(rate) = self.bench.take() {
                 entry["bench_steps_per_s"] = json!(round(rate));
             }
