@@ -211,7 +211,7 @@ pub const HIDDEN_TARGET_FPS: f64 = 10.0;
 /// In the browser, when drawing alone takes more than a 1/[`TARGET_FPS`] frame (a
 /// software WebGL, as in headless Chromium), training still gets what keeps the page at
 /// this frame rate; otherwise it would get one slice a frame and hardly move.
-pub const WEB_SLOW_DRAWING_TRAINING_FPS: f64 = 11.0;
+pub const WEB_SLOW_DRAWING_TRAINING_FPS: f64 = 12.0;
 
 /// Most control steps one frame runs (a slow frame does not snowball).
 const MAX_STEPS_PER_FRAME: u32 = 4;
