@@ -14,7 +14,6 @@ Exit status 0 when every check holds; each failed check is printed."""
 import base64
 import json
 import os
-import queue
 import subprocess
 import sys
 import tempfile
@@ -61,7 +60,6 @@ class Browser:
         os.close(from_chrome_w)
         self.next_id = 0
         self.replies = {}
-        self.events = queue.Queue()
         self.console = []
         self.lock = threading.Condition()
         threading.Thread(target=self._read, daemon=True).start()
@@ -288,7 +286,6 @@ def autotest(url, out):
             f.write("\n".join(browser.console) + "\n")
     finally:
         browser.close()
-    fails = []
     if not state["done"]:
         print(f"the app did not finish its autotest: status '{state['status']}'")
         print("console:\n  " + "\n  ".join(browser.console[-20:]))

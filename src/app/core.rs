@@ -415,9 +415,10 @@ impl AppCore {
     /// to back, with the tendons held still (the app's own robot does not move).
     pub fn bench_steps(&self, n: u32) -> f64 {
         let mut env = self.scene.env.clone();
+        let still = HeldKeys::default().action();
         let start = Instant::now();
         for _ in 0..n {
-            env.step(&HeldKeys::default().action());
+            env.step(&still);
         }
         f64::from(n) / start.elapsed().as_secs_f64().max(1e-9)
     }

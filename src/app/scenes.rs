@@ -136,13 +136,19 @@ fn shipped_policy(kind: SceneKind) -> Result<(Policy, String), String> {
     let (json, bpk) = embedded_policy(kind);
     let policy = Policy::from_parts(json, bpk.to_vec())
         .map_err(|e| format!("built-in {}: {e}", kind.shipped_policy()))?;
-    policy.check_layout(kind.task().observation_layout(), 12, 5)?;
-    Ok((policy, format!("{} (built in)", kind.shipped_policy())))
+    Ok((
+        fits(policy, kind.task())?,
+        format!("{} (built in)", kind.shipped_policy()),
+    ))
 }
 
 /// Loads a policy folder and checks that it fits `task`.
 pub fn load_policy(dir: &Path, task: Task) -> Result<Policy, String> {
-    let policy = Policy::load(dir)?;
+    fits(Policy::load(dir)?, task)
+}
+
+/// The policy, when its observations and actions are the navigation tasks'.
+fn fits(policy: Policy, task: Task) -> Result<Policy, String> {
     policy.check_layout(task.observation_layout(), 12, 5)?;
     Ok(policy)
 }

@@ -44,6 +44,7 @@ impl WindowApp {
 
     /// Feeds the script's next frame, screenshot or end to the app (one per frame: a
     /// screenshot is taken of a later frame, so the script then waits a few frames).
+    #[cfg_attr(target_arch = "wasm32", allow(unused_variables))] // ctx: screenshots, close
     fn step_script(&mut self, ctx: &egui::Context) {
         #[cfg(target_arch = "wasm32")]
         if super::web::shot_pending() {
@@ -62,6 +63,10 @@ impl WindowApp {
             Next::Screenshot(name) => {
                 let path = s.out.join(format!("{name}.png"));
                 self.shots.push(path.display().to_string());
+                // In the browser the page's test takes it (the page cannot write files).
+                #[cfg(target_arch = "wasm32")]
+                super::web::request_shot(&name);
+                #[cfg(not(target_arch = "wasm32"))]
                 save_screenshot(ctx, path);
                 self.settle = SCREENSHOT_SETTLE_FRAMES;
                 self.app.core.frozen = true;
@@ -126,16 +131,6 @@ fn save_screenshot(ctx: &egui::Context, path: PathBuf) {
             eprintln!("autotest: {e}");
         }
     });
-}
-
-/// In the browser the page's test takes the screenshot (the page cannot write files): the
-/// app asks for it and holds still until it is taken.
-#[cfg(target_arch = "wasm32")]
-fn save_screenshot(_ctx: &egui::Context, path: PathBuf) {
-    let name = path
-        .file_stem()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    super::web::request_shot(&name);
 }
 
 /// Opens the window around `app` and runs until it closes.

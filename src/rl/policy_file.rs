@@ -113,31 +113,25 @@ impl Policy {
             )
         })?;
         let meta = parse_meta(&text).map_err(|e| format!("policy {}: {e}", path.display()))?;
-        let model_path = dir.join("model.bpk");
-        if !model_path.is_file() {
-            return Err(format!(
-                "policy {}: {} is missing",
-                path.display(),
-                model_path.display()
-            ));
-        }
-        let bytes = std::fs::read(&model_path).map_err(|e| {
-            format!(
-                "policy {}: cannot read {}: {e}",
-                path.display(),
-                model_path.display()
-            )
-        })?;
-        Self::with_model(meta, bytes).map_err(|e| format!("policy {}: {e}", path.display()))
+        let device = Device::flex();
+        let model = load_model(
+            &dir.join("model.bpk"),
+            meta.observation_dim,
+            meta.action_dim,
+            &device,
+        )
+        .map_err(|e| format!("policy {}: {e}", path.display()))?;
+        Ok(Self {
+            meta,
+            model,
+            device,
+        })
     }
 
     /// A policy from the text of its `policy.json` and the bytes of its `model.bpk` (the
     /// app embeds the shipped policies this way, for the browser above all).
     pub fn from_parts(policy_json: &str, model_bpk: Vec<u8>) -> Result<Self, String> {
-        Self::with_model(parse_meta(policy_json)?, model_bpk)
-    }
-
-    fn with_model(meta: PolicyMeta, model_bpk: Vec<u8>) -> Result<Self, String> {
+        let meta = parse_meta(policy_json)?;
         let device = Device::flex();
         let model = model_from_bytes(model_bpk, meta.observation_dim, meta.action_dim, &device)
             .map_err(|e| format!("model.bpk: {e}"))?;
