@@ -1,14 +1,136 @@
 //! endonav: a tendon-driven flexible robotic endoscope simulated with real FEM.
 //!
-//! Layers (each depends only on those before it): [`sim`] is the simulator (FEM, tendons,
-//! insertion; no GPU, UI or learning crate), [`rl`] the navigation environments on it,
-//! [`render`] draws plain scene data and knows neither, [`app`] glues them, and [`cli`] holds
-//! the headless commands.
+//! A simulator of a tendon-driven flexible robotic endoscope, after Ng et al., *Navigation of
+//! Tendon-driven Flexible Robotic Endoscope through Deep Reinforcement Learning*. It uses
+//! volumetric FEM on tetrahedra, four pull-only tendons, and axial insertion through an
+//! actuation box. It is written in Rust, and the whole app also runs in a browser page.
+//!
+//! What exists: the simulation core, its headless CLI, PPO on burn with the paper's
+//! experiments (`train`, `eval` for Fig. 6a/6b and Fig. 7f, `circle` for Fig. 8, `plot`),
+//! contact against a stomach wall, the four trained policies π1–π4 in `assets/policies/`,
+//! the interactive 3D app (`cargo run --release`) with headless rendering and scripted
+//! autotests, and the same app in the browser (see [`app`], "In the browser").
+//!
+//! # Architecture
+//!
+//! Layers go one way, each depending only on those before it (`tests/layering.rs` checks
+//! the import graph and the external crates of each layer):
+//!
+//! - [`util`]: atomic file writes, shared summary statistics, millimetre/metre conversion.
+//! - [`sim`]: the simulator (FEM, tendons, insertion, contact); no GPU, UI or learning crate.
+//! - [`rl`]: the navigation environments on the simulator, PPO on burn, policy files.
+//! - [`render`]: draws plain scene data with wgpu and knows neither `sim` nor `rl`.
+//! - [`app`]: glues them into the interactive app (window, headless, autotest, browser).
+//! - [`cli`] and `main`: the headless commands and the `endonav` command line.
+//!
+//! Where to read more: world frame, units, the robot, the stomach wall and contact in
+//! [`sim`]; the environments, PPO, training, evaluation and the shipped policies in [`rl`];
+//! the app, its keys, views, autotests, frame rates and the browser build in [`app`].
+//!
+//! # Building and testing
+//!
+//! ```sh
+//! cargo run --release          # the main job: opens the app (free-cylinder scene, π1 loaded)
+//! cargo test --release         # the tests (what .ci/run runs)
+//! ```
+//!
+//! Rust stable (1.95 or newer) is the only requirement for building. The window needs a
+//! display (X11 or Wayland) and a Vulkan, Metal, DX12 or GL driver; the tests render offscreen
+//! and need one too: on Debian without a GPU, `apt-get install mesa-vulkan-drivers` gives Mesa's
+//! CPU Vulkan driver (lavapipe), which is what the figures here were measured on. It
+//! prints a harmless `XDG_RUNTIME_DIR is invalid` line when that variable is unset; pointing
+//! it at a private folder (`mkdir -m 0700 /tmp/xdg; export XDG_RUNTIME_DIR=/tmp/xdg`)
+//! silences it.
+//!
+//! `.ci/run` installs the driver, then runs `cargo fmt --check`, `cargo check --target
+//! wasm32-unknown-unknown --bin endonav` (exactly what the browser bundle builds; it installs
+//! the target with rustup), the tests, the smoke commands of the training and evaluation
+//! section of [`rl`], the app's autotest headless, and the browser test `web/test.sh`; it
+//! prints the time of each step.
+//!
+//! # Measured
+//!
+//! On a 2-core machine, release build. `endonav` is `cargo run --release --` or
+//! `target/release/endonav`.
+//!
+//! | what | figure | how |
+//! |---|---|---|
+//! | Tendon bending vs rod reference θ = Δ/(r + I/(A r)) | Δ = 1: 0.918, Δ = 3: 0.914, Δ = 7: 0.905 | `cargo test --release --test validation tendon -- --nocapture` |
+//! | Cantilever vs Euler–Bernoulli under refinement | 0.703, 0.745, 0.828, 0.893, 0.918 (finest: 4087 nodes) | `... --test validation cantilever -- --nocapture` |
+//! | Swing of the released robot (free length 200 mm) | period 0.506 s, amplitude ×0.89 per period; converged reference 0.499 s, ×0.90; backward Euler ×0.45 | `... --test validation released -- --nocapture` |
+//! | 10 000 random steps, extremes included | no error, taut cables within 1 mm of their command, energy ≤ 0.19 J | `... --test validation random -- --nocapture` |
+//! | Trainer slices (the app's unit of work), free-cylinder, 1 thread | one environment step 3.1 ms, one minibatch update of 512 15 ms (medians over one update) | `cargo run --release -- bench --trainer` |
+//! | Headless training throughput, 2 threads | median 527 env steps/s including updates on a quiet machine (seed-7 run); 444 while builds shared the cores (π1's `SPS` column) | `endonav train ...` (see [`rl`], "The shipped policies"), `metrics.csv` |
+//! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread | stomach 1.13–1.36× the free-space median over 4096 steps (seeds 1, 2: 4.20–5.38 ms against 3.59–4.74 ms on a loaded host); steps with contact 8 %, their median 1.14–1.44×; `contacts_median` 0, max 3 | `cargo run --release -- bench --scene stomach --steps 4096` |
+//! | Reachable stomach wall | 10.2 % of the area (3323 of 35 144 triangles) from a 100 000-step sweep, 216 s on 2 threads | `cargo run --release -- reach` |
+//! | App frame rate, 1280×800 window under Xvfb, lavapipe | training 31–32 FPS, teleoperation 40–46, π3 in the stomach 30–31.5 (medians of two runs, quiet host) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
+//! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 | 150–190 control steps/s back to back, 30 steps/s real time, 13–14 FPS (teleoperation), 12.3 FPS while training; bundle 14.8 MB, 5.1 MB gzipped | `web/test.sh` |
+//! | Step time, default robot, random RL-scale commands | median 2.5 ms, p95 2.9 ms, 400 steps/s when the host is quiet (up to 3.3 ms / 300 steps/s under host load); 32 M instructions per step (callgrind) | `cargo run --release -- bench` |
+//!
+//! More measurements sit with what they measure: contact penetration and friction in
+//! [`sim`], the policies' evaluations and the Pendulum check in [`rl`], the app's and the
+//! browser's frame rates in [`app`].
+//!
+//! # Known limits
+//!
+//! These are the next steps.
+//!
+//! - **The app on a CPU rasteriser is at the 30 FPS line.** On lavapipe at 1280×800 it holds
+//!   30–32 FPS while training and in the stomach, 39–46 FPS otherwise, on a quiet host; a busy
+//!   host takes it under 30. A GPU has no such problem.
+//! - **In-app training is slower than `train`.** The app steps its eight environments one by
+//!   one between frames, about 180 steps/s against 530 for `train` on 2 threads. Hiding the
+//!   training environment lets it take up to 1/10 s a frame.
+//! - **The shipped policies are built into the binary.** A folder in `assets/policies/` of
+//!   the working directory (or of the build checkout) takes precedence on the desktop, so a
+//!   retrained policy saved there is used without a rebuild.
+//! - **The browser page on a software WebGL draws 13–14 FPS at 1280×800** (headless
+//!   Chromium on SwiftShader), 12 FPS while training, and trains slowly there (about 230
+//!   environment steps in 200 frames; with the frame at 11 FPS, pressing T and waiting 242 s
+//!   gave 4912 steps and 2 updates, the first plot points after about 2 minutes); a GPU
+//!   browser is not limited this way. The bundle is 14.8 MB (5.1 MB gzipped): the wasm is
+//!   built without wasm-opt or LTO, and 1.4 MB of it is the function-name section. Saving,
+//!   loading and screenshots in the page are left to the desktop app.
+//! - **The cut view's plane is vertical and faces the camera**; orbit to cut another way.
+//!   The strain colour scale follows each frame's maximum.
+//! - **The tendons are drawn over everything**, as if the robot were glass, so all four show.
+//! - **A user wall in the app** (`--stomach PATH`) computes its reachable wall on first open
+//!   if `<mesh>.reach.json` is missing, as `train` does (minutes).
+//! - **Contact is node-to-surface.** Robot surface nodes cannot pass the wall, but a sharp
+//!   wall ridge can poke between nodes (2 mm apart along the distal sections, 3.1 mm around).
+//!   The stomach's folds are smooth at that scale.
+//! - **Friction lags one step.** It uses the previous step's normal force and tangent
+//!   direction, so while a load grows the friction sits a little under μ F_n, and on the step a
+//!   node starts to slip it can exceed it briefly.
+//! - **E_s targets are hard at small tolerances.** The reachable wall is where the tip's centre
+//!   came within 5 mm of it; no policy gets within 3 mm, and about 15 % within 5 mm. π3 and π4
+//!   were trained for 250 k steps each; longer runs and a smaller training tolerance are the
+//!   obvious next experiments.
+//! - **π1's precision.** It stops as soon as it is inside 3 mm (median final distance
+//!   2.6 mm); only 10 % of its episodes end within 2 mm. Training with a smaller tolerance
+//!   would be the way to a finer policy.
+//! - **π2 and the circle.** With a 20 mm tolerance, π2 moves on at about 19 mm from each
+//!   circle point, so the traced circle has a radius of about 35 mm, not 50 mm.
+//! - **Training time.** π1 takes 38 minutes on a quiet 2-core machine (48 with builds beside
+//!   it); the simulator's step (2.6 ms) is nearly all of it.
+//! - **Step time.** It meets the 300 steps/s bar, but only just on this shared machine, and
+//!   is far from the 1 ms aim.
+//!   - Factorizing each step is about 40 % of the time; assembly and element rotations are
+//!     most of the rest.
+//!   - A constant factorization in rotating frames was tried and diverged (see
+//!     `src/sim/solver.rs`).
+//! - **Locking.** Linear tets still lock somewhat. The default cross-section is about 25 %
+//!   too stiff in pure bending, and the tendon-bending angle is about 9 % short of the rod
+//!   reference.
+//!   - Loaded meshes use patches of three face-adjacent tets; the 4 mm Gmsh rod reaches 0.71
+//!     of Euler–Bernoulli.
 #![warn(missing_docs)]
 
 pub mod app;
 pub mod render;
 pub mod rl;
 pub mod sim;
+pub mod util;
 
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;

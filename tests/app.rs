@@ -5,9 +5,9 @@ mod common;
 
 use endonav::app::core::{AppCore, Clock, Command, FrameInput, Mode};
 use endonav::app::keys;
-use endonav::app::scenes::SceneKind;
 use endonav::render::Camera;
 use endonav::rl::TargetRegion;
+use endonav::rl::Task;
 use glam::Vec3;
 use std::cell::Cell;
 use std::time::Duration;
@@ -59,7 +59,7 @@ fn holding_a_tendons_key_bends_the_tip_toward_that_tendon() {
     let pull_keys = [egui::Key::Q, egui::Key::W, egui::Key::E, egui::Key::R];
     let clock = TickClock::new(1);
     for (k, key) in pull_keys.into_iter().enumerate() {
-        let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+        let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
         frame(
             &mut core,
             &clock,
@@ -92,7 +92,7 @@ fn holding_a_tendons_key_bends_the_tip_toward_that_tendon() {
 
 #[test]
 fn a_click_on_a_wall_points_projection_sets_the_target_there() {
-    let mut core = AppCore::new(SceneKind::Stomach, None).unwrap();
+    let mut core = AppCore::new(Task::Stomach, None).unwrap();
     let clock = TickClock::new(1);
     let TargetRegion::Wall(targets) = core.scene.env.region().clone() else {
         panic!("the stomach's targets are on its wall")
@@ -143,7 +143,7 @@ fn a_click_on_a_wall_points_projection_sets_the_target_there() {
 
 #[test]
 fn a_click_on_the_free_space_cylinder_sets_the_target_on_its_side() {
-    let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
     let clock = TickClock::new(1);
     let p = Vec3::new(0.0, 25.0, -150.0); // on the side facing the default camera
     let [x, y] = core.camera.project(p, VIEW[0], VIEW[1]).unwrap();
@@ -172,7 +172,7 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
     let dir = common::scratch("app-train");
     let steps = 2048;
     let seed = 7;
-    let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
     core.train_seed = seed;
     core.train_steps = steps;
     core.train_budget_auto = false;
@@ -234,8 +234,8 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let headless: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
-    let app_row = session.metrics[0].csv_row();
-    let app: Vec<&str> = app_row.split(',').collect();
+    let app_csv = endonav::rl::metrics::to_csv(&session.metrics[..1]);
+    let app: Vec<&str> = app_csv.lines().nth(1).unwrap().split(',').collect();
     for ((name, a), b) in header.iter().zip(&app).zip(&headless) {
         if *name == "wall_s" || *name == "SPS" {
             continue; // timing
@@ -259,7 +259,7 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
     ] {
         assert!(saved.join(f).is_file(), "{f} missing: {}", core.status);
     }
-    let mut reloaded = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let mut reloaded = AppCore::new(Task::FreeCylinder, None).unwrap();
     frame(
         &mut reloaded,
         &clock,
@@ -300,7 +300,7 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
 
 #[test]
 fn pause_single_step_and_speed_follow_the_keys() {
-    let mut core = AppCore::new(SceneKind::FreeSphere, None).unwrap();
+    let mut core = AppCore::new(Task::FreeSphere, None).unwrap();
     let clock = TickClock::new(1);
     let press = |k| keys::pressed(k).unwrap();
     frame(

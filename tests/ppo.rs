@@ -137,7 +137,11 @@ fn a_saved_policy_acts_exactly_as_the_trained_one() {
     assert!(siblings.is_empty(), "left behind: {siblings:?}");
     std::fs::write(dir.join("model.bpk"), b"not a burnpack").unwrap();
     let err = Policy::load(&dir).unwrap_err();
-    assert!(err.contains("model.bpk"), "{err}");
+    assert!(
+        err.is_bad_input(),
+        "a damaged policy is the user's input: {err}"
+    );
+    assert!(err.to_string().contains("model.bpk"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -6,10 +6,11 @@
 mod common;
 
 use endonav::app::core::AppCore;
-use endonav::app::scenes::SceneKind;
-use endonav::render::gpu::{BACKGROUND, COLOR_FORMAT};
+use endonav::render::canvas::COLOR_FORMAT;
+use endonav::render::gpu::BACKGROUND;
 use endonav::render::headless::HeadlessGpu;
 use endonav::render::{Camera, Canvas, Renderer, SceneData, ViewOptions};
+use endonav::rl::Task;
 use endonav::sim::Controls;
 use glam::Vec3;
 
@@ -80,7 +81,7 @@ fn project(camera: &Camera, p: [f64; 3]) -> [f32; 2] {
 #[test]
 fn the_robot_appears_where_the_camera_projects_it() {
     let gpu = gpu();
-    let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
     core.show_target = false;
     let scene = core.scene_data();
     let img = render(&gpu, &scene, &core.camera);
@@ -116,7 +117,7 @@ fn the_robot_appears_where_the_camera_projects_it() {
 #[test]
 fn the_stomach_wall_appears_around_the_robot() {
     let gpu = gpu();
-    let mut core = AppCore::new(SceneKind::Stomach, None).unwrap();
+    let mut core = AppCore::new(Task::Stomach, None).unwrap();
     core.show_target = false;
     let scene = core.scene_data();
     let img = render(&gpu, &scene, &core.camera);
@@ -153,7 +154,7 @@ fn the_stomach_wall_appears_around_the_robot() {
 #[test]
 fn renders_with_tendon_0_at_0_and_5_mm_differ_at_the_projected_tip() {
     let gpu = gpu();
-    let mut core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
     core.show_target = false;
     let camera = core.camera;
     let straight = render(&gpu, &core.scene_data(), &camera);
@@ -291,7 +292,7 @@ fn the_browser_autotest_script_has_its_effects_in_the_headless_app_too() {
 #[test]
 fn one_app_frame_is_one_control_step_even_when_egui_reruns_its_pass() {
     // The first frames lay out grids, for which egui discards a pass and runs it again.
-    let core = AppCore::new(SceneKind::FreeCylinder, None).unwrap();
+    let core = AppCore::new(Task::FreeCylinder, None).unwrap();
     let mut app = endonav::app::ui::AppUi::new(core);
     app.fixed_dt_s = Some(1.0 / 30.0);
     let mut headless = endonav::app::headless::HeadlessApp::new(app, 1280, 800).unwrap();

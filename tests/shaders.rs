@@ -1,7 +1,7 @@
 //! Every WGSL file in `shaders/` parses and validates with naga on the CPU, and each one
 //! is the one the renderer compiles.
 
-use endonav::render::gpu::SHADERS;
+use endonav::render::shaders::SHADERS;
 
 #[test]
 fn every_wgsl_file_validates_and_is_used_by_the_renderer() {

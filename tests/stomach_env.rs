@@ -5,7 +5,7 @@
 mod common;
 use common::{endonav, scratch};
 
-use endonav::cli::stomach::{ReachCache, SHIPPED_OBJ, SHIPPED_REACH, fingerprint, scene};
+use endonav::rl::stomach_scene::{ReachCache, SHIPPED_OBJ, SHIPPED_REACH, fingerprint, scene};
 use endonav::rl::{EnvConfig, NavEnv, TargetRegion};
 use endonav::sim::WorldConfig;
 use endonav::sim::surface::TriSurface;

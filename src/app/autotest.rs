@@ -30,10 +30,12 @@
 //! screenshots, and the frame-time median and p95 (real time).
 
 use super::core::{Command, Mode};
+use super::error::AppError;
 use super::keys;
-use super::scenes::SceneKind;
 use super::ui::AppUi;
 use crate::render::ViewMode;
+use crate::rl::Task;
+use crate::util::units::{per_s_from_ms, s_to_ms};
 use glam::Vec3;
 use serde_json::{Value, json};
 
@@ -83,44 +85,48 @@ pub struct Script {
 /// Coordinates beyond this (mm) are typing mistakes, not places the robot could go.
 pub const MAX_COORD_MM: f64 = 10_000.0;
 
-fn point(s: &str) -> Result<[f64; 3], String> {
+/// A point `X,Y,Z` (mm) within ±[`MAX_COORD_MM`].
+fn point(s: &str) -> Result<[f64; 3], AppError> {
     let v: Vec<f64> = s
         .split(',')
         .map(|c| {
             c.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("'{s}' is not X,Y,Z"))
+                .map_err(|_| AppError::Input(format!("'{s}' is not X,Y,Z")))
         })
         .collect::<Result<_, _>>()?;
     match v.as_slice() {
         [x, y, z] if v.iter().all(|c| c.is_finite() && c.abs() <= MAX_COORD_MM) => Ok([*x, *y, *z]),
-        _ => Err(format!(
+        _ => Err(AppError::Input(format!(
             "'{s}' is not X,Y,Z (three numbers within ±{MAX_COORD_MM} mm)"
-        )),
+        ))),
     }
 }
 
-fn count(s: Option<&str>, what: &str) -> Result<u32, String> {
-    let s = s.ok_or_else(|| format!("{what} needs a number"))?;
+/// A frame count (or a size) of instruction `what`.
+fn count(s: Option<&str>, what: &str) -> Result<u32, AppError> {
+    let s = s.ok_or_else(|| AppError::Input(format!("{what} needs a number")))?;
     s.parse::<u32>()
-        .map_err(|_| format!("'{s}' is not a frame count"))
+        .map_err(|_| AppError::Input(format!("'{s}' is not a frame count")))
 }
 
 impl Script {
     /// Parses a script; errors name the line. `size` may only be the first instruction.
-    pub fn parse(text: &str) -> Result<Self, String> {
+    pub fn parse(text: &str) -> Result<Self, AppError> {
         let mut lines: Vec<(usize, String, Instr)> = Vec::new();
         for (i, raw) in text.lines().enumerate() {
             let line = raw.split('#').next().unwrap_or("").trim();
             if line.is_empty() {
                 continue;
             }
-            let instr = parse_line(line).map_err(|e| format!("script line {}: {e}", i + 1))?;
+            let at_line = |e| AppError::ScriptLine {
+                line: i + 1,
+                source: Box::new(e),
+            };
+            let instr = parse_line(line).map_err(at_line)?;
             if matches!(instr, Instr::Size(..)) && !lines.is_empty() {
-                return Err(format!(
-                    "script line {}: size must be the first instruction",
-                    i + 1
-                ));
+                let misplaced = AppError::Input("size must be the first instruction".into());
+                return Err(at_line(misplaced));
             }
             lines.push((i + 1, line.to_string(), instr));
         }
@@ -148,40 +154,49 @@ fn arity(head: &str) -> Option<usize> {
     })
 }
 
-fn parse_line(line: &str) -> Result<Instr, String> {
+/// One instruction, its arguments checked.
+fn parse_line(line: &str) -> Result<Instr, AppError> {
     let mut words = line.split_whitespace();
     let head = words.next().unwrap_or("");
     let arg = words.next();
     let rest: Vec<&str> = words.collect();
     let given = usize::from(arg.is_some()) + rest.len();
     match arity(head) {
-        None => return Err(format!("unknown instruction '{head}'")),
+        None => return Err(AppError::Input(format!("unknown instruction '{head}'"))),
         Some(n) if n != given => {
-            return Err(format!(
+            return Err(AppError::Input(format!(
                 "'{head}' takes {n} argument{}, not {given}",
                 if n == 1 { "" } else { "s" }
-            ));
+            )));
         }
         Some(_) => {}
     }
-    fn need<'a>(head: &str, a: Option<&'a str>) -> Result<&'a str, String> {
-        a.ok_or_else(|| format!("'{head}' needs an argument"))
+    fn need<'a>(head: &str, a: Option<&'a str>) -> Result<&'a str, AppError> {
+        a.ok_or_else(|| AppError::Input(format!("'{head}' needs an argument")))
     }
     Ok(match head {
         "size" => {
             let w = count(arg, "size")?;
             let h = count(rest.first().copied(), "size")?;
             if !(64..=8192).contains(&w) || !(64..=8192).contains(&h) {
-                return Err("size must be 64..8192 pixels each way".into());
+                return Err(AppError::Input(
+                    "size must be 64..8192 pixels each way".into(),
+                ));
             }
             Instr::Size(w, h)
         }
-        "scene" => Instr::Command(Command::SetScene(SceneKind::parse(need(head, arg)?)?)),
+        "scene" => Instr::Command(Command::SetScene(
+            Task::parse_scene(need(head, arg)?).map_err(AppError::Input)?,
+        )),
         "mode" => Instr::Command(Command::SetMode(match need(head, arg)? {
             "teleop" => Mode::Teleop,
             "policy" => Mode::Policy,
             "training" => Mode::Training,
-            other => return Err(format!("unknown mode '{other}' (teleop, policy, training)")),
+            other => {
+                return Err(AppError::Input(format!(
+                    "unknown mode '{other}' (teleop, policy, training)"
+                )));
+            }
         })),
         "view" => Instr::Command(Command::SetView(ViewMode::parse(need(head, arg)?)?)),
         "hold" => {
@@ -201,7 +216,7 @@ fn parse_line(line: &str) -> Result<Instr, String> {
             let px = |s: Option<&str>| {
                 s.and_then(|v| v.parse::<f32>().ok())
                     .filter(|v| v.is_finite())
-                    .ok_or("click needs X Y pixels")
+                    .ok_or_else(|| AppError::Input("click needs X Y pixels".into()))
             };
             Instr::Command(Command::Click {
                 x: px(arg)?,
@@ -222,14 +237,14 @@ fn parse_line(line: &str) -> Result<Instr, String> {
         "seed" => Instr::Seed(
             need(head, arg)?
                 .parse()
-                .map_err(|_| "seed needs a whole number".to_string())?,
+                .map_err(|_| AppError::Input("seed needs a whole number".into()))?,
         ),
         "resolution" => {
             let r: f32 = need(head, arg)?
                 .parse()
-                .map_err(|_| "resolution needs a number".to_string())?;
+                .map_err(|_| AppError::Input("resolution needs a number".into()))?;
             if !(0.25..=1.0).contains(&r) {
-                return Err("resolution must be 0.25 to 1".into());
+                return Err(AppError::Input("resolution must be 0.25 to 1".into()));
             }
             Instr::Resolution(r)
         }
@@ -238,13 +253,13 @@ fn parse_line(line: &str) -> Result<Instr, String> {
         "screenshot" => {
             let name = need(head, arg)?;
             if name.contains(['/', '\\']) || name.starts_with('.') {
-                return Err(format!(
+                return Err(AppError::Input(format!(
                     "screenshot name '{name}' must be a plain file name"
-                ));
+                )));
             }
             Instr::Screenshot(name.to_string())
         }
-        other => return Err(format!("unknown instruction '{other}'")),
+        other => return Err(AppError::Input(format!("unknown instruction '{other}'"))),
     })
 }
 
@@ -433,15 +448,15 @@ pub fn frame_stats_ms(times_s: &[f64]) -> Value {
     if times_s.is_empty() {
         return json!(null);
     }
-    let mut t: Vec<f64> = times_s.iter().map(|s| s * 1e3).collect();
+    let mut t: Vec<f64> = times_s.iter().map(|s| s_to_ms(*s)).collect();
     t.sort_by(f64::total_cmp);
-    let median = crate::rl::evaluate::median(&t);
+    let median = crate::util::median(&t);
     let p95 = t[((t.len() as f64 * 0.95).ceil() as usize).clamp(1, t.len()) - 1];
     json!({
         "frames": t.len(),
         "median_ms": round(median),
         "p95_ms": round(p95),
-        "fps_at_median": round(1e3 / median.max(1e-9)),
+        "fps_at_median": round(per_s_from_ms(median.max(1e-9))),
     })
 }
 
@@ -482,7 +497,9 @@ mod tests {
             ("bench", "takes 1 argument, not 0"),
             ("real-time 3", "takes 0 arguments"),
         ] {
-            let e = Script::parse(&format!("frames 1\n{bad}")).unwrap_err();
+            let e = Script::parse(&format!("frames 1\n{bad}"))
+                .unwrap_err()
+                .to_string();
             assert!(
                 e.starts_with("script line 2:") && e.contains(why),
                 "{bad}: {e}"
@@ -492,7 +509,9 @@ mod tests {
 
     #[test]
     fn frame_statistics_are_the_median_and_the_95th_percentile() {
-        let t: Vec<f64> = (1..=100).map(|i| f64::from(i) / 1e3).collect();
+        let t: Vec<f64> = (1..=100)
+            .map(|i| crate::util::units::ms_to_s(f64::from(i)))
+            .collect();
         let s = frame_stats_ms(&t);
         assert_eq!(s["median_ms"], 50.5);
         assert_eq!(s["p95_ms"], 95.0);

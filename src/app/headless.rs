@@ -4,9 +4,9 @@
 //! `endonav render --ui` use it; tests drive it frame by frame.
 
 use super::core::Clock;
-use super::ui::WINDOW_CLEAR;
-use super::ui::{AppUi, Gpu};
-use crate::render::gpu::{COLOR_FORMAT, read_texture};
+use super::error::AppError;
+use super::ui::{AppUi, Gpu, WINDOW_CLEAR};
+use crate::render::canvas::{COLOR_FORMAT, read_texture, texture_2d};
 use crate::render::headless::HeadlessGpu;
 
 /// The app, its egui context and the offscreen window texture.
@@ -24,7 +24,7 @@ pub struct HeadlessApp {
 impl HeadlessApp {
     /// A `width`×`height` window (pixels, at least 16 each way, 1 pixel per point) around
     /// `app`.
-    pub fn new(app: AppUi, width: u32, height: u32) -> Result<Self, String> {
+    pub fn new(app: AppUi, width: u32, height: u32) -> Result<Self, AppError> {
         let gpu = HeadlessGpu::new()?;
         let egui_renderer = egui_wgpu::Renderer::new(
             &gpu.device,
@@ -35,7 +35,7 @@ impl HeadlessApp {
             },
         );
         let size = [width.max(16), height.max(16)];
-        let target = crate::render::gpu::texture_2d(
+        let target = texture_2d(
             &gpu.device,
             "endonav headless window",
             size,
@@ -142,19 +142,19 @@ impl HeadlessApp {
     }
 
     /// The window as RGBA8 rows (after the last frame).
-    pub fn read_window(&self) -> Result<(u32, u32, Vec<u8>), String> {
+    pub fn read_window(&self) -> Result<(u32, u32, Vec<u8>), AppError> {
         let rgba = read_texture(&self.gpu.device, &self.gpu.queue, &self.target, self.size)?;
         Ok((self.size[0], self.size[1], rgba))
     }
 
     /// The 3D view alone as RGBA8 rows (after the last frame).
-    pub fn read_view(&self) -> Result<(u32, u32, Vec<u8>), String> {
+    pub fn read_view(&self) -> Result<(u32, u32, Vec<u8>), AppError> {
         let canvas = self
             .egui_renderer
             .callback_resources
             .get::<super::viewport::ViewResources>()
             .and_then(|v| v.canvas())
-            .ok_or("no 3D view drawn yet")?;
+            .ok_or(AppError::NoView)?;
         let rgba = canvas.read_rgba(&self.gpu.device, &self.gpu.queue)?;
         Ok((canvas.size[0], canvas.size[1], rgba))
     }

@@ -4,6 +4,7 @@
 //! right arrow single-steps, `-` and `=` halve and double the speed, Backspace resets.
 
 use super::core::{Command, HeldKeys, Mode};
+use super::error::AppError;
 use egui::Key;
 
 /// Keys held down that drive the robot: (key, tendon or axis, pull = true).
@@ -98,8 +99,8 @@ pub const HELP: [(&str, &str); 22] = [
 ];
 
 /// Parses a key name of an autotest script (egui's names, e.g. `Q`, `Space`, `ArrowUp`).
-pub fn parse(name: &str) -> Result<Key, String> {
-    Key::from_name(name).ok_or_else(|| format!("unknown key '{name}'"))
+pub fn parse(name: &str) -> Result<Key, AppError> {
+    Key::from_name(name).ok_or_else(|| AppError::Input(format!("unknown key '{name}'")))
 }
 
 #[cfg(test)]
@@ -128,7 +129,7 @@ mod tests {
         for (key, _) in HOLD {
             assert!(pressed(key).is_none(), "{key:?} is both held and pressed");
         }
-        assert_eq!(parse("Space"), Ok(Key::Space));
+        assert_eq!(parse("Space").ok(), Some(Key::Space));
         assert!(parse("Spacebar").is_err());
     }
 }

@@ -2,12 +2,251 @@
 //! app built from them. [`scene`] turns a world into the renderer's plain data; [`core`]
 //! is the frame loop's state and step (no window, GPU or egui); [`ui`] is the egui frame
 //! around it; [`window`] runs it in a window (eframe), [`headless`] offscreen, and
-//! [`autotest`] drives either through a script. In the browser, [`web`] starts the same
-//! window code on the page's canvas; only start-up, files and screenshots differ there.
+//! [`autotest`] drives either through a script; `run` (desktop) starts the window or a
+//! script, and in the browser `web` (wasm32 only) starts the same window code on the page's
+//! canvas. What differs between the two (files, screenshots, the report, logging) sits
+//! behind one seam, [`platform`]; [`error`] is the layer's error type.
+//!
+//! # The app
+//!
+//! `cargo run --release` opens one window; `--scene free-sphere` or `--scene stomach` (and
+//! `--stomach PATH` for your own wall) open another scene first. One frame loop
+//! (`src/app/core/`, `AppCore::frame`) owns everything: each frame it applies the keys and
+//! clicks, advances the simulation by the control steps the elapsed time calls for (1/30 s
+//! each, times the speed), advances the PPO trainer within a per-frame time budget, and draws.
+//! It drives the same `NavEnv` and the same `Trainer` state machine as `train` and `eval`; the
+//! window (eframe), the headless runner and the tests all call that one function.
+//!
+//! Screenshots, in `assets/screenshots/` (made by `tests/autotest/tour.txt`):
+//!
+//! | file | shows |
+//! |---|---|
+//! | `01-free-cylinder.png` | free-cylinder at start: π1 loaded, the target region (cylinder side), the box |
+//! | `02-teleop.png` | teleoperation: tendons 0 and 1 pulled, inserted, with the tip trail |
+//! | `03-tets.png` | `V`: every tet edge of the deforming mesh |
+//! | `04-cut.png` | `V` again: the tets behind a plane through the centreline, coloured by von Mises strain |
+//! | `05-policy-clicked-target.png` | a click on the cylinder; π1 reaches it in 18 steps (1.8 mm) |
+//! | `07-stomach-clicked-target.png` | π3 drives the tip to a clicked point on the stomach's inner wall |
+//! | `09-training.png` | PPO training from scratch, live, with its plots |
+//! | `10-browser.png` | endonav in headless Chromium: π3 at a clicked stomach wall point |
+//!
+//! ## What is drawn
+//!
+//! The robot surface from the FEM mesh, smooth-shaded with normals recomputed every frame,
+//! its back, tendon-driven and front sections in grey, orange and teal; the four tendons as
+//! coloured lines through the robot (red 0 at +x, green 1 at −y, blue 2 at −x, yellow 3 at
+//! +y); the actuation box; the stomach, translucent (its inner far side stronger than the near
+//! side, so the robot shows through); contact forces as orange arrows; the target and its
+//! tolerance sphere (yellow, green when reached); the tip trail; the free-space target region.
+//!
+//! The view modes (`V`, the panel, `render --view`) are `surface`, `tets` (every tet edge) and
+//! `cut`: the tets on the far side of a vertical plane that faces the camera and follows the
+//! robot's centreline, each coloured by the von Mises equivalent of its Green–Lagrange strain,
+//! with a colour bar (0 to the frame's maximum rounded up to 1, 2 or 5 × 10ⁿ). The default
+//! camera frames the distal sections and the target region; `B` frames the whole robot
+//! outside the box, `Home` resets.
+//!
+//! ## Panels
+//!
+//! Scene, mode (teleoperation, policy, training), view; tendon values and tensions,
+//! insertion, tip, target, distance and success within the tolerance, the pick's snap
+//! distance, contacts and wall load in the stomach; step time, frame rate, speed, 3D
+//! resolution; the policy; training controls and six live plots (episodic return, success
+//! rate, episode length, value and policy losses, entropy, approximate KL).
+//!
+//! ## Keys
+//!
+//! F1 or H shows them in the app (in the browser H only, since browsers keep F1):
+//!
+//! | key | does |
+//! |---|---|
+//! | Q / A, W / S, E / D, R / F | pull / release tendon 0 (+x), 1 (−y), 2 (−x), 3 (+y): 0.5 mm per control step, the MDP's increment |
+//! | Up / Down | insert / retract, 2 mm per step |
+//! | Backspace | reset the robot to rest |
+//! | Space, Right | pause / resume, single step |
+//! | = / − | simulation speed ×2 / ×½ (×1/16 to ×4: four control steps a frame at most) |
+//! | 1 / 2 / 3 | mode: teleoperation / policy / training |
+//! | click, drag, right-drag, wheel | set the target, orbit, pan, zoom |
+//! | Home (or 0), B | reset the camera, frame the whole robot |
+//! | V | view: surface / tets / cut |
+//! | N, C | a random target driven by the policy, the Fig. 8 circle |
+//! | T, Y | train starting from the loaded policy, pause / resume training |
+//! | P or F12 | screenshot to `screenshots/` |
+//!
+//! ## Click to set a target
+//!
+//! A click (a drag orbits) casts the pick ray through the pixel. In the stomach it takes the
+//! first wall point seen from inside (parry's ray cast with front faces culled: walls the ray
+//! enters through are passed) and snaps it to the nearest point of the reachable wall; in free
+//! space it takes the cylinder side, or the point of the ray nearest the ball's centre. In
+//! policy mode the loaded policy then drives the tip there closed loop until it is within the
+//! tolerance or 128 steps pass. On start free-cylinder loads π1, free-sphere π2 and the
+//! stomach π3, from `assets/policies/`. The circle button runs Fig. 8 the way `endonav circle`
+//! does (20 points, r = 50 mm; free-space scenes only).
+//!
+//! ## Training live
+//!
+//! Train from scratch or from the loaded policy (the retrain strategy), pause and resume, show
+//! or hide the training environment, save the policy (a policy folder with `metrics.csv`,
+//! usable by `eval` and `--init-from`), load one, and switch to policy mode with what was
+//! trained. The trainer runs in slices (one environment step or one minibatch) within a
+//! per-frame budget; "auto" gives it what is left of a 1/30 s frame after drawing, less one
+//! slice (1/10 s with the environment hidden). With the same seed and step count it gives the
+//! same metrics as `endonav train`, bit for bit (a test checks it).
+//!
+//! ## Headless rendering and autotests
+//!
+//! ```text
+//! endonav render --scene S [--cables C1,C2,C3,C4 --insert X --steps N
+//!     --gravity G --mesh M.msh --stomach W.obj] [--target X,Y,Z [--policy P]] [--view V] [--ui]
+//!     [--width W --height H] --out FILE.png
+//! ```
+//!
+//! ramps the world as `sim` does (or drives the policy from rest to the target through the
+//! app's frame loop), then draws it offscreen through the app's own window code: the 3D view
+//! alone (with the strain colour bar in the cut view), or with the panels under `--ui`
+//! (640×400 at least).
+//!
+//! `endonav --autotest SCRIPT --out DIR [--headless]` drives the real app (windowed or not)
+//! through a script of key presses, clicks, training frames and screenshots, and writes
+//! `DIR/autotest.json`: the state after every instruction (tip, target, distance, tendons,
+//! trainer steps), per-instruction frame times, and the frame-time median and p95. Every frame
+//! of a script is 1/30 s of simulated time, so a script gives the same run in the window and
+//! headless, step for step (training frames excepted: the trainer's share of a frame is wall
+//! time). The instructions are listed in `src/app/autotest.rs`; `tests/autotest/smoke.txt`
+//! and `tests/autotest/tour.txt` (which made the screenshots) are examples.
+//!
+//! ```sh
+//! cargo run --release -- render --scene free-sphere --cables 6,0,-2,3 --insert 40 --view cut --out cut.png
+//! cargo run --release -- --autotest tests/autotest/tour.txt --out tour --headless
+//! xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/tour.txt --out tour
+//! ```
+//!
+//! ## Frame rates
+//!
+//! 1280×800 window, lavapipe on a 2-core VM, the real window under Xvfb; `frame_time` of each
+//! instruction in `autotest.json`, medians, from
+//! `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps`:
+//!
+//! | what (tests/autotest/fps.txt) | run 1 | run 2 |
+//! |---|---|---|
+//! | teleoperation, free-cylinder (tendons and insertion held) | 40 FPS (24.8 ms) | 46 FPS (21.6 ms) |
+//! | π1 driving to a clicked target | 39 FPS (25.8 ms) | 43 FPS (23.0 ms) |
+//! | π3 in the stomach (35 144 wall triangles, drawn indexed, both sides) | 31.5 FPS (31.7 ms) | 30 FPS (33.5 ms) |
+//! | PPO training from π1, training environment shown | 31 FPS (31.9 ms) | 32 FPS (31.3 ms) |
+//!
+//! Two runs on a quiet host; p95s are 29–41 ms (a frame that runs a minibatch update, 15 ms,
+//! is among them). With another job on the host, an earlier run (before the indexed wall) gave
+//! 23–29.5 FPS. Headless (`--headless`, no window system), 3000 frames of training from
+//! scratch at full 3D resolution gave 32.7 FPS median (30.6 ms, p95 37.2 ms) and 16 416
+//! training steps (8 updates): about 180 steps/s, a third of headless `train` on 2 threads,
+//! because the app steps its environments one by one between frames.
+//!
+//! On a CPU rasteriser the 3D view draws at 0.6 of the window's resolution each way and is
+//! copied up without filtering (the "3D resolution" slider; 1 on a GPU). Four choices keep
+//! llvmpipe fast, each measured: the view draws offscreen with its own depth buffer and is
+//! copied texel for texel into egui's pass (a filtered egui image cost 20 ms a frame, a depth
+//! buffer on egui's pass 20 ms too); the panels are see-through over a window cleared to
+//! their colour (filling them cost 12 ms); the wall is drawn indexed, each of its 17 k
+//! vertices shaded once per pass instead of 105 k corners (the stomach frame went from 35 to
+//! 24 ms headless).
+//!
+//! # In the browser
+//!
+//! The same app runs in a browser page: the same `AppCore` frame loop, `World`, trainer,
+//! renderer and panels, compiled to wasm32 by [trunk](https://trunkrs.dev) from `web/`
+//! (`web/index.html`, `web/Trunk.toml`). wgpu draws with WebGPU where the browser has it and
+//! WebGL2 otherwise; burn trains on its CPU backend. Only the edges differ, each behind
+//! `src/app/platform/` (`native.rs`, `web.rs`): start-up (`src/app/web.rs`), the clock
+//! (`web-time`), no files (saving and loading run folders and the screenshot key are the desktop app's), and
+//! on a software WebGL the trainer's share of a frame (below).
+//!
+//! ```sh
+//! web/serve.sh     # installs trunk + wasm-bindgen-cli if missing, builds, serves http://127.0.0.1:8080
+//! web/test.sh      # builds the release bundle and tests it in headless Chromium (installs chromium)
+//! ```
+//!
+//! The first `web/serve.sh` on a fresh machine installs trunk 0.21.14 (about 6.5 min) and the
+//! wasm-bindgen-cli that matches `Cargo.lock` (about 2.5 min) into `/var/cache/endonav-tools`
+//! (or `~/.cache/endonav-tools`), then builds (about 7 min from clean on 2 cores). The shipped
+//! policies π1, π2, π3 and the stomach are built in, so a click drives to a target at once.
+//! Everything runs on the page's main thread (the web has no threads): the simulator's
+//! control steps and the trainer's slices fit into each frame as on the desktop. Keys are the
+//! desktop's; help is on `H` (browsers keep F1). The page shows the download's progress,
+//! states the mesh it runs (the desktop's: 1599 nodes, 4392 tetrahedra), and a browser with
+//! neither WebGPU nor WebGL2 gets a sentence saying so and what to do, not a blank page.
+//! Screenshot: `assets/screenshots/10-browser.png` (π3 at a clicked stomach wall point, in
+//! headless Chromium).
+//!
+//! ## The browser test
+//!
+//! `web/test.sh` (run by `.ci/run`) builds the bundle, serves it on 127.0.0.1 and loads
+//! `index.html?autotest=1` in Debian's headless Chromium, driving it over the DevTools
+//! protocol (`web/browser.py`, standard library only). The app runs `web/autotest.txt`
+//! itself: it holds the tendon key W, switches the three view modes, times the simulator,
+//! clicks a stomach wall point, lets π3 drive to it, and trains for 200 frames; it writes its
+//! log to the page's `#autotest` element, and asks the test for a screenshot at each
+//! `screenshot` line (holding still until it is taken). The script checks every effect, that
+//! each screenshot is not blank, then loads the page over a connection throttled to 2 MB/s
+//! (the download's progress must show) and with WebGL and WebGPU turned off (the page must
+//! say so). The same script runs natively in `cargo test` (`tests/render.rs`), so a change
+//! that breaks it fails without a browser too.
+//!
+//! Its output on a 2-core VM (headless Chromium 156, WebGL2 on SwiftShader: no GPU, no WebGPU
+//! adapter; the build phase was incremental; from clean, `.ci/run` took 35 min in all, of
+//! which the tools 10 min and the wasm build 7 min):
+//!
+//! ```text
+//! == web: tools
+//! trunk 0.21.14, wasm-bindgen 0.2.130, Chromium 156.0.8078.149 built on Debian GNU/Linux 12 (bookworm)
+//! -- phase 'tools': 0 s
+//! == web: trunk build --release
+//! -- phase 'build': 3 s
+//! == web: bundle
+//! bundle (wasm + js): 14.83 MB raw, 5.10 MB gzipped
+//!   wasm 14.68 MB raw, 5.08 MB gzipped; js 0.15 MB raw, 0.02 MB gzipped
+//! -- phase 'bundle': 3 s
+//! == web: the autotest in headless Chromium
+//! page: FEM mesh: 1599 nodes, 4392 tetrahedra, the desktop app's (the paper's: 1920 and 4728)
+//! autotest in the browser: 39 s, 7 console lines
+//!   tendon key W: tip y change (mm): -34.5
+//!   control steps per second (60 back to back, free scene): 191.1
+//!   control steps per second in the real-time loop: 30.0
+//!   frame rate, real-time teleoperation (FPS): 13.8
+//!   clicked wall point to target (mm): 0.01
+//!   policy: final distance to the clicked target (mm): 4.9729
+//!   policy: control steps: 63
+//!   training: environment steps in 200 frames: 224
+//!   frame rate while training (FPS): 12.3
+//!   screenshot web/test-out/teleop.png: 1283 colours, the commonest covers 64 %
+//!   screenshot web/test-out/tets.png: 935 colours, the commonest covers 63 %
+//!   screenshot web/test-out/cut.png: 1097 colours, the commonest covers 63 %
+//!   screenshot web/test-out/stomach-policy.png: 2226 colours, the commonest covers 55 %
+//!   screenshot web/test-out/training.png: 1248 colours, the commonest covers 51 %
+//! -- phase 'autotest': 39 s
+//! == web: loading progress over a throttled connection
+//! while loading at 2 MB/s the page says: downloading endonav: 0.6 of 14.7 MB | downloading endonav: 1.6 of 14.7 MB | downloading endonav: 2.5 of 14.7 MB
+//! -- phase 'loading': 3 s
+//! == web: the page without WebGL and WebGPU
+//! without WebGL and WebGPU the page says: This browser cannot draw endonav's 3D view: neither WebGPU nor WebGL2 could start. Turn on hardware acceleration or WebGL in the browser's settings, or run the desktop app (cargo run --release).
+//! -- phase 'no-webgl': 1 s
+//! web test passed; report, console and screenshots in web/test-out
+//! ```
+//!
+//! On that machine the page is limited by drawing, not simulation. Headless Chromium's
+//! software WebGL costs about 55 ms per million canvas pixels a frame: at 1280×800 the page
+//! draws 13–14 FPS (about 10 with π3 in the stomach, whose wall fills the view), at 640×400
+//! 32 FPS. The simulator itself does 150–190 control steps/s in the page (about half the
+//! native rate), so the default free scene runs in real time (30 steps/s) with room to spare.
+//! When drawing alone takes more than a 1/30 s frame in the browser, training takes the frame
+//! down to 12 FPS instead of getting one slice a frame; on a GPU browser the desktop's rule
+//! (whatever a 30 FPS frame leaves) applies.
 
 pub mod autotest;
 pub mod core;
+pub mod error;
 pub mod keys;
+pub mod platform;
 pub mod scene;
 pub mod scenes;
 pub mod ui;
@@ -16,138 +255,13 @@ pub mod window;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod run;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 
+pub use error::AppError;
 #[cfg(not(target_arch = "wasm32"))]
-pub use native::*;
-
+pub use platform::save_png;
 #[cfg(not(target_arch = "wasm32"))]
-mod native {
-    use super::autotest::{Next, Runner, Script, frame_stats_ms};
-    use super::core::{AppCore, SystemClock};
-    use super::headless::HeadlessApp;
-    use super::scenes::SceneKind;
-    use super::ui::AppUi;
-    use std::path::{Path, PathBuf};
-    use web_time::Instant;
-
-    /// Writes an RGBA8 image as PNG, atomically (temp file, then rename).
-    pub fn save_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), String> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        }
-        let tmp = path.with_extension("png.partial");
-        let write = || -> Result<(), String> {
-            let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
-            let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
-            encoder.set_color(png::ColorType::Rgba);
-            encoder.set_depth(png::BitDepth::Eight);
-            let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
-            writer.write_image_data(rgba).map_err(|e| e.to_string())?;
-            writer.finish().map_err(|e| e.to_string())
-        };
-        let done = write().and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
-        if let Err(e) = done {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(format!("cannot write {}: {e}", path.display()));
-        }
-        Ok(())
-    }
-
-    /// Where the screenshot key saves: `screenshots/endonav-<unix seconds>-<n>.png`.
-    pub fn screenshot_path() -> PathBuf {
-        use std::sync::atomic::{AtomicU32, Ordering};
-        static COUNT: AtomicU32 = AtomicU32::new(0);
-        let secs = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs());
-        let n = COUNT.fetch_add(1, Ordering::Relaxed);
-        PathBuf::from("screenshots").join(format!("endonav-{secs}-{n}.png"))
-    }
-
-    /// Writes `DIR/autotest.json` atomically.
-    pub fn write_report(dir: &Path, report: &serde_json::Value) -> Result<(), String> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        let text = serde_json::to_string_pretty(report).map_err(|e| e.to_string())? + "\n";
-        crate::cli::run_folder::write_atomically(&dir.join("autotest.json"), &text)
-            .map_err(|e| e.message)
-    }
-
-    /// Opens the app (`cargo run --release`): the free-cylinder scene with π1.
-    pub fn run_window(scene: SceneKind, stomach: Option<&Path>) -> Result<(), String> {
-        let core = AppCore::new(scene, stomach)?;
-        super::window::run(AppUi::new(core), None)
-    }
-
-    /// Runs an autotest script in the window or headless; returns the report's path.
-    pub fn run_autotest(
-        script_path: &Path,
-        out: &Path,
-        headless: bool,
-        scene: SceneKind,
-        stomach: Option<&Path>,
-    ) -> Result<String, String> {
-        let text = std::fs::read_to_string(script_path)
-            .map_err(|e| format!("--autotest {}: {e}", script_path.display()))?;
-        let script = Script::parse(&text).map_err(|e| format!("{}: {e}", script_path.display()))?;
-        std::fs::create_dir_all(out)
-            .map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-        let mut app = AppUi::new(AppCore::new(scene, stomach)?);
-        app.fixed_dt_s = Some(app.core.scene.env.world().model().config.control_dt_s);
-        let report_path = out.join("autotest.json");
-        let _ = std::fs::remove_file(&report_path);
-        if !headless {
-            let script = super::window::WindowScript {
-                runner: Runner::new(script),
-                out: out.to_path_buf(),
-            };
-            super::window::run(app, Some(script))?;
-            if !report_path.is_file() {
-                return Err("the window closed before the script ended: no autotest.json".into());
-            }
-            return Ok(report_path.display().to_string());
-        }
-        let (w, h) = script.size().unwrap_or((1280, 800));
-        let mut headless = HeadlessApp::new(app, w, h)?;
-        let mut runner = Runner::new(script);
-        let clock = SystemClock::default();
-        let mut frame_s = Vec::new();
-        let mut shots = Vec::new();
-        loop {
-            match runner.next(&mut headless.app) {
-                Next::Frame => {
-                    let start = Instant::now();
-                    headless.frame(&clock);
-                    frame_s.push(start.elapsed().as_secs_f64());
-                    if headless.app.core.screenshot_requested {
-                        // The screenshot key, headless: the window goes beside the report.
-                        let path = out.join(format!("key-screenshot-{}.png", shots.len()));
-                        let (w, h, rgba) = headless.read_window()?;
-                        save_png(&path, w, h, &rgba)?;
-                        shots.push(path.display().to_string());
-                    }
-                }
-                Next::Screenshot(name) => {
-                    let path = out.join(format!("{name}.png"));
-                    let (w, h, rgba) = headless.read_window()?;
-                    save_png(&path, w, h, &rgba)?;
-                    shots.push(path.display().to_string());
-                }
-                Next::Done => break,
-            }
-        }
-        let report = serde_json::json!({
-            "mode": "headless",
-            "adapter": headless.adapter(),
-            "window_px": [w, h],
-            "frame_time": frame_stats_ms(&frame_s),
-            "screenshots": shots,
-            "log": runner.log,
-        });
-        write_report(out, &report)?;
-        Ok(report_path.display().to_string())
-    }
-}
+pub use run::{run_autotest, run_window};

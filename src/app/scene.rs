@@ -8,6 +8,7 @@ use crate::render::{
 use crate::rl::TargetRegion;
 use crate::sim::World;
 use crate::sim::surface::TriSurface;
+use crate::util::units::m3_to_mm;
 use nalgebra::Matrix3;
 use std::sync::Arc;
 
@@ -140,7 +141,7 @@ pub fn scene_of(world: &World, statics: &SceneStatics) -> SceneData {
         .map(|c| {
             c.points
                 .iter()
-                .map(|p| f32x3((p.position(x) * 1e3).into()))
+                .map(|p| f32x3(m3_to_mm(p.position(x).into())))
                 .collect()
         })
         .collect();

@@ -6,7 +6,7 @@
 //! rasteriser costs more than the whole 3D view. The same code runs in the window and
 //! headless; only the owner of the render pass differs.
 
-use crate::render::gpu::{COLOR_FORMAT, CanvasBlit};
+use crate::render::canvas::{COLOR_FORMAT, CanvasBlit};
 use crate::render::{Camera, Canvas, Renderer, SceneData, ViewOptions};
 
 /// The view's GPU objects, kept in egui's callback resources.

@@ -4,13 +4,16 @@
 //! simulator steps and the trainer's slices fit inside each frame as they do on the
 //! desktop. Progress and errors go to the page's `#status` element, the mesh size to
 //! `#mesh`, and with `?autotest=1` the app runs `web/autotest.txt` and writes its report to
-//! `#autotest` (and the console), where `web/test.sh` reads it.
+//! `#autotest` (and the console), where `web/test.sh` reads it. What the page does
+//! differently from the desktop while the app runs is in `platform/web.rs`.
 
 use super::autotest::{Runner, Script};
 use super::core::AppCore;
-use super::scenes::SceneKind;
+use super::error::AppError;
+use super::platform::web::{document, element, log, set_text};
 use super::ui::AppUi;
 use super::window::{WindowApp, WindowScript};
+use crate::rl::Task;
 use wasm_bindgen::JsCast;
 
 /// The script `?autotest=1` runs.
@@ -23,22 +26,16 @@ const CANVAS_ID: &str = "endonav_canvas";
 pub fn start() {
     wasm_bindgen_futures::spawn_local(async {
         if let Err(e) = run().await {
-            fail(&e);
+            fail(&e.to_string());
         }
     });
 }
 
-async fn run() -> Result<(), String> {
-    let document = document()?;
-    let canvas = document
-        .get_element_by_id(CANVAS_ID)
-        .ok_or_else(|| format!("the page has no #{CANVAS_ID} canvas"))?
-        .dyn_into::<web_sys::HtmlCanvasElement>()
-        .map_err(|_| format!("#{CANVAS_ID} is not a canvas"))?;
-    let autotest = query_has("autotest=1");
+async fn run() -> Result<(), AppError> {
+    let canvas = canvas()?;
     set_status("building the robot's FEM mesh and loading the policies…");
     next_tick().await; // let the page show the status before the mesh is built
-    let core = AppCore::new(SceneKind::FreeCylinder, None)?;
+    let core = AppCore::new(Task::FreeCylinder, None)?;
     let mesh = core.scene.env.world().model();
     set_text(
         "mesh",
@@ -49,19 +46,49 @@ async fn run() -> Result<(), String> {
         ),
     );
     let mut app = AppUi::new(core);
-    let script = if autotest {
-        let script =
-            Script::parse(AUTOTEST_SCRIPT).map_err(|e| format!("web/autotest.txt: {e}"))?;
-        app.fixed_dt_s = Some(app.core.scene.env.world().model().config.control_dt_s);
-        log("autotest: started");
-        Some(WindowScript {
-            runner: Runner::new(script),
-            out: std::path::PathBuf::new(),
-        })
+    let script = if query_has("autotest=1") {
+        Some(autotest_script(&mut app)?)
     } else {
         None
     };
     set_status("starting the renderer…");
+    start_eframe(canvas, app, script).await?;
+    set_status("");
+    if let Some(el) = element("loading") {
+        let _ = el.set_attribute("hidden", "");
+    }
+    Ok(())
+}
+
+/// The page's canvas element.
+fn canvas() -> Result<web_sys::HtmlCanvasElement, AppError> {
+    document()?
+        .get_element_by_id(CANVAS_ID)
+        .ok_or_else(|| AppError::Page(format!("the page has no #{CANVAS_ID} canvas")))?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .map_err(|_| AppError::Page(format!("#{CANVAS_ID} is not a canvas")))
+}
+
+/// `web/autotest.txt`, run frame by frame at the control step as on the desktop.
+fn autotest_script(app: &mut AppUi) -> Result<WindowScript, AppError> {
+    let script = Script::parse(AUTOTEST_SCRIPT).map_err(|e| AppError::Script {
+        path: "web/autotest.txt".into(),
+        source: Box::new(e),
+    })?;
+    app.fixed_dt_s = Some(app.core.scene.env.world().model().config.control_dt_s);
+    log("autotest: started");
+    Ok(WindowScript {
+        runner: Runner::new(script),
+        out: std::path::PathBuf::new(),
+    })
+}
+
+/// Runs the app on `canvas` with eframe; the error says what the browser lacks.
+async fn start_eframe(
+    canvas: web_sys::HtmlCanvasElement,
+    app: AppUi,
+    script: Option<WindowScript>,
+) -> Result<(), AppError> {
     let options = eframe::WebOptions {
         dithering: false,
         ..Default::default()
@@ -78,74 +105,21 @@ async fn run() -> Result<(), String> {
         .await
         .map_err(|e| {
             set_text("status-detail", &js_text(&e));
-            "This browser cannot draw endonav's 3D view: neither WebGPU nor WebGL2 could \
-             start. Turn on hardware acceleration or WebGL in the browser's settings, or run \
-             the desktop app (cargo run --release)."
-                .to_string()
-        })?;
-    set_status("");
-    if let Some(el) = document.get_element_by_id("loading") {
-        let _ = el.set_attribute("hidden", "");
-    }
-    Ok(())
-}
-
-/// Writes the autotest report to `#autotest` (marked done) and to the console.
-pub fn report(report: &serde_json::Value) {
-    let text = report.to_string();
-    if let Some(el) = document()
-        .ok()
-        .and_then(|d| d.get_element_by_id("autotest"))
-    {
-        el.set_text_content(Some(&text));
-        let _ = el.set_attribute("data-done", "1");
-    }
-    log(&format!("autotest: done {text}"));
-}
-
-/// Asks the page's test for a screenshot named `name` (`#autotest[data-shot]`); the app
-/// holds still until the test has taken it and removed the attribute.
-pub fn request_shot(name: &str) {
-    if let Some(el) = document()
-        .ok()
-        .and_then(|d| d.get_element_by_id("autotest"))
-    {
-        let _ = el.set_attribute("data-shot", name);
-    }
-    log(&format!("autotest: screenshot {name}"));
-}
-
-/// Whether a requested screenshot has not been taken yet.
-pub fn shot_pending() -> bool {
-    document()
-        .ok()
-        .and_then(|d| d.get_element_by_id("autotest"))
-        .is_some_and(|el| el.has_attribute("data-shot"))
-}
-
-/// One console line.
-pub fn log(line: &str) {
-    web_sys::console::log_1(&line.into());
+            AppError::Page(
+                "This browser cannot draw endonav's 3D view: neither WebGPU nor WebGL2 could \
+                 start. Turn on hardware acceleration or WebGL in the browser's settings, or run \
+                 the desktop app (cargo run --release)."
+                    .to_string(),
+            )
+        })
 }
 
 /// Shows an error on the page (the loading box stays, with the message).
 fn fail(message: &str) {
     log(&format!("endonav error: {message}"));
     set_status(message);
-    if let Some(el) = document().ok().and_then(|d| d.get_element_by_id("status")) {
+    if let Some(el) = element("status") {
         let _ = el.set_attribute("data-state", "error");
-    }
-}
-
-fn document() -> Result<web_sys::Document, String> {
-    web_sys::window()
-        .and_then(|w| w.document())
-        .ok_or_else(|| "no document".to_string())
-}
-
-fn set_text(id: &str, text: &str) {
-    if let Some(el) = document().ok().and_then(|d| d.get_element_by_id(id)) {
-        el.set_text_content(Some(text));
     }
 }
 

@@ -5,12 +5,36 @@
 //! waypoint commands, which press the robot on the wall.
 
 use super::CliError;
-use super::eval::median;
 use crate::rl::reach::{SweepSettings, WaypointDriver};
+use crate::rl::stomach_scene::{SHIPPED_PATH, load_wall, world_in};
+use crate::rl::tasks::{Task, nav_env};
 use crate::rl::{Budget, PpoConfig, Trainer};
 use crate::sim::{Controls, RobotGeometry, World, WorldConfig};
+use crate::util::median;
+use crate::util::stats::quantile;
+use crate::util::units::s_to_ms;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
+
+/// Options of `endonav bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Timed steps (after 50 warm-up steps).
+    #[arg(long, default_value_t = 500)]
+    pub steps: usize,
+    /// Seed of the random command sequence.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Also time the PPO trainer's smallest slices (one update, about 10 s).
+    #[arg(long)]
+    pub trainer: bool,
+    /// free (default), or stomach: contact against free space under the same commands.
+    #[arg(long)]
+    pub scene: Option<String>,
+}
 
 /// Largest tendon increment per step in the benchmark (mm), the RL action scale.
 pub const TENDON_STEP_MM: f64 = 0.5;
@@ -21,19 +45,19 @@ pub const INSERT_STEP_MM: f64 = 2.0;
 /// one whole update driven slice by slice as the app drives it: (environment step,
 /// minibatch update).
 fn trainer_slices(seed: u64) -> Result<(f64, f64), CliError> {
-    let env = super::tasks::nav_env(super::tasks::Task::FreeCylinder, 3.0, None)?;
+    let env = nav_env(Task::FreeCylinder, 3.0, None)?;
     let config = PpoConfig {
         threads: 1,
         ..PpoConfig::default()
     };
     let envs = vec![env; config.num_envs];
-    let mut trainer = Trainer::new(envs, config, seed, Budget::default()).map_err(CliError::run)?;
+    let mut trainer = Trainer::new(envs, config, seed, Budget::default())?;
     let (mut env_ms, mut mb_ms) = (Vec::new(), Vec::new());
     loop {
         let collecting = trainer.is_collecting();
         let t0 = Instant::now();
         let done = trainer.step_slice().is_some();
-        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let ms = s_to_ms(t0.elapsed().as_secs_f64());
         if collecting {
             env_ms.push(ms)
         } else {
@@ -43,11 +67,7 @@ fn trainer_slices(seed: u64) -> Result<(f64, f64), CliError> {
             break;
         }
     }
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    Ok((median(env_ms), median(mb_ms)))
+    Ok((median(&env_ms), median(&mb_ms)))
 }
 
 /// Step times (ms) of a world in free space and one in the stomach driven by the same
@@ -72,10 +92,8 @@ fn waypoint_steps(
             for (k, world) in worlds.iter_mut().enumerate() {
                 let controls = drivers[k].next_controls();
                 let t0 = Instant::now();
-                let report = world
-                    .step(&controls)
-                    .map_err(|e| CliError::run(e.to_string()))?;
-                times[k].push(t0.elapsed().as_secs_f64() * 1e3);
+                let report = world.step(&controls)?;
+                times[k].push(s_to_ms(t0.elapsed().as_secs_f64()));
                 if k == 1 {
                     contacts.push(report.contact.count);
                 }
@@ -87,11 +105,10 @@ fn waypoint_steps(
 
 /// `bench --scene stomach`: the same waypoint commands in free space and in the stomach.
 fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError> {
-    let wall = super::stomach::load_wall(None)?;
-    let mut inside = super::stomach::world_in(wall, super::stomach::SHIPPED_PATH)?;
+    let wall = load_wall(None)?;
+    let mut inside = world_in(wall, SHIPPED_PATH)?;
     let mut free = inside.clone();
-    free.set_obstacle(None)
-        .map_err(|e| CliError::run(e.to_string()))?;
+    free.set_obstacle(None)?;
     let steps = steps.max(128);
     let ([free_ms, stomach_ms], counts) = waypoint_steps([&mut free, &mut inside], steps, seed)?;
     let touching: Vec<f64> = stomach_ms
@@ -128,14 +145,15 @@ fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError
 }
 
 /// Runs the benchmark and returns what to print.
-pub fn run(
-    json: bool,
-    steps: usize,
-    seed: u64,
-    trainer: bool,
-    scene: Option<&str>,
-) -> Result<String, CliError> {
-    match scene {
+pub fn run(args: &BenchArgs) -> Result<String, CliError> {
+    let BenchArgs {
+        json,
+        steps,
+        seed,
+        trainer,
+        ..
+    } = *args;
+    match args.scene.as_deref() {
         None | Some("free") => {}
         Some("stomach") => return stomach_bench(json, steps, seed),
         Some(other) => {
@@ -147,8 +165,7 @@ pub fn run(
     let mesh = RobotGeometry::default()
         .build()
         .map_err(|e| CliError::run(e.to_string()))?;
-    let mut world =
-        World::new(WorldConfig::default(), &mesh).map_err(|e| CliError::run(e.to_string()))?;
+    let mut world = World::new(WorldConfig::default(), &mesh)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let limit = world.model().config.tendon_limit_mm;
     let [lo, hi] = world.model().config.box_pose.insert_range_mm;
@@ -164,20 +181,17 @@ pub fn run(
             controls.insert_mm =
                 (controls.insert_mm + rng.random_range(-1.0..=1.0) * INSERT_STEP_MM).clamp(lo, hi);
             let t0 = Instant::now();
-            world
-                .step(&controls)
-                .map_err(|e| CliError::run(e.to_string()))?;
-            Ok(t0.elapsed().as_secs_f64() * 1e3)
+            world.step(&controls)?;
+            Ok(s_to_ms(t0.elapsed().as_secs_f64()))
         };
     for _ in 0..50 {
         step(&mut world, &mut rng)?;
     }
-    let mut times = (0..steps.max(10))
+    let times = (0..steps.max(10))
         .map(|_| step(&mut world, &mut rng))
         .collect::<Result<Vec<_>, _>>()?;
-    times.sort_by(f64::total_cmp);
-    let median = times[times.len() / 2];
-    let p95 = times[(times.len() * 95 / 100).min(times.len() - 1)];
+    let median = median(&times);
+    let p95 = quantile(&times, 0.95);
     let (nodes, tets) = (world.model().rest.len(), world.model().elements.len());
     let slices = if trainer {
         Some(trainer_slices(seed)?)

@@ -5,28 +5,33 @@
 //! distance when the policy moves on.
 
 use super::CliError;
-use super::plot;
-use super::tasks::{Task, nav_env};
-use super::train::write_atomically;
+use super::charts;
+use super::parse_finite;
 use crate::rl::Policy;
 use crate::rl::evaluate::drive_to_target;
-use crate::rl::policy_file::NAV_OBSERVATION_LAYOUT;
+use crate::rl::tasks::{Task, nav_env};
+use crate::util::{median, write_atomically};
 use std::path::PathBuf;
 
 pub use crate::rl::evaluate::{CIRCLE_CENTER_MM, circle_points};
 
-/// What `circle` was asked to do.
-#[derive(Clone, Debug)]
+/// Options of `endonav circle`.
+#[derive(Clone, Debug, clap::Args)]
 pub struct CircleArgs {
     /// Policy folder.
+    #[arg(long)]
     pub policy: PathBuf,
-    /// Circle radius (mm).
+    /// Circle radius in mm (centre (0, 0, -150) mm, horizontal).
+    #[arg(long = "radius-mm", value_parser = parse_finite, default_value = "50")]
     pub radius_mm: f64,
     /// Number of points.
+    #[arg(long, default_value_t = 20)]
     pub points: usize,
-    /// Folder for the CSV, PNG and JSON.
+    /// Folder for circle.json, circle.csv and circle.png.
+    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print one JSON object.
+    #[arg(long)]
     pub json: bool,
 }
 
@@ -35,9 +40,9 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
     if args.points == 0 || args.radius_mm.is_nan() || args.radius_mm <= 0.0 {
         return Err(CliError::input("--points and --radius-mm must be positive"));
     }
-    let policy = Policy::load(&args.policy).map_err(CliError::input)?;
+    let policy = Policy::load(&args.policy)?;
     policy
-        .check_layout(NAV_OBSERVATION_LAYOUT, 12, 5)
+        .check_task(Task::FreeSphere)
         .map_err(|e| CliError::input(format!("--policy {}: {e}", args.policy.display())))?;
     let tolerance_mm = policy.meta.tolerance_mm.unwrap_or(20.0);
     let mut env = nav_env(Task::FreeSphere, tolerance_mm, None)?;
@@ -64,7 +69,7 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
         }));
     }
     let n = errors.len();
-    let median = super::eval::median(&errors);
+    let median = median(&errors);
     let max = errors.iter().copied().fold(0.0, f64::max);
     let report = serde_json::json!({
         "policy": args.policy.display().to_string(),
@@ -78,11 +83,10 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
         "points": rows,
     });
     if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::input(format!("cannot create {}: {e}", dir.display())))?;
+        super::create_out_dir(dir)?;
         write_atomically(
             &dir.join("circle.json"),
-            &(serde_json::to_string_pretty(&report).unwrap_or_default() + "\n"),
+            serde_json::to_string_pretty(&report).unwrap_or_default() + "\n",
         )?;
         let mut csv = String::from(
             "point,planned_x_mm,planned_y_mm,planned_z_mm,reached_x_mm,reached_y_mm,reached_z_mm,error_mm\n",
@@ -94,7 +98,7 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
             ));
         }
         write_atomically(&dir.join("circle.csv"), &csv)?;
-        plot::circle(&planned, &reached, &dir.join("circle.png"))?;
+        charts::circle(&planned, &reached, &dir.join("circle.png"))?;
     }
     if args.json {
         return Ok(report.to_string());

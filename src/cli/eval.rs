@@ -7,40 +7,50 @@
 //! not depend on the thread count.
 
 use super::CliError;
-use super::plot;
-use super::tasks::{Task, nav_env};
-use super::train::write_atomically;
+use super::charts;
 use crate::rl::evaluate::{EpisodeOutcome, drive_to_target};
-use crate::rl::policy_file::NAV_OBSERVATION_LAYOUT;
+use crate::rl::tasks::{Task, nav_env, parse_tolerance};
 use crate::rl::{NavEnv, Policy};
+use crate::util::{median, write_atomically};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// What `eval` was asked to do.
-#[derive(Clone, Debug)]
+/// Options of `endonav eval`.
+#[derive(Clone, Debug, clap::Args)]
 pub struct EvalArgs {
-    /// Policy folder.
+    /// Policy folder (as written by train, or one in assets/policies).
+    #[arg(long)]
     pub policy: PathBuf,
-    /// Task (default: the policy's).
+    /// Task (default: the one the policy was trained on).
+    #[arg(long, value_parser = Task::parse)]
     pub env: Option<Task>,
-    /// Number of targets.
+    /// Number of fresh targets (the same at every noise level).
+    #[arg(long, default_value_t = 100)]
     pub targets: usize,
     /// Seed of the targets and the noise.
+    #[arg(long, default_value_t = 2024)]
     pub seed: u64,
-    /// Noise levels (%), comma-separated as typed.
+    /// Maximum action disturbance in percent, comma-separated.
+    #[arg(long, default_value = "0,15,30,45,60", allow_hyphen_values = true)]
     pub noise: String,
-    /// Tolerances (mm), comma-separated as typed.
+    /// Success tolerances in mm, comma-separated.
+    #[arg(long, default_value = "1,2,3,5,10,20", allow_hyphen_values = true)]
     pub tolerances: String,
-    /// Episode-ending tolerance (default: the policy's training tolerance).
+    /// Tolerance that ends an episode, mm (default: the policy's training tolerance).
+    #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
     pub tolerance_mm: Option<f64>,
-    /// Folder for CSV, PNG and JSON.
+    /// Folder for eval.json, CSV tables and PNG plots.
+    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print one JSON object.
+    #[arg(long)]
     pub json: bool,
-    /// Stomach wall of the stomach task (default: the shipped one).
-    pub stomach: Option<std::path::PathBuf>,
+    /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
+    /// the cavity (default: the shipped assets/stomach/stomach.obj).
+    #[arg(long)]
+    pub stomach: Option<PathBuf>,
 }
 
 /// Parses "a,b,c" into non-negative numbers, keeping the text of each.
@@ -138,8 +148,6 @@ fn wall_load_json(results: &[EpisodeOutcome]) -> serde_json::Value {
     })
 }
 
-pub use crate::rl::evaluate::median;
-
 /// Runs `endonav eval`.
 pub fn run(args: &EvalArgs) -> Result<String, CliError> {
     let noise = parse_list(&args.noise).map_err(|e| CliError::input(format!("--noise: {e}")))?;
@@ -148,7 +156,7 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
     if let Some((t, _)) = noise.iter().find(|(_, v)| *v > 100.0) {
         return Err(CliError::input(format!("--noise: {t}% is above 100%")));
     }
-    let policy = Policy::load(&args.policy).map_err(CliError::input)?;
+    let policy = Policy::load(&args.policy)?;
     let task = match args.env {
         Some(t) => t,
         None => Task::parse(&policy.meta.task)
@@ -160,7 +168,7 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         ));
     }
     policy
-        .check_layout(NAV_OBSERVATION_LAYOUT, 12, 5)
+        .check_task(task)
         .map_err(|e| CliError::input(format!("--policy {}: {e}", args.policy.display())))?;
     if args.targets == 0 {
         return Err(CliError::input("--targets must be at least 1"));
@@ -232,20 +240,19 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
 }
 
 fn write_outputs(
-    dir: &std::path::Path,
+    dir: &Path,
     report: &serde_json::Value,
     table_rows: &[String],
     densities: &[(String, Vec<f64>)],
 ) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::input(format!("cannot create {}: {e}", dir.display())))?;
+    super::create_out_dir(dir)?;
     write_atomically(
         &dir.join("eval.json"),
-        &(serde_json::to_string_pretty(report).unwrap_or_default() + "\n"),
+        serde_json::to_string_pretty(report).unwrap_or_default() + "\n",
     )?;
     write_atomically(
         &dir.join("success_vs_tolerance.csv"),
-        &format!(
+        format!(
             "noise_percent,tolerance_mm,success_rate\n{}\n",
             table_rows.join("\n")
         ),
@@ -262,7 +269,7 @@ fn write_outputs(
 
 /// Draws `success_vs_tolerance.png` and `final_distance_density.png` in an eval folder
 /// from its CSV files (`endonav plot --eval DIR` redraws them).
-pub fn plot_eval(dir: &std::path::Path) -> Result<(), CliError> {
+pub fn plot_eval(dir: &Path) -> Result<(), CliError> {
     let read = |name: &str| {
         let path = dir.join(name);
         std::fs::read_to_string(&path)
@@ -291,7 +298,7 @@ pub fn plot_eval(dir: &std::path::Path) -> Result<(), CliError> {
         .into_iter()
         .map(|(n, v)| (format!("noise {n}%"), v))
         .collect();
-    plot::lines(
+    charts::lines(
         &curves,
         "tolerance (mm)",
         "success rate",
@@ -313,10 +320,10 @@ pub fn plot_eval(dir: &std::path::Path) -> Result<(), CliError> {
         .iter()
         .map(|(n, v)| {
             let d: Vec<f64> = v.iter().map(|p| p.1).filter(|x| x.is_finite()).collect();
-            (format!("noise {n}%"), plot::density(&d, x_max, 300))
+            (format!("noise {n}%"), charts::density(&d, x_max, 300))
         })
         .collect();
-    plot::lines(
+    charts::lines(
         &dens,
         "final distance (mm)",
         "density",

@@ -4,90 +4,94 @@
 //! through the app's own window code (the panels under `--ui`, the view alone otherwise,
 //! with the strain colour bar in the cut view) and write a PNG. No window is opened.
 
-use super::{CliError, load_mesh};
+use super::CliError;
+use super::parse_point;
+use super::sim::{WorldArgs, load_mesh};
 use crate::app::core::{AppCore, Command, FrameInput, Mode, SystemClock};
 use crate::app::headless::HeadlessApp;
 use crate::app::scene::SceneStatics;
-use crate::app::scenes::{SceneKind, load_policy};
+use crate::app::scenes::load_policy;
 use crate::app::ui::AppUi;
 use crate::render::ViewMode;
-use crate::rl::NavEnv;
+use crate::rl::{NavEnv, Task};
 use crate::sim::{World, WorldConfig};
 use std::path::PathBuf;
 
 /// Options of `endonav render`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct RenderArgs {
-    /// Scene.
-    pub scene: SceneKind,
-    /// Target accumulated tendon values (mm).
-    pub cables: [f64; 4],
-    /// Target insertion (mm).
-    pub insert_mm: f64,
-    /// Gravity (m/s²).
-    pub gravity: f64,
-    /// Control steps (the episode limit with a target).
-    pub steps: usize,
-    /// Optional Gmsh robot mesh.
-    pub mesh: Option<PathBuf>,
-    /// A user stomach wall (stomach scene).
+    /// Scene: free-cylinder, free-sphere or stomach.
+    #[arg(long, value_parser = Task::parse_scene, default_value = "free-cylinder")]
+    pub scene: Task,
+    /// The world and its ramp (without `--target`).
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// A stomach wall (OBJ or STL, mm) for the stomach scene.
+    #[arg(long)]
     pub stomach: Option<PathBuf>,
-    /// A policy folder (default: the scene's shipped policy) for `target`.
+    /// Policy folder that drives to --target (default: the scene's shipped policy).
+    #[arg(long)]
     pub policy: Option<PathBuf>,
-    /// Drive the policy to this target (mm) from rest.
-    pub target: Option<[f64; 3]>,
-    /// Robot view mode.
+    /// Target X,Y,Z in mm: the policy drives the tip there from rest.
+    #[arg(long = "target", value_name = "TARGET", value_parser = parse_point, allow_hyphen_values = true)]
+    pub target_mm: Option<[f64; 3]>,
+    /// Robot view: surface, tets or cut.
+    #[arg(long, value_parser = ViewMode::parse, default_value = "surface")]
     pub view: ViewMode,
-    /// Draw the app's panels around the view.
+    /// Draw the app's panels around the 3D view.
+    #[arg(long)]
     pub ui: bool,
-    /// Image size (pixels).
-    pub width: u32,
-    /// Image height (pixels).
-    pub height: u32,
+    /// Image width in pixels.
+    #[arg(long = "width", value_name = "WIDTH", default_value_t = 1280)]
+    pub width_px: u32,
+    /// Image height in pixels.
+    #[arg(long = "height", value_name = "HEIGHT", default_value_t = 800)]
+    pub height_px: u32,
     /// Output PNG.
+    #[arg(long)]
     pub out: PathBuf,
 }
 
 /// Runs the command and returns what to print.
 pub fn run(args: &RenderArgs) -> Result<String, CliError> {
-    if args.steps == 0 {
+    if args.world.steps == 0 {
         return Err(CliError::input("--steps must be at least 1"));
     }
-    if !(16..=8192).contains(&args.width) || !(16..=8192).contains(&args.height) {
+    if !(16..=8192).contains(&args.width_px) || !(16..=8192).contains(&args.height_px) {
         return Err(CliError::input(
             "--width and --height must be 16..8192 pixels",
         ));
     }
-    if args.ui && (args.width < 640 || args.height < 400) {
+    if args.ui && (args.width_px < 640 || args.height_px < 400) {
         return Err(CliError::input(
             "--ui needs at least 640×400 pixels (the side panel alone is 270 wide)",
         ));
     }
-    if args.stomach.is_some() && args.scene != SceneKind::Stomach {
+    if args.stomach.is_some() && args.scene != Task::Stomach {
         return Err(CliError::input(format!(
             "--stomach only applies to --scene stomach, not {}",
             args.scene.name()
         )));
     }
-    if args.target.is_some() && (args.cables != [0.0; 4] || args.insert_mm != 0.0) {
+    if args.target_mm.is_some() && (args.world.cables != [0.0; 4] || args.world.insert_mm != 0.0) {
         return Err(CliError::input(
             "--cables and --insert ramp the robot without a policy; with --target the policy drives from rest",
         ));
     }
-    if args.policy.is_some() && args.target.is_none() {
+    if args.policy.is_some() && args.target_mm.is_none() {
         return Err(CliError::input("--policy needs --target X,Y,Z"));
     }
-    let mut core = AppCore::new(args.scene, args.stomach.as_deref()).map_err(CliError::input)?;
-    if args.mesh.is_some() || args.gravity != WorldConfig::default().gravity_m_s2 {
+    let mut core = AppCore::new(args.scene, args.stomach.as_deref())?;
+    if args.world.mesh.is_some() || args.world.gravity_m_s2 != WorldConfig::default().gravity_m_s2 {
         replace_world(&mut core, args)?;
     }
     if let Some(p) = &args.policy {
-        let policy = load_policy(p, args.scene.task())
+        let policy = load_policy(p, args.scene)
             .map_err(|e| CliError::input(format!("--policy {}: {e}", p.display())))?;
         core.scene.policy = Some(policy);
     }
-    match args.target {
-        Some(t) => drive_policy(&mut core, t, args.steps)?,
+    match args.target_mm {
+        Some(t) => drive_policy(&mut core, t, args.world.steps)?,
         None => {
             let trail = ramp(&mut core.scene.env, args)?;
             core.set_trail(&trail);
@@ -101,16 +105,14 @@ pub fn run(args: &RenderArgs) -> Result<String, CliError> {
 
 /// Rebuilds the scene's world with the user's mesh and gravity (same wall and region).
 fn replace_world(core: &mut AppCore, args: &RenderArgs) -> Result<(), CliError> {
-    let mesh = load_mesh(args.mesh.as_deref())?;
+    let mesh = load_mesh(args.world.mesh.as_deref())?;
     let config = WorldConfig {
-        gravity_m_s2: args.gravity,
+        gravity_m_s2: args.world.gravity_m_s2,
         ..WorldConfig::default()
     };
-    let mut world = World::new(config, &mesh).map_err(|e| CliError::input(e.to_string()))?;
+    let mut world = World::new(config, &mesh)?;
     let old = &core.scene.env;
-    world
-        .set_obstacle(old.world().obstacle().cloned())
-        .map_err(|e| CliError::input(e.to_string()))?;
+    world.set_obstacle(old.world().obstacle().cloned())?;
     let mut env = NavEnv::new(world, old.region().clone(), old.config().clone());
     env.reset(0);
     core.scene.statics = SceneStatics::new(env.world(), Some(env.region()));
@@ -122,9 +124,15 @@ fn replace_world(core: &mut AppCore, args: &RenderArgs) -> Result<(), CliError> 
 fn ramp(env: &mut NavEnv, args: &RenderArgs) -> Result<Vec<[f32; 3]>, CliError> {
     let mut world = env.world().clone();
     let mut trail = Vec::new();
-    super::sim::ramp(&mut world, args.cables, args.insert_mm, args.steps, |w| {
-        trail.push(w.tip_mm().map(|v| v as f32));
-    })?;
+    super::sim::ramp(
+        &mut world,
+        args.world.cables,
+        args.world.insert_mm,
+        args.world.steps,
+        |w| {
+            trail.push(w.tip_mm().map(|v| v as f32));
+        },
+    )?;
     *env = NavEnv::new(world, env.region().clone(), env.config().clone());
     Ok(trail)
 }
@@ -177,7 +185,7 @@ fn summary(core: &AppCore, args: &RenderArgs, adapter: &str, size: [u32; 2]) -> 
         "tendons_mm": env.world().tendon_values_mm().map(round),
         "insert_mm": round(env.world().insert_mm()),
     });
-    if args.target.is_some() {
+    if args.target_mm.is_some() {
         out["target_mm"] = serde_json::json!(env.target_mm().map(round));
         out["distance_mm"] = serde_json::json!(round(core.distance_mm()));
     }
@@ -190,13 +198,13 @@ fn draw(core: AppCore, args: &RenderArgs) -> Result<String, CliError> {
     app.fixed_dt_s = Some(0.0);
     app.view_only = !args.ui;
     app.render_scale = Some(1.0);
-    let mut headless = HeadlessApp::new(app, args.width, args.height).map_err(CliError::run)?;
+    let mut headless = HeadlessApp::new(app, args.width_px, args.height_px)?;
     let clock = SystemClock::default();
     // The first frame lays the panels out; the second draws the view at its final size.
     headless.frame(&clock);
     headless.frame(&clock);
-    let (w, h, rgba) = headless.read_window().map_err(CliError::run)?;
-    crate::app::save_png(&args.out, w, h, &rgba).map_err(CliError::input)?;
+    let (w, h, rgba) = headless.read_window()?;
+    crate::app::save_png(&args.out, w, h, &rgba)?;
     Ok(summary(
         &headless.app.core,
         args,

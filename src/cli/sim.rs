@@ -1,26 +1,66 @@
 //! `endonav sim`: ramp the tendons and the insertion from rest over the first half of the
 //! steps, hold them for the second half, and report the final state.
 
-use super::{CliError, load_mesh};
-use crate::sim::{Controls, World, WorldConfig};
-use std::path::PathBuf;
+use super::{CliError, parse_finite, parse_four};
+use crate::sim::{Controls, RobotGeometry, TetMesh, World, WorldConfig, gmsh};
+use crate::util::units::m_to_mm;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Options of `endonav sim`.
-#[derive(Debug, Clone)]
-pub struct SimArgs {
-    /// Target accumulated tendon values (mm).
+/// The world and the ramp of `sim` and `render`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WorldArgs {
+    /// Accumulated tendon values C1,C2,C3,C4 in mm (clamped to [-7, 7]), reached by a ramp
+    /// over the first half of the steps.
+    #[arg(long, value_parser = parse_four, default_value = "0,0,0,0", allow_hyphen_values = true)]
     pub cables: [f64; 4],
-    /// Target insertion (mm).
+    /// Insertion in mm (clamped to the insertion range).
+    #[arg(
+        long = "insert",
+        value_name = "INSERT",
+        value_parser = parse_finite,
+        default_value = "0",
+        allow_hyphen_values = true
+    )]
     pub insert_mm: f64,
-    /// Gravity (m/s²), along -z.
-    pub gravity: f64,
-    /// Control steps.
+    /// Gravity in m/s² along -z (0 switches it off).
+    #[arg(
+        long = "gravity",
+        value_name = "GRAVITY",
+        value_parser = parse_finite,
+        default_value = "9.81",
+        allow_hyphen_values = true
+    )]
+    pub gravity_m_s2: f64,
+    /// Number of control steps, 1/30 s each (render --target: the most the policy gets).
+    #[arg(long, default_value_t = 120)]
     pub steps: usize,
-    /// Optional Gmsh mesh.
+    /// A Gmsh MSH 4.1 ASCII tetrahedral mesh (mm) instead of the generated robot.
+    #[arg(long)]
     pub mesh: Option<PathBuf>,
-    /// Print JSON.
+}
+
+/// Options of `endonav sim`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SimArgs {
+    /// The world and its ramp.
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// Print one JSON object.
+    #[arg(long)]
     pub json: bool,
+}
+
+/// Loads `--mesh PATH` or builds the default robot.
+pub fn load_mesh(path: Option<&Path>) -> Result<TetMesh, CliError> {
+    match path {
+        Some(p) => {
+            gmsh::load_robot(p).map_err(|e| CliError::input(format!("mesh {}: {e}", p.display())))
+        }
+        None => RobotGeometry::default()
+            .build()
+            .map_err(|e| CliError::run(format!("default mesh: {e}"))),
+    }
 }
 
 /// Ramps the tendons and the insertion linearly from the world's state to `cables` and
@@ -41,9 +81,7 @@ pub fn ramp(
             tendon_mm: cables.map(|c| c * t),
             insert_mm: insert0 + (insert_mm - insert0) * t,
         };
-        world
-            .step(&controls)
-            .map_err(|e| CliError::run(e.to_string()))?;
+        world.step(&controls)?;
         each(world);
     }
     Ok(())
@@ -51,19 +89,19 @@ pub fn ramp(
 
 /// Runs the command and returns what to print.
 pub fn run(args: &SimArgs) -> Result<String, CliError> {
-    if args.steps == 0 {
+    let w = &args.world;
+    if w.steps == 0 {
         return Err(CliError::input("--steps must be at least 1"));
     }
-    let mesh = load_mesh(args.mesh.as_deref())?;
+    let mesh = load_mesh(w.mesh.as_deref())?;
     let config = WorldConfig {
-        gravity_m_s2: args.gravity,
+        gravity_m_s2: w.gravity_m_s2,
         ..WorldConfig::default()
     };
-    let mut world =
-        World::new(config.clone(), &mesh).map_err(|e| CliError::input(e.to_string()))?;
+    let mut world = World::new(config.clone(), &mesh)?;
     let model = world.model().clone();
     let start = Instant::now();
-    ramp(&mut world, args.cables, args.insert_mm, args.steps, |_| {})?;
+    ramp(&mut world, w.cables, w.insert_mm, w.steps, |_| {})?;
     let wall = start.elapsed().as_secs_f64();
     let r = world.report();
     let m = &config.material;
@@ -75,12 +113,12 @@ pub fn run(args: &SimArgs) -> Result<String, CliError> {
         "tip_dir": r.tip_dir.map(round),
         "axis": v3(model.axis),
         "tendon_dirs": model.tendon_dirs().map(v3),
-        "tendon_offset_mm": round(model.tendon_offset_m * 1e3),
-        "lumen_diameter_mm": round(2e3 * model.lumen_radius_m),
-        "outer_diameter_mm": round(2e3 * model.radius_m),
+        "tendon_offset_mm": round(m_to_mm(model.tendon_offset_m)),
+        "lumen_diameter_mm": round(m_to_mm(2.0 * model.lumen_radius_m)),
+        "outer_diameter_mm": round(m_to_mm(2.0 * model.radius_m)),
         "tendon_values_mm": r.tendon_values_mm.map(round),
         "tendon_tension_n": r.tendon_tension_n.map(round),
-        "section_lengths_mm": model.section_lengths_m.map(|l| round(l * 1e3)),
+        "section_lengths_mm": model.section_lengths_m.map(|l| round(m_to_mm(l))),
         "insert_mm": round(r.insert_mm),
         "insert_range_mm": b.insert_range_mm,
         "free_length_mm": round(b.free_length_mm + r.insert_mm),
@@ -94,7 +132,7 @@ pub fn run(args: &SimArgs) -> Result<String, CliError> {
         "control_dt_s": config.control_dt_s,
         "nodes": model.rest.len(),
         "tets": model.elements.len(),
-        "steps": args.steps,
+        "steps": w.steps,
         "sim_time_s": round(r.sim_time_s),
         "wall_time_s": round(wall),
     });
@@ -108,7 +146,7 @@ pub fn run(args: &SimArgs) -> Result<String, CliError> {
          insertion    {:.2} mm (range {:?}), free length {:.1} mm",
         model.rest.len(),
         model.elements.len(),
-        args.steps,
+        w.steps,
         r.sim_time_s,
         wall,
         r.tip_mm[0],

@@ -8,39 +8,50 @@
 //! written restart, so a resumed run is not bit-identical to an uninterrupted one.
 
 use super::CliError;
-use super::plot;
-pub use super::run_folder::{Checkpoint, load_checkpoint, policy_meta, save_run, write_atomically};
-use super::run_folder::{RunInfo, act_dim, obs_dim, save_all};
-use super::tasks::{Task, nav_env, pendulum_envs};
-use crate::rl::{Budget, Environment, EpisodeRecord, Policy, PpoConfig, Trainer, UpdateMetrics};
-use std::io::Write;
+use super::charts;
+use crate::rl::metrics::{MetricsLog, read_csv, truncate_csv, write_csv};
+use crate::rl::run_folder::{Checkpoint, RunInfo, load_checkpoint, save_all, write_run_info};
+use crate::rl::tasks::{Task, nav_env, parse_tolerance, pendulum_envs};
+use crate::rl::{Budget, Environment, EpisodeRecord, Policy, PpoConfig, Trainer};
+use crate::util::units::s_to_ms;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// What `train` was asked to do.
-#[derive(Clone, Debug)]
+/// Options of `endonav train`.
+#[derive(Clone, Debug, clap::Args)]
 pub struct TrainArgs {
-    /// Task.
+    /// Task: free-cylinder, free-sphere, stomach or pendulum (the PPO sanity check).
+    #[arg(long, value_parser = Task::parse)]
     pub env: Option<Task>,
-    /// Run folder (`--resume` names it otherwise).
+    /// Run folder: metrics.csv, checkpoint/, policy/, training.png.
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Seed.
+    /// Seed of the run.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Environment-step budget.
+    /// Stop after this many environment steps.
+    #[arg(long)]
     pub steps: Option<u64>,
-    /// Episode budget.
+    /// Stop after this many episodes.
+    #[arg(long)]
     pub episodes: Option<u64>,
-    /// Training tolerance (mm).
+    /// Success tolerance in mm (default 3 for free-cylinder, 20 for free-sphere, 5 for stomach).
+    #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
     pub tolerance_mm: Option<f64>,
-    /// Start from this policy (retrain strategy).
+    /// Start from this trained policy (the paper's retrain strategy).
+    #[arg(long = "init-from")]
     pub init_from: Option<PathBuf>,
-    /// Continue this run folder.
+    /// Continue the interrupted run in this folder.
+    #[arg(long)]
     pub resume: Option<PathBuf>,
-    /// TOML overrides of the PPO settings.
+    /// TOML file overriding PPO settings.
+    #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Stomach wall of the stomach task (default: the shipped one).
+    /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
+    /// the cavity (default: the shipped assets/stomach/stomach.obj).
+    #[arg(long)]
     pub stomach: Option<PathBuf>,
 }
 
@@ -99,9 +110,9 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
     };
     let init = match &args.init_from {
         Some(p) => {
-            let policy = Policy::load(p).map_err(CliError::input)?;
+            let policy = Policy::load(p)?;
             policy
-                .check_layout(task.observation_layout(), obs_dim(task), act_dim(task))
+                .check_task(task)
                 .map_err(|e| CliError::input(format!("--init-from {}: {e}", p.display())))?;
             Some(policy)
         }
@@ -116,8 +127,7 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
             args.stomach.as_deref(),
         )?),
     };
-    std::fs::create_dir_all(&out)
-        .map_err(|e| CliError::input(format!("cannot create {}: {e}", out.display())))?;
+    super::create_out_dir(&out)?;
     let info = RunInfo {
         task,
         tolerance_mm,
@@ -125,30 +135,22 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         init_from: args.init_from.clone(),
         stomach: args.stomach.clone(),
     };
-    write_atomically(
-        &out.join("run.json"),
-        &serde_json::to_string_pretty(&info).unwrap_or_default(),
-    )?;
-    write_atomically(
-        &out.join("metrics.csv"),
-        &format!("{}\n", UpdateMetrics::CSV_HEADER),
-    )?;
+    write_run_info(&out, &info)?;
+    write_csv(&out.join("metrics.csv"), &[])?;
     match nav {
         None => {
             let envs = pendulum_envs(config.num_envs);
-            let mut trainer =
-                Trainer::new(envs, config, args.seed, budget).map_err(CliError::input)?;
+            let mut trainer = Trainer::new(envs, config, args.seed, budget)?;
             if let Some(p) = &init {
-                trainer.init_from(p).map_err(CliError::input)?;
+                trainer.init_from(p)?;
             }
             drive(trainer, &out, &info)
         }
         Some(env) => {
             let envs = vec![env; config.num_envs];
-            let mut trainer =
-                Trainer::new(envs, config, args.seed, budget).map_err(CliError::input)?;
+            let mut trainer = Trainer::new(envs, config, args.seed, budget)?;
             if let Some(p) = &init {
-                trainer.init_from(p).map_err(CliError::input)?;
+                trainer.init_from(p)?;
             }
             drive(trainer, &out, &info)
         }
@@ -171,12 +173,12 @@ fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
         init_from: None,
         stomach,
     };
-    keep_metrics_up_to(&dir.join("metrics.csv"), state.updates)?;
+    // Rows written after the checkpoint belong to updates that are redone.
+    truncate_csv(&dir.join("metrics.csv"), state.updates)?;
     let n = state.config.num_envs;
     match info.task {
         Task::Pendulum => {
-            let trainer =
-                Trainer::resume(pendulum_envs(n), state, model, optim).map_err(CliError::input)?;
+            let trainer = Trainer::resume(pendulum_envs(n), state, model, optim)?;
             drive(trainer, dir, &info)
         }
         task => {
@@ -185,33 +187,10 @@ fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
                 info.tolerance_mm.unwrap_or(3.0),
                 info.stomach.as_deref(),
             )?;
-            let trainer =
-                Trainer::resume(vec![env; n], state, model, optim).map_err(CliError::input)?;
+            let trainer = Trainer::resume(vec![env; n], state, model, optim)?;
             drive(trainer, dir, &info)
         }
     }
-}
-
-/// Drops metric rows written after the checkpoint (their updates are redone).
-fn keep_metrics_up_to(path: &Path, updates: u64) -> Result<(), CliError> {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let mut out = String::new();
-    for (i, line) in text.lines().enumerate() {
-        let keep = i == 0
-            || line
-                .split(',')
-                .next()
-                .and_then(|u| u.parse::<u64>().ok())
-                .is_some_and(|u| u <= updates);
-        if keep && !line.is_empty() {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    if out.is_empty() {
-        out = format!("{}\n", UpdateMetrics::CSV_HEADER);
-    }
-    write_atomically(path, &out)
 }
 
 /// Recent episodes for the progress line.
@@ -255,6 +234,12 @@ fn format_duration(s: f64) -> String {
     }
 }
 
+/// Draws the run's `training.png` from its `metrics.csv`.
+fn plot_training(dir: &Path) -> Result<(), CliError> {
+    let rows = read_csv(&dir.join("metrics.csv"))?;
+    charts::training_curves(&[("", &rows)], &dir.join("training.png"))
+}
+
 /// The training loop shared by fresh and resumed runs.
 fn drive<E: Environment>(
     mut trainer: Trainer<E>,
@@ -268,10 +253,7 @@ fn drive<E: Environment>(
     let mut window = Window {
         episodes: Default::default(),
     };
-    let mut csv = std::fs::OpenOptions::new()
-        .append(true)
-        .open(dir.join("metrics.csv"))
-        .map_err(|e| CliError::run(format!("cannot open metrics.csv: {e}")))?;
+    let mut log = MetricsLog::open(&dir.join("metrics.csv"))?;
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let every = trainer.config().checkpoint_every as u64;
     let mut interrupted = false;
@@ -281,9 +263,7 @@ fn drive<E: Environment>(
             interrupted = true;
             break;
         };
-        writeln!(csv, "{}", m.csv_row())
-            .and_then(|_| csv.flush())
-            .map_err(|e| CliError::run(format!("cannot write metrics.csv: {e}")))?;
+        log.append(&m)?;
         window.push(trainer.take_finished_episodes());
         let done = trainer.progress();
         let elapsed = session_start.elapsed().as_secs_f64();
@@ -321,10 +301,9 @@ fn drive<E: Environment>(
         eprintln!();
     }
     save_all(&trainer, dir, info, &env)?;
-    let plot_note = match plot::training_curves(&dir.join("metrics.csv"), &dir.join("training.png"))
-    {
+    let plot_note = match plot_training(dir) {
         Ok(()) => format!("curves in {}", dir.join("training.png").display()),
-        Err(e) => format!("no plot: {}", e.message),
+        Err(e) => format!("no plot: {e}"),
     };
     let costs = trainer.slice_costs();
     Ok(format!(
@@ -336,7 +315,7 @@ fn drive<E: Environment>(
         format_duration(trainer.wall_s()),
         dir.join("policy").display(),
         dir.join("checkpoint").display(),
-        costs.env_step_s * 1e3,
-        costs.minibatch_s * 1e3,
+        s_to_ms(costs.env_step_s),
+        s_to_ms(costs.minibatch_s),
     ))
 }

@@ -2,6 +2,7 @@
 //! vertices and line vertices, grouped by how they are drawn (opaque, depth-tested lines,
 //! translucent, lines over everything). No GPU here, so what a frame contains is testable.
 
+use super::error::RenderError;
 use super::scene::{BoxShape, RegionShape, SceneData, TargetMarker};
 use glam::Vec3;
 use std::f32::consts::TAU;
@@ -33,11 +34,11 @@ impl ViewMode {
     }
 
     /// Parses a `--view` value.
-    pub fn parse(s: &str) -> Result<Self, String> {
+    pub fn parse(s: &str) -> Result<Self, RenderError> {
         Self::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown view '{s}' (expected surface, tets or cut)"))
+            .ok_or_else(|| RenderError::UnknownView(s.to_string()))
     }
 
     /// The next mode in the cycle.
@@ -550,13 +551,10 @@ mod tests {
     #[test]
     fn view_modes_parse_and_cycle() {
         for m in ViewMode::ALL {
-            assert_eq!(ViewMode::parse(m.name()), Ok(m));
+            assert_eq!(ViewMode::parse(m.name()).ok(), Some(m));
         }
-        assert!(
-            ViewMode::parse("wire")
-                .unwrap_err()
-                .contains("surface, tets or cut")
-        );
+        let e = ViewMode::parse("wire").unwrap_err();
+        assert!(e.to_string().contains("surface, tets or cut") && e.is_bad_input());
         assert_eq!(ViewMode::Cut.next(), ViewMode::Surface);
     }
 }

@@ -7,14 +7,12 @@
 //! `endonav render`, which read it back.
 
 use super::camera::Camera;
+use super::canvas::{Canvas, DEPTH_FORMAT};
 use super::geometry::{self, DrawList, LineVertex, MeshVertex, ViewOptions};
 use super::scene::{SceneData, WallMesh};
+use super::shaders;
 use std::sync::Arc;
 
-/// Colour format of a canvas (what egui expects of a native texture).
-pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-/// Depth format of a canvas.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Background colour (gamma-encoded RGB, as stored).
 pub const BACKGROUND: [f64; 3] = [0.10, 0.11, 0.13];
 
@@ -25,130 +23,6 @@ struct Globals {
     view_proj: [[f32; 4]; 4],
     eye: [f32; 4],
     light: [f32; 4],
-}
-
-/// The colour and depth textures a frame is drawn into.
-pub struct Canvas {
-    /// Colour texture ([`COLOR_FORMAT`]); can be sampled, copied and drawn into.
-    pub color: wgpu::Texture,
-    /// View of `color`.
-    pub color_view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
-    /// Width and height (pixels).
-    pub size: [u32; 2],
-}
-
-/// A plain 2D texture of `size` pixels (one mip level, no multisampling).
-pub fn texture_2d(
-    device: &wgpu::Device,
-    label: &str,
-    size: [u32; 2],
-    format: wgpu::TextureFormat,
-    usage: wgpu::TextureUsages,
-) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: size[0],
-            height: size[1],
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage,
-        view_formats: &[],
-    })
-}
-
-impl Canvas {
-    /// A canvas of `width`×`height` pixels (at least 1×1).
-    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
-        let size = [width.max(1), height.max(1)];
-        let texture = |label, format, usage| texture_2d(device, label, size, format, usage);
-        use wgpu::TextureUsages as U;
-        let color = texture(
-            "endonav canvas colour",
-            COLOR_FORMAT,
-            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC,
-        );
-        let depth = texture("endonav canvas depth", DEPTH_FORMAT, U::RENDER_ATTACHMENT);
-        Self {
-            color_view: color.create_view(&wgpu::TextureViewDescriptor::default()),
-            depth_view: depth.create_view(&wgpu::TextureViewDescriptor::default()),
-            color,
-            size,
-        }
-    }
-
-    /// Copies the colour texture back to the CPU as tightly packed RGBA8 rows, top row first.
-    pub fn read_rgba(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u8>, String> {
-        read_texture(device, queue, &self.color, self.size)
-    }
-}
-
-/// Copies an RGBA8 texture of `size` back to the CPU (tightly packed rows, top first).
-pub fn read_texture(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    texture: &wgpu::Texture,
-    size: [u32; 2],
-) -> Result<Vec<u8>, String> {
-    let [w, h] = size;
-    let row = 4 * w;
-    let padded =
-        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("endonav readback"),
-        size: u64::from(padded) * u64::from(h),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-        label: Some("endonav readback"),
-    });
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(h),
-            },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    queue.submit([encoder.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        })
-        .map_err(|e| format!("waiting for the GPU: {e}"))?;
-    rx.recv()
-        .map_err(|e| format!("readback: {e}"))?
-        .map_err(|e| format!("readback: {e}"))?;
-    let view = buffer
-        .get_mapped_range(..)
-        .map_err(|e| format!("readback: {e:?}"))?;
-    let mut out = Vec::with_capacity((row * h) as usize);
-    for y in 0..h as usize {
-        let start = y * padded as usize;
-        out.extend_from_slice(&view[start..start + row as usize]);
-    }
-    drop(view);
-    buffer.unmap();
-    Ok(out)
 }
 
 /// A vertex buffer that grows (doubling) when a frame needs more.
@@ -234,103 +108,6 @@ pub struct Renderer {
     wall_source: Option<Arc<WallMesh>>,
 }
 
-/// The WGSL sources, by file name (for the renderer and the naga test).
-pub const SHADERS: [(&str, &str); 3] = [
-    ("mesh.wgsl", include_str!("../../shaders/mesh.wgsl")),
-    ("line.wgsl", include_str!("../../shaders/line.wgsl")),
-    ("blit.wgsl", include_str!("../../shaders/blit.wgsl")),
-];
-
-/// Copies a [`Canvas`] into another render pass (egui's) over the pass's viewport.
-pub struct CanvasBlit {
-    pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
-    bind_group: Option<wgpu::BindGroup>,
-}
-
-impl CanvasBlit {
-    /// A blit into targets of `format` (no depth attachment).
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blit.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADERS[2].1.into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("endonav blit layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("endonav blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("endonav blit"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: Default::default(),
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some(if format.is_srgb() {
-                    "fs_linear"
-                } else {
-                    "fs_main"
-                }),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        Self {
-            pipeline,
-            layout,
-            bind_group: None,
-        }
-    }
-
-    /// Points the blit at `canvas` (after the canvas was created or resized).
-    pub fn set_source(&mut self, device: &wgpu::Device, canvas: &Canvas) {
-        self.bind_group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("endonav blit source"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&canvas.color_view),
-            }],
-        }));
-    }
-
-    /// Draws the canvas over the pass's viewport.
-    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
-        if let Some(group) = &self.bind_group {
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, group, &[]);
-            pass.draw(0..3, 0..1);
-        }
-    }
-}
-
 impl Renderer {
     /// Creates the pipelines on `device` for colour targets of `format` (with a
     /// [`DEPTH_FORMAT`] depth attachment). An sRGB format gets linear output.
@@ -346,8 +123,8 @@ impl Renderer {
                 source: wgpu::ShaderSource::Wgsl(src.into()),
             })
         };
-        let mesh = module(SHADERS[0].0, SHADERS[0].1);
-        let line = module(SHADERS[1].0, SHADERS[1].1);
+        let mesh = module(shaders::MESH.0, shaders::MESH.1);
+        let line = module(shaders::LINE.0, shaders::LINE.1);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("endonav globals layout"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -394,73 +171,12 @@ impl Renderer {
                     shader: &wgpu::ShaderModule,
                     buffers: wgpu::VertexBufferLayout,
                     kind: Pass| {
-            let cull_mode = match kind {
-                // Outward (counter-clockwise) faces toward the camera are the near side.
-                Pass::WallFar => Some(wgpu::Face::Front),
-                Pass::WallNear => Some(wgpu::Face::Back),
-                _ => None,
+            let target = Target {
+                layout: &pipeline_layout,
+                format,
+                fragment_entry,
             };
-            let (topology, blend, depth_write, depth_compare) = match kind {
-                Pass::Opaque => (
-                    wgpu::PrimitiveTopology::TriangleList,
-                    None,
-                    true,
-                    wgpu::CompareFunction::Less,
-                ),
-                Pass::Translucent | Pass::WallFar | Pass::WallNear => (
-                    wgpu::PrimitiveTopology::TriangleList,
-                    Some(wgpu::BlendState::ALPHA_BLENDING),
-                    false,
-                    wgpu::CompareFunction::Less,
-                ),
-                Pass::Lines => (
-                    wgpu::PrimitiveTopology::LineList,
-                    None,
-                    true,
-                    wgpu::CompareFunction::LessEqual,
-                ),
-                Pass::Overlay => (
-                    wgpu::PrimitiveTopology::LineList,
-                    Some(wgpu::BlendState::ALPHA_BLENDING),
-                    false,
-                    wgpu::CompareFunction::Always,
-                ),
-            };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(buffers)],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology,
-                    cull_mode,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(depth_compare),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: shader,
-                    entry_point: Some(fragment_entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            pipeline(device, &target, label, shader, buffers, kind)
         };
         Self {
             format,
@@ -553,7 +269,8 @@ impl Renderer {
     }
 
     /// Draws `scene` seen by `camera` into `canvas` (cleared to [`BACKGROUND`] first),
-    /// recording into `encoder`. The renderer must have been made for [`COLOR_FORMAT`].
+    /// recording into `encoder`. The renderer must have been made for
+    /// [`COLOR_FORMAT`](super::canvas::COLOR_FORMAT).
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &mut self,
@@ -633,6 +350,7 @@ impl Renderer {
     }
 }
 
+/// The kinds of draw a frame makes, in the order [`Renderer::paint`] records them.
 #[derive(Clone, Copy)]
 enum Pass {
     Opaque,
@@ -641,4 +359,108 @@ enum Pass {
     WallNear,
     Lines,
     Overlay,
+}
+
+impl Pass {
+    /// Which faces are dropped: the wall is drawn twice, its far side then its near side.
+    fn cull_mode(self) -> Option<wgpu::Face> {
+        match self {
+            // Outward (counter-clockwise) faces toward the camera are the near side.
+            Pass::WallFar => Some(wgpu::Face::Front),
+            Pass::WallNear => Some(wgpu::Face::Back),
+            _ => None,
+        }
+    }
+
+    /// Topology, blending, depth writes and the depth test of the pass.
+    fn state(
+        self,
+    ) -> (
+        wgpu::PrimitiveTopology,
+        Option<wgpu::BlendState>,
+        bool,
+        wgpu::CompareFunction,
+    ) {
+        match self {
+            Pass::Opaque => (
+                wgpu::PrimitiveTopology::TriangleList,
+                None,
+                true,
+                wgpu::CompareFunction::Less,
+            ),
+            Pass::Translucent | Pass::WallFar | Pass::WallNear => (
+                wgpu::PrimitiveTopology::TriangleList,
+                Some(wgpu::BlendState::ALPHA_BLENDING),
+                false,
+                wgpu::CompareFunction::Less,
+            ),
+            Pass::Lines => (
+                wgpu::PrimitiveTopology::LineList,
+                None,
+                true,
+                wgpu::CompareFunction::LessEqual,
+            ),
+            Pass::Overlay => (
+                wgpu::PrimitiveTopology::LineList,
+                Some(wgpu::BlendState::ALPHA_BLENDING),
+                false,
+                wgpu::CompareFunction::Always,
+            ),
+        }
+    }
+}
+
+/// What every pipeline of a renderer shares: its layout and its colour target.
+struct Target<'a> {
+    layout: &'a wgpu::PipelineLayout,
+    format: wgpu::TextureFormat,
+    fragment_entry: &'static str,
+}
+
+/// One pipeline: `shader` with vertices of `buffers`, drawn as `kind` says into `target`
+/// with a [`DEPTH_FORMAT`] depth attachment.
+fn pipeline(
+    device: &wgpu::Device,
+    target: &Target<'_>,
+    label: &str,
+    shader: &wgpu::ShaderModule,
+    buffers: wgpu::VertexBufferLayout,
+    kind: Pass,
+) -> wgpu::RenderPipeline {
+    let (topology, blend, depth_write, depth_compare) = kind.state();
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(target.layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(buffers)],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology,
+            cull_mode: kind.cull_mode(),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(depth_write),
+            depth_compare: Some(depth_compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some(target.fragment_entry),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: target.format,
+                blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }

@@ -5,7 +5,7 @@
 //! - Action (Eq. 6, 5 values in [-1, 1]): four tendon increments and one axial increment,
 //!   scaled by `tendon_step_mm` and `insert_step_mm` per step. Accumulated tendon values are
 //!   clamped to [-7, 7] mm and the insertion to its range.
-//! - Reward (Eq. 7): R = Rf·[reached] - μ1·Rd - μ2·Re with Rd the tip-target distance (mm)
+//! - Reward (Eq. 7): R = Rf·\[reached\] - μ1·Rd - μ2·Re with Rd the tip-target distance (mm)
 //!   and Re the step count in the episode (1 at the first step): "the more steps are taken,
 //!   the more negative". Rf = 1000, μ1 = 8, μ2 = 1.
 //! - Reaching the target within the tolerance terminates the episode; the step limit (128)
@@ -26,15 +26,23 @@
 //!   with the robot inside the stomach and contact on. Same observation, action and reward.
 
 use super::reach::WallTargets;
-use crate::sim::{Controls, SimError, World};
+use crate::sim::{Controls, RobotGeometry, SimError, World, WorldConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 
+/// The observation layout of the navigation tasks (Eq. 5), as policy files record it.
+pub const NAV_OBSERVATION_LAYOUT: &str =
+    "eq5: tip_mm[3], tendons_mm[4], last_axial_mm, target_mm[3], step";
+/// Length of the navigation observation (Eq. 5).
+pub const OBSERVATION_DIM: usize = 12;
+/// Length of the navigation action (Eq. 6).
+pub const ACTION_DIM: usize = 5;
+
 /// Observation vector (Eq. 5).
-pub type Observation = [f32; 12];
+pub type Observation = [f32; OBSERVATION_DIM];
 /// Action vector (Eq. 6), each component in [-1, 1].
-pub type Action = [f32; 5];
+pub type Action = [f32; ACTION_DIM];
 
 /// Where targets are drawn (world frame, mm).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -334,4 +342,12 @@ impl NavEnv {
             }
         }
     }
+}
+
+/// The default robot in the default world, in free space.
+pub fn default_world() -> Result<World, super::RlError> {
+    let mesh = RobotGeometry::default()
+        .build()
+        .map_err(super::RlError::DefaultMesh)?;
+    Ok(World::new(WorldConfig::default(), &mesh)?)
 }

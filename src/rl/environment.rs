@@ -5,8 +5,8 @@
 //! truncated, info }`. Observations and actions are flat `f32` vectors so one trainer serves
 //! every task; actions are in [-1, 1] per component and each environment scales them.
 
-use super::env::{NavEnv, StepResult};
-use super::pendulum::Pendulum;
+use super::env::{ACTION_DIM, NavEnv, OBSERVATION_DIM, StepResult};
+use super::pendulum::{PENDULUM_ACTION_DIM, PENDULUM_OBSERVATION_DIM, Pendulum};
 
 /// What a step reports besides reward and episode ends.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -68,16 +68,16 @@ impl From<StepResult> for Step {
 
 impl Environment for NavEnv {
     fn observation_dim(&self) -> usize {
-        12
+        OBSERVATION_DIM
     }
     fn action_dim(&self) -> usize {
-        5
+        ACTION_DIM
     }
     fn reset(&mut self, seed: u64) -> Vec<f32> {
         NavEnv::reset(self, seed).to_vec()
     }
     fn step(&mut self, action: &[f32]) -> Step {
-        let mut a = [0.0f32; 5];
+        let mut a = [0.0f32; ACTION_DIM];
         for (dst, src) in a.iter_mut().zip(action) {
             *dst = *src;
         }
@@ -94,10 +94,10 @@ pub struct PendulumEnv(pub Pendulum);
 
 impl Environment for PendulumEnv {
     fn observation_dim(&self) -> usize {
-        3
+        PENDULUM_OBSERVATION_DIM
     }
     fn action_dim(&self) -> usize {
-        1
+        PENDULUM_ACTION_DIM
     }
     fn reset(&mut self, seed: u64) -> Vec<f32> {
         self.0.reset(seed).to_vec()

@@ -5,7 +5,7 @@
 //! Noise x (%) is the paper's maximum disturbance error: a uniform sample in
 //! [-x/100, x/100] added to each action component, then clipped to [-1, 1].
 
-use super::env::NavEnv;
+use super::env::{ACTION_DIM, NavEnv};
 use super::policy_file::Policy;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -92,7 +92,7 @@ pub fn drive_to_target(
     loop {
         let mut action = policy.act(&obs);
         disturb(&mut action, noise_percent, &mut rng);
-        let mut a = [0.0f32; 5];
+        let mut a = [0.0f32; ACTION_DIM];
         a.iter_mut().zip(&action).for_each(|(d, s)| *d = *s);
         let r = env.step(&a);
         steps += 1;
@@ -121,21 +121,6 @@ pub fn drive_to_target(
             };
         }
         obs = r.observation.to_vec();
-    }
-}
-
-/// Median of the finite values (NaN when there are none).
-pub fn median(v: &[f64]) -> f64 {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return f64::NAN;
-    }
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
     }
 }
 

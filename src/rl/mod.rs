@@ -2,21 +2,305 @@
 //! Gymnasium-shaped environment interface, and PPO on burn (networks, losses, the
 //! resumable trainer, policy files). This layer uses `sim` only; it knows nothing of
 //! rendering or the UI.
+//!
+//! In the commands below, `endonav` is `cargo run --release --` or `target/release/endonav`.
+//!
+//! # Navigation environments
+//!
+//! `src/rl/env.rs` implements the paper's MDP behind a Gymnasium-shaped trait
+//! (`src/rl/environment.rs`: `reset(seed)`, `step(action) -> observation, reward, terminated,
+//! truncated, info`, with the tip-target distance in mm, success and any simulation error in
+//! `info`).
+//!
+//! - **Observation (Eq. 5).** Tip position (mm), the four tendon values (mm), the last axial
+//!   motion (mm), the target (mm), and the step count.
+//! - **Action (Eq. 6).** Five values in [−1, 1]: 0.5 mm of tendon and 2 mm of insertion per
+//!   step at ±1. Tendon values are clamped to [−7, 7] mm, insertion to [0, 80] mm.
+//! - **Reward (Eq. 7).** `R = 1000·[reached] − 8·distance_mm − 1·step`. The step count Re is 1
+//!   at the first step.
+//! - **Episode ends.** Reaching the tolerance terminates the episode. Step 128 truncates it
+//!   (and is bootstrapped). A simulation error truncates it too: it counts as a failure,
+//!   carries its reason, is not bootstrapped from the broken state, and training goes on.
+//! - **Parallel stepping.** `step_parallel` steps many environments on all cores, with
+//!   results independent of the thread count.
+//!
+//! The target regions (world frame, mm) come from the measured workspace. At full pull the
+//! static lateral reach is 42 mm at insertion 0 and 35.5 mm at 80.
+//!
+//! - **`free-cylinder` (E_f1).** The side of the cylinder of radius 25 mm about the z axis,
+//!   for z in [−190, −115]: reachable by bending alone over the whole insertion range. The
+//!   radius is below the smallest static reach and above half the largest; a 25 mm bend puts
+//!   the tip at z = −113 mm at insertion 0 and −192 mm at 80, so the height is that span less
+//!   2 mm at each end.
+//! - **`free-sphere` (E_f2).** The ball of radius 55 mm centred at (0, 0, −150). It contains the
+//!   Fig. 8 circle: radius 50 mm, horizontal, at z = −150.
+//! - **`stomach` (E_s).** Targets on the reachable stomach wall; see "The stomach
+//!   environment E_s" below.
+//!
+//! # PPO
+//!
+//! PPO-Clip on burn's CPU backend (`src/rl/trainer/`), checked against the list in
+//! `ppo.md`: GAE(λ) that bootstraps time-limit truncations with the value of the real final
+//! observation and never a terminated or failed step; the raw sampled action and its
+//! log-probability are stored and only the environment clips; advantages are normalised per
+//! minibatch; entropy bonus, clipped value loss, global gradient-norm clipping; running
+//! observation normalisation whose statistics are saved with the policy; reward scaling by the
+//! running spread of the discounted return (as CleanRL). Actor 128-64 (tanh) with a tanh on
+//! the mean and a learned state-independent log-std; critic 256-256; orthogonal initialisation
+//! from our own seeded generator.
+//!
+//! - **Settings.** All in `PpoConfig` (`src/rl/ppo_config.rs`), overridable by
+//!   `--config FILE.toml` (any subset; unknown names are errors). Learning rate 3e-4 (linearly
+//!   annealed), 8 environments × 256 steps per rollout, 10 epochs, γ 0.99, λ 0.95, clip 0.2,
+//!   grad-norm 0.5, entropy 0.
+//! - **"Batch 512"** is read as the minibatch size, as Stable-Baselines3 (the authors' stack)
+//!   names it: each 2048-step rollout is split into 4 minibatches of 512.
+//! - **Exploration.** A learned log-std. The navigation policies start it at −0.5
+//!   (`assets/configs/navigation.toml`): at CleanRL's std 1 most sampled actions saturate.
+//! - **A state machine.** The trainer collects, then updates minibatch by minibatch, and can
+//!   be advanced in slices: `step_slice` runs one environment step or one minibatch, `run_for`
+//!   runs slices for a time budget (the app calls it each frame), `run_update` runs a whole
+//!   update flat out. Slicing and thread count do not change a run (tested bit for bit).
+//! - **Determinism.** Every random draw (initial weights, action noise, minibatch order,
+//!   episode seeds) comes from ChaCha8 streams derived from (seed, update, environment).
+//!
+//! Sanity check on Pendulum-v1 (`src/rl/pendulum.rs`, Gymnasium's dynamics), with RL-Zoo's
+//! Pendulum settings in `assets/configs/pendulum.toml`:
+//!
+//! ```sh
+//! cargo run --release -- train --env pendulum --config assets/configs/pendulum.toml --out runs/pendulum --steps 200000
+//! ```
+//!
+//! It goes from −1250 (first update, a random policy) past −400 at 57 k steps and ends at
+//! −189 (mean of the last four updates) after 200 k steps, in 68 s on one core; the
+//! deterministic policy scores better than −400 too (`cargo test --release --test ppo`
+//! checks both on 100 k steps). Curve and metrics: `assets/pendulum/` (the curve is
+//! `assets/pendulum/training.png`).
+//!
+//! # Training and evaluation
+//!
+//! A run folder holds `run.json`, `metrics.csv` (one row per update: CleanRL's names
+//! `episodic_return`, `episodic_length`, `value_loss`, `policy_loss`, `entropy`,
+//! `old_approx_kl`, `approx_kl`, `clipfrac`, `explained_variance`, `SPS`, `learning_rate`, plus
+//! `success_rate`, `final_distance_mm`, `sim_errors`), `checkpoint/` (written atomically every
+//! 10 updates and on Ctrl+C), `policy/` and `training.png`. `--resume DIR` continues a run
+//! (episodes in flight restart, so it is not bit-identical to an uninterrupted run);
+//! `--init-from POLICY` starts from a trained policy (the paper's retrain strategy). A policy
+//! is a folder: `model.bpk` (burn's record of actor and critic) and `policy.json` (task,
+//! observation layout, normalisation statistics, tolerance, MDP and region, PPO settings).
+//!
+//! ```text
+//! endonav train --env free-cylinder|free-sphere --out DIR [--seed S] [--steps N | --episodes N]
+//!               [--tolerance-mm T] [--init-from POLICY] [--resume DIR] [--config FILE.toml]
+//! endonav eval --policy P [--env E] [--targets N] [--seed S] [--noise 0,15,30,45,60]
+//!              [--tolerances 1,2,3,5,10,20] [--out DIR] [--json]
+//! endonav circle --policy P [--radius-mm 50] [--points 20] [--out DIR] [--json]
+//! endonav plot --metrics DIR/metrics.csv --out FILE.png
+//! ```
+//!
+//! - **eval.** The deterministic policy (mean action) on N fresh targets, the same targets at
+//!   every noise level. Noise x is the paper's maximum disturbance: a uniform sample in
+//!   [−x/100, x/100] added to each action component, then clipped to [−1, 1]. Success at
+//!   tolerance T means the tip came within T mm at some step (first passage) of an episode that
+//!   ends at the training tolerance or after 128 steps; so success below the training tolerance
+//!   counts only the final step. The final distance (Fig. 6b) is taken where the episode ends.
+//!   Simulation errors count as failures. `--out` writes `eval.json`,
+//!   `success_vs_tolerance.{csv,png}` (Fig. 6a) and `final_distance.csv` with
+//!   `final_distance_density.png` (Fig. 6b).
+//! - **circle.** Fig. 8: 20 points on the horizontal circle of radius 50 mm centred at
+//!   (0, 0, −150) mm, followed closed loop without reset; the policy moves to the next point on
+//!   success (its training tolerance) or after 128 steps. The error of a point is the distance
+//!   when it moves on.
+//!
+//! Smoke versions, as `.ci/run` runs them:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --out /tmp/smoke --steps 4096      # two updates
+//! endonav eval --policy assets/policies/pi1-free-cylinder --targets 20 --json
+//! endonav circle --policy assets/policies/pi2-free-sphere --json
+//! endonav bench --steps 50 --trainer                                   # also times the trainer's slices
+//! ```
+//!
+//! # The shipped policies
+//!
+//! Each policy folder in `assets/policies/` holds its `metrics.csv`, `training.png`, and
+//! `eval/` (π2 also `circle/`; π2, π3 and π4 `eval-stomach/`) as the commands below wrote
+//! them; the figures here are read from those files.
+//!
+//! ## π1: free-cylinder
+//!
+//! `assets/policies/pi1-free-cylinder`, trained on `free-cylinder` with a 3 mm tolerance. It
+//! was started for 1.8 M steps and interrupted with Ctrl+C at 522 k steps to fit the session,
+//! then resumed with a 1.2 M budget (so the learning rate, annealed over the budget, dropped
+//! from 2.1e-4 to 1.7e-4 at the resume):
+//!
+//! ```sh
+//! endonav train --env free-cylinder --config assets/configs/navigation.toml --out runs/pi1 --steps 1800000 --seed 1
+//! # Ctrl+C after update 255
+//! endonav train --resume runs/pi1 --steps 1200000
+//! endonav eval --policy runs/pi1/policy --targets 5000 --seed 2024 --out runs/pi1-eval
+//! ```
+//!
+//! One command with the final budget reproduces it with a seed π1 did not use, on a quiet
+//! machine: `endonav train --env free-cylinder --config assets/configs/navigation.toml --out
+//! runs/seed7 --steps 1200000 --seed 7` took **38 min 17 s** (median 527 steps/s, 27 234
+//! episodes; training success passed 90 % at 391 k steps, 12 min), and `endonav eval --policy
+//! runs/seed7/policy --targets 1000 --seed 99 --noise 0,15,30` gave 100.0 %, 100.0 % and
+//! 99.9 % within 3 mm.
+//!
+//! Evaluation on 5000 fresh targets (`assets/policies/pi1-free-cylinder/eval/eval.json`),
+//! Fig. 6a and 6b:
+//!
+//! | noise | ≤ 1 mm | ≤ 2 mm | ≤ 3 mm | ≤ 5 mm | ≤ 10 mm | ≤ 20 mm | median final distance | mean steps |
+//! |---|---|---|---|---|---|---|---|---|
+//! | 0 % | 0.0 % | 10.2 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.60 mm | 22.0 |
+//! | 15 % | 0.0 % | 11.0 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.60 mm | 23.2 |
+//! | 30 % | 0.6 % | 16.2 % | 99.9 % | 100.0 % | 100.0 % | 100.0 % | 2.56 mm | 25.4 |
+//! | 45 % | 2.1 % | 21.6 % | 99.7 % | 100.0 % | 100.0 % | 100.0 % | 2.49 mm | 28.2 |
+//! | 60 % | 2.3 % | 25.5 % | 98.9 % | 100.0 % | 100.0 % | 100.0 % | 2.45 mm | 32.1 |
+//!
+//! 5000 targets, seed 2024, episodes end at 3.0 mm; 654205 steps in 1347 s.
+//!
+//! The pass mark (≥ 90 % within 3 mm at noise 0, 15 and 30 %) holds with margin. Success
+//! below 3 mm counts only the last step, since episodes end at the training tolerance
+//! (`--tolerance-mm 1` evaluates with episodes that go on). Figures:
+//! `assets/policies/pi1-free-cylinder/eval/success_vs_tolerance.png` (success versus
+//! tolerance) and `assets/policies/pi1-free-cylinder/eval/final_distance_density.png` (final
+//! distance densities).
+//!
+//! Training (`assets/policies/pi1-free-cylinder/metrics.csv`): 1 200 128 environment steps,
+//! 25 891 episodes (the paper: 52 634), 586 updates, 47 min 49 s of wall time on this 2-core
+//! machine while other builds and tests ran beside it; median 444 env steps/s including the
+//! updates. The training success rate (stochastic policy) passed 90 % after 616 k steps
+//! (27 min). Curve: `assets/policies/pi1-free-cylinder/training.png`.
+//!
+//! ## π2: free-sphere, and the Fig. 8 circle
+//!
+//! `assets/policies/pi2-free-sphere`: π1 retrained on `free-sphere` with the paper's 20 mm
+//! tolerance (the retrain strategy; the paper does not say how π2 started).
+//!
+//! ```sh
+//! endonav train --env free-sphere --init-from assets/policies/pi1-free-cylinder --config assets/configs/navigation.toml --out runs/pi2 --steps 200000 --seed 2
+//! endonav eval --policy runs/pi2/policy --targets 1000 --seed 2024 --out runs/pi2-eval
+//! endonav circle --policy runs/pi2/policy --out runs/pi2-circle
+//! ```
+//!
+//! Evaluation on 1000 fresh targets in the ball (`assets/policies/pi2-free-sphere/eval/eval.json`):
+//!
+//! | noise | ≤ 1 mm | ≤ 2 mm | ≤ 3 mm | ≤ 5 mm | ≤ 10 mm | ≤ 20 mm | median final distance | mean steps |
+//! |---|---|---|---|---|---|---|---|---|
+//! | 0 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 1.0 % | 100.0 % | 19.08 mm | 13.9 |
+//! | 15 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 1.0 % | 100.0 % | 19.06 mm | 14.4 |
+//! | 30 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 0.8 % | 100.0 % | 19.06 mm | 15.0 |
+//! | 45 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 1.0 % | 100.0 % | 19.09 mm | 15.8 |
+//! | 60 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 0.9 % | 100.0 % | 19.08 mm | 16.6 |
+//!
+//! 1000 targets, seed 2024, episodes end at 20.0 mm; 75660 steps in 198 s.
+//!
+//! π2 reaches every target within its 20 mm tolerance in about 14 steps and stops there (it
+//! was never rewarded for going closer). The Fig. 8 circle
+//! (`assets/policies/pi2-free-sphere/circle/circle.json`): median error 18.7 mm, max 20.0 mm,
+//! 20 of 20 points reached within 20 mm; the reached points lie inside the 50 mm circle, at
+//! about 35 mm from the axis, since the policy moves on as soon as it is within 20 mm.
+//! Retraining took 200 704 steps, 12 936 episodes and 14 min 26 s (beside π1's evaluation).
+//! Figure: `assets/policies/pi2-free-sphere/circle/circle.png` (π2 on the Fig. 8 circle).
+//!
+//! # The stomach environment E_s
+//!
+//! `--env stomach`: the robot starts as in free space, straight at insertion 0, which puts it
+//! down the esophagus with the tip just past the cardia (our reading of Fig. 7d's initial
+//! posture). Observation, action and reward are the free-space ones. Targets are drawn,
+//! area-weighted, on the reachable part of the wall (the wall itself and contact are in the
+//! `sim` module's docs): the triangles within 5 mm of a tip position visited by a seeded
+//! sweep of 100 000 steps. The sweep chains random waypoints (every tendon value and the
+//! insertion uniform in their ranges, a new waypoint every 8–32 steps) approached at the
+//! MDP's action scale in episodes of 128 steps from the initial pose; random waypoints reach
+//! the workspace's edges, which independent random actions average away. **Reachable: 3323 of
+//! 35 144 triangles, 10.2 % of the wall's area**, from 100 096 tip positions (216 s on 2
+//! threads). The result is cached as `<mesh>.reach.json` beside the mesh (the shipped one is
+//! built into the binary) and recomputed when the mesh or the robot configuration changes:
+//!
+//! ```sh
+//! cargo run --release -- reach --stomach assets/stomach/stomach.obj   # recompute the shipped cache
+//! ```
+//!
+//! The training tolerance of E_s is 5 mm (the paper does not give it; at 10 mm π2 already
+//! succeeds on 91 % of the training targets, which would leave nothing for contact to teach).
+//!
+//! ## π3, π4 and Fig. 7f
+//!
+//! ```sh
+//! cargo run --release -- train --env stomach --init-from assets/policies/pi2-free-sphere \
+//!     --config assets/configs/navigation.toml --steps 250000 --seed 3 --out runs/pi3   # π3
+//! cargo run --release -- train --env stomach \
+//!     --config assets/configs/navigation.toml --steps 250000 --seed 4 --out runs/pi4   # π4
+//! cargo run --release -- eval --policy assets/policies/pi3-stomach-retrained --env stomach \
+//!     --targets 300 --seed 2026 --noise 0,30 --tolerances 3,5,10,15,20 --tolerance-mm 3 \
+//!     --out assets/policies/pi3-stomach-retrained/eval-stomach    # likewise for π2 and π4
+//! cargo run --release -- plot --compare "pi2 free space=assets/policies/pi2-free-sphere/eval-stomach,pi3 retrained=assets/policies/pi3-stomach-retrained/eval-stomach,pi4 direct=assets/policies/pi4-stomach-direct/eval-stomach" \
+//!     --out assets/figures/fig7f-stomach.png
+//! ```
+//!
+//! π3 (`assets/policies/pi3-stomach-retrained`) is π2 retrained in the stomach
+//! (`--init-from`), π4 (`assets/policies/pi4-stomach-direct`) is trained from scratch there,
+//! both for 251 904 steps (29 min each, run side by side on the 2 cores). All three are
+//! evaluated on the same fresh wall targets with the same episode end (3 mm, so every episode
+//! runs its 128 steps and "within T" is first passage within T):
+//!
+//! | success within | 3 mm | 5 mm | 10 mm | 15 mm | 20 mm |
+//! |---|---|---|---|---|---|
+//! | π2 (free space), 300 targets | 0 % | 11.7 % | 79.0 % | 91.3 % | 99.3 % |
+//! | **π3 (retrained)**, 300 targets | 0 % | **18.0 %** | **85.0 %** | **95.0 %** | 99.3 % |
+//! | π4 (direct), 300 targets | 0 % | 13.0 % | 62.7 % | 85.0 % | 96.3 % |
+//! | π2, 50 targets (the paper's count) | 0 % | 12 % | 84 % | 98 % | 100 % |
+//! | π3, 50 targets | 0 % | 14 % | 92 % | 98 % | 100 % |
+//! | π4, 50 targets | 0 % | 12 % | 74 % | 88 % | 100 % |
+//!
+//! Figure: `assets/figures/fig7f-stomach.png` (Fig. 7f: success versus tolerance in the
+//! stomach).
+//!
+//! **The paper's ordering π3 > π2 > π4 holds** at 10 and 15 mm (π3 leads π2 by 6 and 4
+//! points on 300 targets, about 2 standard errors of an unpaired difference each, so that gap
+//! is suggestive; π4 trails by 22 and 10 points, which is clear). At 5 mm π4 edges past π2
+//! (13.0 against 11.7 %, well within noise) and at 20 mm π2 and π3 tie. No policy gets within
+//! 3 mm: the tip's centre only comes that close to the wall head-on. With 30 % action noise
+//! the table barely moves (`eval-stomach/eval.json`). The wall load differs in kind: π4
+//! learned to lean on the wall (it touches it in a median 49 % of its steps, against 7 % for
+//! π3 and 8 % for π2), and its median peak contact force is twice π3's (0.020 against
+//! 0.011 N).
+//!
+//! The training curves share one plot:
+//!
+//! ```sh
+//! endonav plot --metrics "pi3 retrained from pi2=assets/policies/pi3-stomach-retrained/metrics.csv,pi4 trained directly=assets/policies/pi4-stomach-direct/metrics.csv" --out assets/figures/stomach-training.png
+//! ```
+//!
+//! π3 starts where π2 left off (18 % stochastic training success at 5 mm) and ends at 39 %;
+//! π4 starts at 0 % and ends at 29 %, with a return that never catches up (figure:
+//! `assets/figures/stomach-training.png`, π3 and π4 training in the stomach).
 
 pub mod env;
 pub mod environment;
+pub mod error;
 pub mod evaluate;
 pub mod gae;
+pub mod metrics;
 pub mod normalize;
 pub mod pendulum;
 pub mod policy;
 pub mod policy_file;
 pub mod ppo_config;
 pub mod reach;
+pub mod run_folder;
+pub mod stomach_scene;
+pub mod tasks;
 pub mod trainer;
 
 pub use env::{Action, EnvConfig, NavEnv, Observation, StepResult, TargetRegion};
 pub use environment::{Environment, PendulumEnv, Step, StepInfo, step_parallel};
+pub use error::RlError;
+pub use metrics::UpdateMetrics;
 pub use policy_file::{Policy, PolicyMeta};
 pub use ppo_config::PpoConfig;
-pub use trainer::{Budget, EpisodeRecord, Trainer, TrainerState, UpdateMetrics};
+pub use tasks::Task;
+pub use trainer::{Budget, EpisodeRecord, Trainer, TrainerState};

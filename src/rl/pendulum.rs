@@ -16,6 +16,11 @@ pub struct Pendulum {
     steps: u32,
 }
 
+/// Length of Pendulum-v1's observation (cos θ, sin θ, θ̇).
+pub const PENDULUM_OBSERVATION_DIM: usize = 3;
+/// Length of Pendulum-v1's action (the torque).
+pub const PENDULUM_ACTION_DIM: usize = 1;
+
 /// The episode length of Pendulum-v1 (a time limit: truncation).
 pub const PENDULUM_STEPS: u32 = 200;
 
@@ -35,7 +40,7 @@ impl Default for Pendulum {
 
 impl Pendulum {
     /// θ ~ U[-π, π], θ̇ ~ U[-1, 1].
-    pub fn reset(&mut self, seed: u64) -> [f32; 3] {
+    pub fn reset(&mut self, seed: u64) -> [f32; PENDULUM_OBSERVATION_DIM] {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         self.theta = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
         self.theta_dot = rng.random_range(-1.0..1.0);
@@ -44,7 +49,7 @@ impl Pendulum {
     }
 
     /// (cos θ, sin θ, θ̇).
-    pub fn observation(&self) -> [f32; 3] {
+    pub fn observation(&self) -> [f32; PENDULUM_OBSERVATION_DIM] {
         [
             self.theta.cos() as f32,
             self.theta.sin() as f32,
@@ -53,7 +58,7 @@ impl Pendulum {
     }
 
     /// One step with torque `u` (clipped to ±2): (observation, reward, truncated).
-    pub fn step(&mut self, u: f64) -> ([f32; 3], f64, bool) {
+    pub fn step(&mut self, u: f64) -> ([f32; PENDULUM_OBSERVATION_DIM], f64, bool) {
         let (g, m, l, dt) = (10.0, 1.0, 1.0, 0.05);
         let u = if u.is_finite() {
             u.clamp(-2.0, 2.0)

@@ -129,7 +129,7 @@ impl Critic {
     }
 
     /// # Shapes
-    /// `obs` [batch, obs_dim] -> [batch]
+    /// `obs`: `[batch, obs_dim]` -> `[batch]`
     pub fn forward(&self, obs: Tensor<2>) -> Tensor<1> {
         let x = self.l1.forward(obs).tanh();
         let x = self.l2.forward(x).tanh();
@@ -149,7 +149,7 @@ pub struct ActorCritic {
 /// Log-density of `act` under N(mean, exp(log_std)²), summed over action components.
 ///
 /// # Shapes
-/// `mean`, `act` [batch, act_dim]; `log_std` [act_dim] -> [batch]
+/// `mean`, `act`: `[batch, act_dim]`; `log_std`: `[act_dim]` -> `[batch]`
 pub fn gaussian_log_prob(mean: Tensor<2>, log_std: Tensor<1>, act: Tensor<2>) -> Tensor<1> {
     let log_std: Tensor<2> = log_std.unsqueeze(); // [1, act_dim], broadcasts over the batch
     let z = (act - mean) / log_std.clone().exp();
@@ -158,7 +158,7 @@ pub fn gaussian_log_prob(mean: Tensor<2>, log_std: Tensor<1>, act: Tensor<2>) ->
         .squeeze_dim::<1>(1)
 }
 
-/// Entropy of the Gaussian with per-component `log_std` (a [1] tensor).
+/// Entropy of the Gaussian with per-component `log_std` (a `[1]` tensor).
 pub fn gaussian_entropy(log_std: Tensor<1>) -> Tensor<1> {
     (log_std + 0.5 * (1.0 + LN_2PI)).sum()
 }
@@ -166,7 +166,7 @@ pub fn gaussian_entropy(log_std: Tensor<1>) -> Tensor<1> {
 /// PPO-Clip policy loss: -mean(min(r A, clip(r, 1-ε, 1+ε) A)) with r = exp(logp - logp_old).
 ///
 /// # Shapes
-/// all inputs [batch] -> [1]
+/// all inputs `[batch]` -> `[1]`
 pub fn clipped_surrogate_loss(
     logp: Tensor<1>,
     logp_old: Tensor<1>,
@@ -235,6 +235,7 @@ pub fn clip_global_grad_norm<M: Module>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rl::env::{ACTION_DIM, OBSERVATION_DIM};
     use burn::tensor::TensorData;
 
     fn t2(v: Vec<f32>, rows: usize, cols: usize, d: &Device) -> Tensor<2> {
@@ -312,7 +313,7 @@ mod tests {
     fn layers_start_orthogonal_with_their_gain() {
         let d = Device::flex();
         let mut rng = rand::SeedableRng::seed_from_u64(4);
-        for (i, o) in [(12, 128), (64, 5)] {
+        for (i, o) in [(OBSERVATION_DIM, 128), (64, ACTION_DIM)] {
             let l = orthogonal_linear(i, o, 2.0, &mut rng, &d);
             let w = l.weight.val().into_data().try_into_vec::<f32>().unwrap();
             let m = DMatrix::<f64>::from_fn(i, o, |r, c| f64::from(w[r * o + c]));
@@ -333,10 +334,21 @@ mod tests {
         use burn::tensor::Distribution;
         let d = training_device(3);
         let model = ActorCritic {
-            actor: Actor::new(12, 5, 0.0, &mut rand::SeedableRng::seed_from_u64(2), &d),
-            critic: Critic::new(12, &mut rand::SeedableRng::seed_from_u64(3), &d),
+            actor: Actor::new(
+                OBSERVATION_DIM,
+                ACTION_DIM,
+                0.0,
+                &mut rand::SeedableRng::seed_from_u64(2),
+                &d,
+            ),
+            critic: Critic::new(
+                OBSERVATION_DIM,
+                &mut rand::SeedableRng::seed_from_u64(3),
+                &d,
+            ),
         };
-        let obs: Tensor<2> = Tensor::random([16, 12], Distribution::Normal(0.0, 1.0), &d);
+        let obs: Tensor<2> =
+            Tensor::random([16, OBSERVATION_DIM], Distribution::Normal(0.0, 1.0), &d);
         let loss = model.critic.forward(obs).mul_scalar(100.0).square().mean();
         let mut grads = GradientsParams::from_grads(loss.backward(), &model);
         let before = clip_global_grad_norm(&model, &mut grads, 0.5);

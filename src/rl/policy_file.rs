@@ -9,16 +9,15 @@
 use super::normalize::ObsNormalizer;
 use super::policy::{ActorCritic, Critic};
 use super::ppo_config::PpoConfig;
+use super::{RlError, Task};
+use crate::util::fs::write_dir_atomically;
 use burn::module::Module;
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The `format` field of every policy file.
 pub const POLICY_FORMAT: &str = "endonav-policy";
-/// The observation layout of the navigation tasks (Eq. 5).
-pub const NAV_OBSERVATION_LAYOUT: &str =
-    "eq5: tip_mm[3], tendons_mm[4], last_axial_mm, target_mm[3], step";
 
 /// What a policy needs around its weights.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -95,24 +94,22 @@ impl Policy {
     }
 
     /// Reads a policy folder (or its `policy.json`), checking what can be checked.
-    pub fn load(path: &Path) -> Result<Self, String> {
+    pub fn load(path: &Path) -> Result<Self, RlError> {
         let dir = if path.is_file() {
             path.parent().unwrap_or(Path::new(".")).to_path_buf()
         } else {
             path.to_path_buf()
         };
+        // Every failure names the policy as the user gave it.
+        let in_policy =
+            |reason: String| RlError::Policy(format!("policy {}: {reason}", path.display()));
         if !dir.is_dir() {
-            return Err(format!("policy {}: no such folder", path.display()));
+            return Err(in_policy("no such folder".into()));
         }
         let meta_path = dir.join("policy.json");
-        let text = std::fs::read_to_string(&meta_path).map_err(|e| {
-            format!(
-                "policy {}: cannot read {}: {e}",
-                path.display(),
-                meta_path.display()
-            )
-        })?;
-        let meta = parse_meta(&text).map_err(|e| format!("policy {}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(&meta_path)
+            .map_err(|e| in_policy(format!("cannot read {}: {e}", meta_path.display())))?;
+        let meta = parse_meta(&text).map_err(|e| in_policy(e.to_string()))?;
         let device = Device::flex();
         let model = load_model(
             &dir.join("model.bpk"),
@@ -120,7 +117,7 @@ impl Policy {
             meta.action_dim,
             &device,
         )
-        .map_err(|e| format!("policy {}: {e}", path.display()))?;
+        .map_err(|e| in_policy(e.to_string()))?;
         Ok(Self {
             meta,
             model,
@@ -130,11 +127,11 @@ impl Policy {
 
     /// A policy from the text of its `policy.json` and the bytes of its `model.bpk` (the
     /// app embeds the shipped policies this way, for the browser above all).
-    pub fn from_parts(policy_json: &str, model_bpk: Vec<u8>) -> Result<Self, String> {
+    pub fn from_parts(policy_json: &str, model_bpk: Vec<u8>) -> Result<Self, RlError> {
         let meta = parse_meta(policy_json)?;
         let device = Device::flex();
         let model = model_from_bytes(model_bpk, meta.observation_dim, meta.action_dim, &device)
-            .map_err(|e| format!("model.bpk: {e}"))?;
+            .map_err(|e| RlError::Weights(format!("model.bpk: {e}")))?;
         Ok(Self {
             meta,
             model,
@@ -143,46 +140,53 @@ impl Policy {
     }
 
     /// Writes the policy folder atomically.
-    pub fn save(&self, dir: &Path) -> Result<(), String> {
-        write_dir_atomically(dir, |tmp| {
+    pub fn save(&self, dir: &Path) -> Result<(), RlError> {
+        write_dir_atomically(dir, |tmp| -> Result<(), RlError> {
             save_model(&self.model, &tmp.join("model.bpk"))?;
-            let json = serde_json::to_string_pretty(&self.meta).map_err(|e| e.to_string())?;
-            std::fs::write(tmp.join("policy.json"), json + "\n")
-                .map_err(|e| format!("cannot write policy.json: {e}"))
+            let json = serde_json::to_string_pretty(&self.meta).unwrap_or_default();
+            Ok(crate::util::write_atomically(
+                &tmp.join("policy.json"),
+                json + "\n",
+            )?)
         })
     }
 
-    /// Refuses a policy whose observation layout or sizes differ from a task's.
-    pub fn check_layout(&self, layout: &str, obs_dim: usize, act_dim: usize) -> Result<(), String> {
+    /// Refuses a policy whose observation layout or sizes differ from `task`'s.
+    pub fn check_task(&self, task: Task) -> Result<(), RlError> {
+        let (layout, obs_dim, act_dim) = (
+            task.observation_layout(),
+            task.observation_dim(),
+            task.action_dim(),
+        );
         if self.meta.observation_layout != layout
             || self.meta.observation_dim != obs_dim
             || self.meta.action_dim != act_dim
         {
-            return Err(format!(
+            return Err(RlError::Policy(format!(
                 "the policy was trained for observations '{}' ({} values) and {} actions; this task has '{layout}' ({obs_dim} values) and {act_dim} actions",
                 self.meta.observation_layout, self.meta.observation_dim, self.meta.action_dim
-            ));
+            )));
         }
         Ok(())
     }
 }
 
 /// Parses and checks a `policy.json`.
-fn parse_meta(policy_json: &str) -> Result<PolicyMeta, String> {
+fn parse_meta(policy_json: &str) -> Result<PolicyMeta, RlError> {
     let meta: PolicyMeta = serde_json::from_str(policy_json)
-        .map_err(|e| format!("policy.json is not a policy: {e}"))?;
+        .map_err(|e| RlError::Policy(format!("policy.json is not a policy: {e}")))?;
     if meta.format != POLICY_FORMAT || meta.version != 1 {
-        return Err(format!(
+        return Err(RlError::Policy(format!(
             "format '{}' version {} (expected '{POLICY_FORMAT}' version 1)",
             meta.format, meta.version
-        ));
+        )));
     }
     if meta.obs_norm.mean.len() != meta.observation_dim {
-        return Err(format!(
+        return Err(RlError::Policy(format!(
             "normalisation statistics have {} components for {} observations",
             meta.obs_norm.mean.len(),
             meta.observation_dim
-        ));
+        )));
     }
     Ok(meta)
 }
@@ -196,12 +200,13 @@ pub fn normalized(norm: &ObsNormalizer, observation: &[f32], enabled: bool) -> V
     norm.normalize(&x).into_iter().map(|v| v as f32).collect()
 }
 
-/// Saves actor and critic as one burnpack file.
-pub fn save_model(model: &ActorCritic, path: &Path) -> Result<(), String> {
+/// Saves actor and critic as one burnpack file (a failure is the trainer's, not the user's:
+/// the folder was just created).
+pub fn save_model(model: &ActorCritic, path: &Path) -> Result<(), RlError> {
     model
         .clone()
         .save_file(path)
-        .map_err(|e| format!("cannot write {}: {e:?}", path.display()))
+        .map_err(|e| RlError::Training(format!("cannot write {}: {e:?}", path.display())))
 }
 
 /// Loads actor and critic of the given sizes from a burnpack file, with a clear error.
@@ -210,13 +215,14 @@ pub fn load_model(
     obs_dim: usize,
     act_dim: usize,
     device: &Device,
-) -> Result<ActorCritic, String> {
+) -> Result<ActorCritic, RlError> {
     if !path.is_file() {
-        return Err(format!("{} is missing", path.display()));
+        return Err(RlError::Weights(format!("{} is missing", path.display())));
     }
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| RlError::Weights(format!("cannot read {}: {e}", path.display())))?;
     model_from_bytes(bytes, obs_dim, act_dim, device)
-        .map_err(|e| format!("cannot load {}: {e}", path.display()))
+        .map_err(|e| RlError::Weights(format!("cannot load {}: {e}", path.display())))
 }
 
 /// Actor and critic of the given sizes from the bytes of a burnpack file.
@@ -225,7 +231,7 @@ pub fn model_from_bytes(
     obs_dim: usize,
     act_dim: usize,
     device: &Device,
-) -> Result<ActorCritic, String> {
+) -> Result<ActorCritic, RlError> {
     let mut rng = rand::SeedableRng::seed_from_u64(0); // overwritten by the file
     let fresh = ActorCritic {
         actor: super::policy::Actor::new(obs_dim, act_dim, 0.0, &mut rng, device),
@@ -240,48 +246,7 @@ pub fn model_from_bytes(
     }));
     match result {
         Ok(Ok(model)) => Ok(model),
-        Ok(Err(e)) => Err(format!("{e:?}")),
-        Err(_) => Err("the file is corrupt".into()),
+        Ok(Err(e)) => Err(RlError::Weights(format!("{e:?}"))),
+        Err(_) => Err(RlError::Weights("the file is corrupt".into())),
     }
-}
-
-/// Builds a folder by writing into `<dir>.partial` and renaming it over `dir` (the old one
-/// is moved aside first and removed after).
-pub fn write_dir_atomically(
-    dir: &Path,
-    write: impl FnOnce(&Path) -> Result<(), String>,
-) -> Result<(), String> {
-    let partial = sibling(dir, "partial");
-    let old = sibling(dir, "old");
-    let _ = std::fs::remove_dir_all(&partial);
-    std::fs::create_dir_all(&partial)
-        .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
-    write(&partial)?;
-    let _ = std::fs::remove_dir_all(&old);
-    if dir.exists() {
-        std::fs::rename(dir, &old)
-            .map_err(|e| format!("cannot move {} aside: {e}", dir.display()))?;
-    }
-    std::fs::rename(&partial, dir)
-        .map_err(|e| format!("cannot move {} into place: {e}", dir.display()))?;
-    let _ = std::fs::remove_dir_all(&old);
-    Ok(())
-}
-
-/// `dir` itself, or the copy moved aside by an interrupted [`write_dir_atomically`].
-pub fn existing_or_old(dir: &Path) -> PathBuf {
-    let old = sibling(dir, "old");
-    if !dir.exists() && old.exists() {
-        old
-    } else {
-        dir.to_path_buf()
-    }
-}
-
-fn sibling(dir: &Path, suffix: &str) -> PathBuf {
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "policy".into());
-    dir.with_file_name(format!("{name}.{suffix}"))
 }

@@ -6,6 +6,7 @@
 //! `num_envs × num_steps` = 8 × 256 = 2048 transitions (SB3's and CleanRL's `n_steps`),
 //! split into 4 minibatches of 512 for each of 10 epochs.
 
+use super::RlError;
 use serde::{Deserialize, Serialize};
 
 /// PPO hyperparameters.
@@ -91,14 +92,15 @@ impl PpoConfig {
     }
 
     /// Reads a TOML file of overrides on top of the defaults.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        let config: Self = toml::from_str(text).map_err(|e| e.message().to_string())?;
+    pub fn from_toml(text: &str) -> Result<Self, RlError> {
+        let config: Self =
+            toml::from_str(text).map_err(|e| RlError::Config(e.message().to_string()))?;
         config.validate()?;
         Ok(config)
     }
 
     /// Checks that the settings make a runnable trainer.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), RlError> {
         let positive = [
             ("num_envs", self.num_envs),
             ("num_steps", self.num_steps),
@@ -108,20 +110,22 @@ impl PpoConfig {
         ];
         for (name, v) in positive {
             if v == 0 {
-                return Err(format!("{name} must be at least 1"));
+                return Err(RlError::Config(format!("{name} must be at least 1")));
             }
         }
         if self.minibatch_size > self.batch_size() {
-            return Err(format!(
+            return Err(RlError::Config(format!(
                 "minibatch_size {} is larger than a rollout (num_envs × num_steps = {})",
                 self.minibatch_size,
                 self.batch_size()
-            ));
+            )));
         }
         let unit = [("gamma", self.gamma), ("gae_lambda", self.gae_lambda)];
         for (name, v) in unit {
             if !(0.0..=1.0).contains(&v) {
-                return Err(format!("{name} must be in [0, 1], got {v}"));
+                return Err(RlError::Config(format!(
+                    "{name} must be in [0, 1], got {v}"
+                )));
             }
         }
         let finite_non_negative = [
@@ -133,13 +137,13 @@ impl PpoConfig {
         ];
         for (name, v) in finite_non_negative {
             if !v.is_finite() || v < 0.0 {
-                return Err(format!(
+                return Err(RlError::Config(format!(
                     "{name} must be a finite non-negative number, got {v}"
-                ));
+                )));
             }
         }
         if !self.log_std_init.is_finite() {
-            return Err("log_std_init must be finite".into());
+            return Err(RlError::Config("log_std_init must be finite".into()));
         }
         Ok(())
     }
@@ -156,9 +160,10 @@ mod tests {
         assert_eq!(c.learning_rate, 3e-4);
         assert_eq!(c.minibatch_size, 512);
         let err = PpoConfig::from_toml("gama = 0.9").unwrap_err();
-        assert!(err.contains("gama"), "{err}");
+        assert!(err.is_bad_input(), "a bad config is the user's input");
+        assert!(err.to_string().contains("gama"), "{err}");
         let err = PpoConfig::from_toml("num_steps = 8\nnum_envs = 2").unwrap_err();
-        assert!(err.contains("minibatch_size"), "{err}");
+        assert!(err.to_string().contains("minibatch_size"), "{err}");
         assert!(PpoConfig::from_toml("gamma = \"high\"").is_err());
     }
 }

@@ -9,6 +9,7 @@
 //! `radius_mm` of a visited tip position (tip positions are merged on a 0.5 mm grid first).
 //! Targets are then drawn area-weighted on those triangles.
 
+use super::RlError;
 use crate::sim::surface::TriSurface;
 use crate::sim::{Controls, World};
 use rand::{Rng, SeedableRng};
@@ -249,23 +250,22 @@ pub struct WallTargets {
 
 impl WallTargets {
     /// The triangles `indices` of `surface` (an empty set is an error).
-    pub fn new(surface: &TriSurface, indices: &[u32]) -> Result<Arc<Self>, String> {
+    pub fn new(surface: &TriSurface, indices: &[u32]) -> Result<Arc<Self>, RlError> {
         let corners = |t: [u32; 3]| t.map(|i| surface.vertices_mm[i as usize]);
         let mut triangles = Vec::new();
         let mut cumulative_area = Vec::new();
         let mut total = 0.0;
         for &i in indices {
-            let tri = surface
-                .triangles
-                .get(i as usize)
-                .ok_or_else(|| format!("reachable triangle {i} is not in the wall"))?;
+            let tri = surface.triangles.get(i as usize).ok_or_else(|| {
+                RlError::Targets(format!("reachable triangle {i} is not in the wall"))
+            })?;
             let v = corners(*tri);
             total += triangle_area(&v);
             triangles.push(v);
             cumulative_area.push(total);
         }
         if triangles.is_empty() || total <= 0.0 {
-            return Err("no part of the wall is reachable".into());
+            return Err(RlError::Targets("no part of the wall is reachable".into()));
         }
         let wall_area_mm2 = surface
             .triangles

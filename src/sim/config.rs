@@ -8,6 +8,7 @@
 //! viscosity, about 3 % of critical at the hanging robot's first swing mode); it is physical,
 //! not a stabiliser. The θ-method's θ = 0.65 keeps the integrator's own damping below it.
 
+use super::error::SimError;
 use serde::{Deserialize, Serialize};
 
 /// Material of the robot body.
@@ -149,10 +150,24 @@ impl Default for WorldConfig {
 }
 
 impl WorldConfig {
-    /// Checks every value; the error names the first bad one.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks every value; the error ([`SimError::Config`]) names the first bad one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.check_ranges()?;
+        if !(1..=64).contains(&self.substeps) {
+            return Err(SimError::Config(format!(
+                "substeps = {} is outside 1..=64",
+                self.substeps
+            )));
+        }
+        self.box_pose.validate()
+    }
+
+    /// Every number within its plausible range.
+    fn check_ranges(&self) -> Result<(), SimError> {
         let m = &self.material;
         let c = &self.contact;
+        // Plausibility bounds, each in its setting's own unit: the 1e3s are limits, not
+        // unit conversions.
         let checks: [(&str, f64, f64, f64); 15] = [
             ("contact.friction", c.friction, 0.0, 10.0),
             ("contact.margin_mm", c.margin_mm, 0.0, 100.0),
@@ -192,13 +207,19 @@ impl WorldConfig {
         ];
         for (name, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(format!("{name} = {v} is outside [{lo}, {hi}]"));
+                return Err(SimError::Config(format!(
+                    "{name} = {v} is outside [{lo}, {hi}]"
+                )));
             }
         }
-        if !(1..=64).contains(&self.substeps) {
-            return Err(format!("substeps = {} is outside 1..=64", self.substeps));
-        }
-        let b = &self.box_pose;
+        Ok(())
+    }
+}
+
+impl BoxPose {
+    /// A usable axis, tendon direction and insertion range.
+    fn validate(&self) -> Result<(), SimError> {
+        let b = self;
         let norm = |v: [f64; 3]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
         if !b
             .axis
@@ -208,25 +229,29 @@ impl WorldConfig {
             .all(|c| c.is_finite())
             || norm(b.axis) < 1e-9
         {
-            return Err("box.axis must be a non-zero vector and box.exit_mm finite".into());
+            return Err(SimError::Config(
+                "box.axis must be a non-zero vector and box.exit_mm finite".into(),
+            ));
         }
         let a = b.axis.map(|c| c / norm(b.axis));
         let along: f64 = a.iter().zip(&b.tendon0_dir).map(|(x, y)| x * y).sum();
         let perp = [0, 1, 2].map(|i| b.tendon0_dir[i] - along * a[i]);
         if norm(perp) < 1e-6 {
-            return Err("box.tendon0_dir must not be parallel to box.axis".into());
+            return Err(SimError::Config(
+                "box.tendon0_dir must not be parallel to box.axis".into(),
+            ));
         }
         let [lo, hi] = b.insert_range_mm;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-            return Err(format!(
+            return Err(SimError::Config(format!(
                 "box.insert_range_mm [{lo}, {hi}] must be finite with min <= max"
-            ));
+            )));
         }
         if !(b.free_length_mm.is_finite() && b.free_length_mm + lo > 0.0) {
-            return Err(format!(
+            return Err(SimError::Config(format!(
                 "box.free_length_mm + insert_range_mm[0] must be positive, got {}",
                 b.free_length_mm + lo
-            ));
+            )));
         }
         Ok(())
     }

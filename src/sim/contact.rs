@@ -13,6 +13,7 @@
 
 use super::config::ContactConfig;
 use super::surface::{SurfaceError, TriSurface};
+use crate::util::units::{m_to_mm, m3_to_mm, mm_to_m};
 use nalgebra::{Matrix3, Vector3};
 use parry3d::math::{Pose, Vector};
 use parry3d::query::{PointQuery, Ray, RayCast, RayCullingMode};
@@ -226,7 +227,7 @@ pub(crate) fn lagged_friction(
     free: usize,
     config: &ContactConfig,
 ) -> Vec<FrictionDamping> {
-    let stick_speed = config.stick_speed_mm_s * 1e-3;
+    let stick_speed = mm_to_m(config.stick_speed_mm_s);
     contacts
         .iter()
         .filter(|c| c.node < free)
@@ -249,15 +250,15 @@ pub(crate) fn clearance_at(wall: &Obstacle, sample: &mut WallSample, p: Vector3<
     if sample.at_m != p {
         *sample = WallSample {
             at_m: p,
-            gap_m: wall.clearance(mm(&p)).gap_mm * 1e-3,
+            gap_m: mm_to_m(wall.clearance(mm(&p)).gap_mm),
         };
     }
-    sample.gap_m * 1e3
+    m_to_mm(sample.gap_m)
 }
 
 /// A position (m) in mm.
 pub(crate) fn mm(p: &Vector3<f64>) -> [f64; 3] {
-    (p * 1e3).into()
+    m3_to_mm((*p).into())
 }
 
 /// Node `node`'s clearance constraint, linearised at `p`, if its clearance there is below
@@ -276,7 +277,7 @@ pub(crate) fn probe(
     let c = wall.clearance(mm(&p));
     *sample = WallSample {
         at_m: p,
-        gap_m: c.gap_mm * 1e-3,
+        gap_m: mm_to_m(c.gap_mm),
     };
     (sample.gap_m < threshold).then(|| Candidate {
         node,
@@ -332,10 +333,11 @@ mod tests {
         );
         // From outside, the ray passes the wall it enters and stops where it leaves.
         let outside = [-200.0, 0.0, -130.0];
-        let (enter, _) = wall.first_hit(outside, [1.0, 0.0, 0.0], 1000.0).unwrap();
-        let (leave, _) = wall.first_exit(outside, [1.0, 0.0, 0.0], 1000.0).unwrap();
+        let ray_mm = 1000.0; // the ray's length, not a conversion
+        let (enter, _) = wall.first_hit(outside, [1.0, 0.0, 0.0], ray_mm).unwrap();
+        let (leave, _) = wall.first_exit(outside, [1.0, 0.0, 0.0], ray_mm).unwrap();
         assert!(
-            enter[0] < 0.0 && (hit[0] - leave[0]).abs() < 1e-3,
+            enter[0] < 0.0 && (hit[0] - leave[0]).abs() < 1e-3, // mm: a tolerance
             "{enter:?} {leave:?}"
         );
         assert_eq!(

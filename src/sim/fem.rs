@@ -8,7 +8,9 @@
 //! ψ = μ ε:ε + λ/2 tr(ε)², which is the corotational energy μ‖F - R‖² + λ/2 tr(RᵀF - I)².
 //! Its exact gradient is f_i = -V R σ g_i with σ = 2με + λ tr(ε) I (McAdams et al. 2011).
 //! The stiffness used by the implicit solver is the warped rest stiffness R K_e Rᵀ, which
-//! drops the derivative of R (as SOFA does); it is applied matrix-free, element by element.
+//! drops the derivative of R (as SOFA does): applied element by element to the residual
+//! ([`Element::apply_rest_stiffness`]), and assembled into the sparse system matrix by the
+//! world's sub-step.
 #![allow(non_snake_case)] // F, R, Dm_inv: the notation of the derivation
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -163,6 +165,7 @@ mod tests {
     fn rest_tet() -> Vec<Vector3<f64>> {
         vec![
             Vector3::new(0.0, 0.0, 0.0),
+            // A tet of about 2 mm, written in metres (literals, not conversions).
             Vector3::new(2e-3, 0.1e-3, 0.0),
             Vector3::new(0.3e-3, 1.8e-3, 0.2e-3),
             Vector3::new(0.2e-3, 0.4e-3, 2.1e-3),

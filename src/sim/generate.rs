@@ -7,11 +7,12 @@
 //! faces conforming. Layers are spaced finely (`fine_spacing_mm`) in the tendon and front
 //! sections and grow geometrically (`growth`, up to `max_spacing_mm`) along the back end, so
 //! the part of the back end that can leave the actuation box stays well resolved while the
-//! part that never leaves it costs few nodes. The default gives 1716 nodes and 4716 tets,
+//! part that never leaves it costs few nodes. The default gives 1599 nodes and 4392 tets,
 //! close to the paper's Gmsh mesh (1920 nodes, 4728 tets). Each prism is one volumetric
 //! patch (see [`TetMesh::tet_patches`]).
 
 use super::mesh::{MeshError, Section, TetMesh, signed_volume};
+use crate::util::units::mm_to_m;
 use nalgebra::Vector3;
 
 /// Shape and resolution of a generated robot (millimetres, as in the paper).
@@ -41,7 +42,7 @@ pub struct RobotGeometry {
 impl Default for RobotGeometry {
     fn default() -> Self {
         Self {
-            back_mm: 1000.0,
+            back_mm: 1000.0, // a length (1 m), not a conversion
             tendon_mm: 68.0,
             front_mm: 19.0,
             diameter_mm: 11.8,
@@ -55,8 +56,8 @@ impl Default for RobotGeometry {
 }
 
 impl RobotGeometry {
-    /// Checks that every value is usable.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks that every value is usable ([`MeshError::Invalid`] names the first bad one).
+    pub fn validate(&self) -> Result<(), MeshError> {
         let positive = [
             ("back_mm", self.back_mm),
             ("tendon_mm", self.tendon_mm),
@@ -67,19 +68,21 @@ impl RobotGeometry {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
+                return Err(MeshError::Invalid(format!(
                     "robot geometry: {name} must be a positive number, got {v}"
-                ));
+                )));
             }
         }
         if !(self.growth.is_finite() && self.growth >= 1.0 && self.growth <= 2.0) {
-            return Err(format!(
+            return Err(MeshError::Invalid(format!(
                 "robot geometry: growth must be in [1, 2], got {}",
                 self.growth
-            ));
+            )));
         }
         if self.rings == 0 || self.rings > 8 || self.segments < 3 || self.segments > 64 {
-            return Err("robot geometry: rings must be 1..=8 and segments 3..=64".into());
+            return Err(MeshError::Invalid(
+                "robot geometry: rings must be 1..=8 and segments 3..=64".into(),
+            ));
         }
         Ok(())
     }
@@ -118,17 +121,13 @@ impl RobotGeometry {
         }
         back_z.reverse();
         back_z.pop(); // the junction layer is the first distal layer
-        back_z
-            .into_iter()
-            .chain(distal_z)
-            .map(|z| z * 1e-3)
-            .collect()
+        back_z.into_iter().chain(distal_z).map(mm_to_m).collect()
     }
 
     /// Builds the mesh.
     pub fn build(&self) -> Result<TetMesh, MeshError> {
-        self.validate().map_err(MeshError::Invalid)?;
-        let section_nodes = cross_section(self.rings, self.segments, 0.5e-3 * self.diameter_mm);
+        self.validate()?;
+        let section_nodes = cross_section(self.rings, self.segments, self.radius_m());
         let triangles = triangulate_rings(self.rings, self.segments);
         let z = self.layer_positions_m();
         let per_layer = section_nodes.len();
@@ -136,8 +135,8 @@ impl RobotGeometry {
         for &zl in &z {
             nodes.extend(section_nodes.iter().map(|p| Vector3::new(p[0], p[1], zl)));
         }
-        let back_end = self.back_mm * 1e-3;
-        let tendon_end = (self.back_mm + self.tendon_mm) * 1e-3;
+        let back_end = mm_to_m(self.back_mm);
+        let tendon_end = mm_to_m(self.back_mm + self.tendon_mm);
         let mut tets = Vec::with_capacity(3 * triangles.len() * (z.len() - 1));
         let mut sections = Vec::with_capacity(tets.capacity());
         let mut patches = Vec::with_capacity(tets.capacity());
@@ -161,16 +160,13 @@ impl RobotGeometry {
                 }
             }
         }
-        let lengths = [self.back_mm, self.tendon_mm, self.front_mm].map(|v| v * 1e-3);
-        TetMesh::new(
-            nodes,
-            tets,
-            sections,
-            lengths,
-            0.5e-3 * self.diameter_mm,
-            0.0,
-        )?
-        .with_patches(patches)
+        let lengths = [self.back_mm, self.tendon_mm, self.front_mm].map(mm_to_m);
+        TetMesh::new(nodes, tets, sections, lengths, self.radius_m(), 0.0)?.with_patches(patches)
+    }
+
+    /// Outer radius (m).
+    fn radius_m(&self) -> f64 {
+        mm_to_m(0.5 * self.diameter_mm)
     }
 }
 
@@ -306,7 +302,7 @@ mod tests {
             })
             .sum();
         // A 12-gon inscribed in the circle: area (n/2) r^2 sin(2 pi / n).
-        let r = 5.9e-3;
+        let r = 5.9e-3; // the default radius (m), a literal
         let expected = 6.0 * r * r * (std::f64::consts::TAU / 12.0).sin() * 1.087;
         assert!(
             (volume - expected).abs() < 1e-6 * expected,

@@ -10,14 +10,16 @@
 //! - Axis: the principal axis of the nodes (largest spread). With physical volumes named
 //!   `back`, `tendon`, `front`, it points from the back to the front and each tet's section
 //!   is its group. Otherwise it is signed so its largest component is positive, the
-//!   proximal end is at the lowest coordinate along it, the front end is the distal 19 mm and the tendon section the 68 mm before it, as in
-//!   the paper (scaled down proportionally for meshes shorter than 1.5 × 87 mm).
+//!   proximal end is at the lowest coordinate along it, the front end is the distal 19 mm
+//!   and the tendon section the 68 mm before it, as in the paper (scaled down
+//!   proportionally for meshes shorter than 1.5 × 87 mm).
 //! - Volumetric patches: groups of three face-adjacent tets (`face_adjacent_patches`), the
 //!   counterpart of the generated mesh's prisms against volumetric locking.
 //! - Lateral frame: tendon 0 points along the file's +x projected off the axis (+y when the
 //!   axis is close to x); the axis passes through the centre of the lateral bounding box.
 
 use super::mesh::{MeshError, Section, TetMesh, face_adjacent_patches};
+use crate::util::units::{m_to_mm, mm_to_m};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 
@@ -321,7 +323,7 @@ pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
         .map(|(_, g)| section_of(g))
         .collect();
     let grouped = sections.iter().all(|s| s.is_some());
-    let pts: Vec<Vector3<f64>> = msh.nodes.iter().map(|p| p * 1e-3).collect();
+    let pts: Vec<Vector3<f64>> = msh.nodes.iter().map(|p| p.map(mm_to_m)).collect();
     let centroid = pts.iter().sum::<Vector3<f64>>() / pts.len() as f64;
     let tet_centroid = |t: &[usize; 4]| t.iter().map(|&i| pts[i]).sum::<Vector3<f64>>() / 4.0;
     let mean_of = |s: Section| {
@@ -423,9 +425,9 @@ pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
     if lengths.iter().any(|&l| l <= 0.0) {
         return Err(MeshError::Invalid(format!(
             "section lengths back/tendon/front = {:.1}/{:.1}/{:.1} mm: each must be positive",
-            lengths[0] * 1e3,
-            lengths[1] * 1e3,
-            lengths[2] * 1e3
+            m_to_mm(lengths[0]),
+            m_to_mm(lengths[1]),
+            m_to_mm(lengths[2])
         ))
         .into());
     }

@@ -91,7 +91,7 @@ mod tests {
         for n in [1, 2, 5, 12, 40] {
             for _ in 0..20 {
                 let b = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
-                let w = &b * b.transpose() + DMatrix::identity(n, n) * 1e-3;
+                let w = &b * b.transpose() + DMatrix::identity(n, n) * 1e-3; // a regulariser
                 let q = DVector::from_fn(n, |_, _| rng.random_range(-1.0..1.0));
                 check(&w, &q);
             }

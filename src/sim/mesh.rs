@@ -3,10 +3,11 @@
 //! A [`TetMesh`] holds rest node positions in metres in the robot frame: the robot's axis is
 //! +z, its proximal end (the end held by the actuation box) at z = 0 and its tip at
 //! z = `length_m`. Each tet knows which [`Section`] it belongs to. The world places this frame
-//! in space (see `world`). Construction validates the mesh: indices in range, no degenerate
+//! in space (see `model`). Construction validates the mesh: indices in range, no degenerate
 //! or inverted tets, and it extracts the outward-oriented boundary triangles used for
 //! rendering and contact.
 
+use crate::util::units::volume_m3_to_mm3;
 use nalgebra::Vector3;
 use std::collections::HashMap;
 
@@ -129,7 +130,7 @@ impl TetMesh {
         for (t, tet) in tets.iter().enumerate() {
             let [a, b, c, d] = tet.map(|i| nodes[i]);
             let v = signed_volume(&a, &b, &c, &d);
-            let volume_mm3 = v * 1e9;
+            let volume_mm3 = volume_m3_to_mm3(v);
             if v.abs() <= min_volume {
                 return Err(MeshError::Degenerate { tet: t, volume_mm3 });
             }

@@ -1,9 +1,117 @@
 //! The simulator: volumetric FEM of the tendon-driven endoscope, with no GPU, UI or learning
 //! dependency, so it builds for wasm32 and tests fast.
 //!
-//! Units are SI inside (metres, kilograms, seconds); reports and controls use millimetres,
-//! as the paper does. The world frame has its origin at the centre of the actuation box's
-//! exit face, z up, gravity along -z; by default the robot hangs down (insertion axis -z).
+//! # World frame and units
+//!
+//! Units are SI inside (metres, kilograms, seconds); every interface (CLI, JSON, controls,
+//! reports) uses millimetres, as the paper does.
+//!
+//! - The origin is the centre of the actuation box's exit face, z points up, and gravity acts
+//!   along −z.
+//! - By default the robot hangs down out of the box, so the insertion axis is −z.
+//! - Tendon k sits at k·90° around the axis. Tendon 0 points along +x and tendon 1 along −y.
+//!   `sim --json` reports these directions as `tendon_dirs`.
+//!
+//! # The robot
+//!
+//! The default robot is generated (`src/sim/generate.rs`). It has the paper's geometry: a
+//! 1000 mm back end, a 68 mm tendon section and a 19 mm front end, all Ø11.8 mm and solid,
+//! with no lumen.
+//!
+//! - **Mesh.** The body is made of layers, each a centre node plus a ring of 12 nodes. Layers
+//!   are 2 mm apart in the tendon and front sections, and the spacing grows by ×1.04 per layer
+//!   along the back end. That gives 1599 nodes and 4392 tets (the paper: 1920 and 4728).
+//! - **Element.** Tets are linear and corotational, as SOFA's "large" tet FEM. The λ (volume)
+//!   energy is averaged over each prism's three tets. Without that averaging, linear tets at
+//!   ν = 0.45 came out 2.7× too stiff in bending.
+//! - **Material.** E = 1 MPa: the paper's "1000" in SOFA's mm/kg/s units, a soft silicone.
+//!   ν = 0.45, density 1100 kg/m³. Rayleigh damping is α = 0.1 /s and β_K = 0.005 s.
+//! - **Tendons.** The four tendons are at r = 4.5 mm. Each cable's points are coupled to whole
+//!   cross-sections (like RBE3, or the robot's spacer disks), from the tendon section's
+//!   proximal end to its distal anchor.
+//!   - A tendon's value is its displacement (rest length minus current length), clamped to
+//!     [−7, 7] mm.
+//!   - A cable only pulls. A cable at value 0 holds its length: a released tendon is a
+//!     negative value.
+//!   - A tendon's value changes by at most 1 mm per step.
+//! - **Box.** At insertion 0, 120 mm of the robot is outside the box. The insertion range is
+//!   [0, 80] mm, so the free length is 120–200 mm. Insertion changes by at most 5 mm per step.
+//!   - Nodes inside the box only slide along its axis.
+//!   - Nodes are numbered along the axis, so the free nodes always form a prefix of the system.
+//! - **Time step.** Each control step is 1/30 s, integrated with a linearly implicit θ-method
+//!   (θ = 0.65; θ = 1 is backward Euler). Every step assembles the warped stiffness R K Rᵀ
+//!   exactly, adds the taut cables' geometric stiffness, and factorizes with faer's sparse
+//!   Cholesky.
+//!   - The factorization costs about 1.2 ms, not the 7–11 ms of a general 5760-unknown
+//!     system: only nodes outside the box enter it, and numbering them along the axis keeps
+//!     the factor banded.
+//!   - Backward Euler at 1/30 s damps the swing numerically by about half per period.
+//!   - At θ = 0.65 the decay matches a time-converged reference (8 sub-steps, θ = 0.55), so
+//!     what remains is the material's damping.
+//! - **Divergence.** A NaN, an inverted element or a node faster than 100 m/s makes the step
+//!   return an error that names the reason. The world keeps its last good state.
+//!
+//! Gmsh MSH 4.1 ASCII files load with `--mesh` (`src/sim/gmsh.rs` documents how the axis and
+//! sections are found). The fixtures in `tests/fixtures/` were written by Gmsh 4.15 with
+//! `make_gmsh_fixtures.py`.
+//!
+//! # The stomach wall
+//!
+//! `src/sim/stomach.rs` generates a simplified rigid stomach at adult scale: the esophagus, a
+//! tube of radius 11 mm on the insertion axis from z = +40 mm (inside the actuation box, where
+//! the robot's motion is prescribed and nothing touches) down to the cardia at about
+//! z = −90 mm, smoothly joined to a J-shaped bag (fundus, body of radius 45 mm, antrum, and a
+//! closed pyloric canal of radius 10 mm at (85, 0, −190) mm). Overall 160 × 90 × 294 mm (the
+//! bag alone is 195 mm tall) and 0.97 L. The surface is extracted by marching tetrahedra on a
+//! 4 mm grid, so it is **closed** by construction, with normals pointing out of the cavity:
+//! 17 574 vertices, 35 144 triangles. The stomach scene keeps the free-space box pose,
+//! gravity and world frame, so a free-space policy means the same thing in it.
+//!
+//! ```sh
+//! cargo run --release -- stomach-mesh --out assets/stomach/stomach.obj   # regenerate the shipped OBJ
+//! ```
+//!
+//! Your own wall: `--stomach PATH` on `train`, `eval` and `reach` takes an OBJ (polygons,
+//! `v/vt/vn`, negative indices, as Blender writes it) or STL (ASCII or binary), in mm and the
+//! world frame, closed or open at its entries, with normals out of the cavity. Unusable files
+//! are refused with exit code 2 and a message naming the problem: a parse error with its line,
+//! bad indices, zero-area triangles, non-manifold edges, inconsistent orientation, inward
+//! normals, or a cavity the robot cannot enter (a surface point of the straight robot at
+//! insertion 0 beyond the wall). A wall open at its entry works too: the shipped stomach with
+//! its esophageal cap removed loads and sweeps.
+//!
+//! # Contact
+//!
+//! Implemented in `World::step` (`src/sim/world/`), SOFA-like:
+//!
+//! - **Normal.** Each robot surface node outside the box whose predicted position comes within
+//!   1 mm of the wall (parry3d point projection on the oriented mesh) gets a push-only
+//!   constraint on its linearised clearance. The constraints are solved together with the
+//!   four cables in one complementarity problem (`src/sim/lcp.rs`, an exact active-set
+//!   method), with one extra solve column per candidate and no re-factorisation. A node that
+//!   still ends a step beyond the wall (it met another face, or the face curved away) is added
+//!   or re-linearised and the constraints re-solved, up to three times, so fast insertion does
+//!   not tunnel. Measured: pressing the robot into a floor at the fastest insertion (5 mm per
+//!   step) leaves 0.004 mm of penetration; the 300-target evaluations in the stomach
+//!   (600 episodes per policy) stay within 0.021 mm. The tolerance the tests hold is 0.5 mm.
+//! - **Friction.** Coulomb, μ = 0.1 (the authors' SOFA scene), implicit and lagged by one
+//!   step: a node that touched the wall gets a tangential damping `μ F_n / max(|v_t|, 0.05 mm/s)`
+//!   in the system matrix. Inside the friction cone it holds (a tip pushed at 3° from the
+//!   normal slides 0.016 mm, against 5 mm without friction); outside it slides with friction at
+//!   about its bound (at 15°: 0.93 mm, median friction/normal 0.07, below 0.1 because the
+//!   normal force it uses trails a growing load by one step). Clearances are cached per node
+//!   with the 1-Lipschitz bound, so most nodes skip the query.
+//! - **Reports.** `World::contacts()` gives every contact's node, point, normal, normal force
+//!   and friction force; `StepReport.contact` sums them (count, total, max, deepest
+//!   penetration); `eval` writes the wall load of the stomach episodes (`wall_load` in
+//!   `eval.json`); `app::scene_of` hands the contacts with their forces to the renderer's plain
+//!   scene data (`src/render/scene.rs`), for the app to draw the wall load.
+//! - **Cost.** `endonav bench --scene stomach` drives the same random waypoints in free space
+//!   and in the stomach (the figures are in the crate docs' "Measured" table).
+//!
+//! Settings are in `WorldConfig::contact` (`friction`, `margin_mm`, `stick_speed_mm_s`).
+//!
+//! # Modules
 //!
 //! - [`mesh`]: validated tet meshes in the robot's material frame, with surface extraction.
 //! - [`generate`]: the paper's robot as a graded layered tet mesh.
@@ -19,6 +127,7 @@
 
 pub mod config;
 pub mod contact;
+pub mod error;
 pub mod fem;
 pub mod generate;
 pub mod gmsh;
@@ -32,7 +141,8 @@ pub mod tendon;
 pub mod world;
 
 pub use config::{BoxPose, ContactConfig, Material, WorldConfig};
+pub use error::{Divergence, SimError};
 pub use generate::RobotGeometry;
 pub use mesh::{MeshError, Section, TetMesh};
-pub use model::{RobotModel, SimError};
+pub use model::RobotModel;
 pub use world::{Controls, StepReport, World, WorldState};

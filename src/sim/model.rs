@@ -1,6 +1,8 @@
 //! The immutable part of a simulated robot, shared by every [`World`](super::World) built
 //! from it: nodes renumbered for the prefix solver, elements, lumped masses, cables, material
-//! points for the tip, the placement in the world frame and the factorized system matrix.
+//! points for the tip, the placement in the world frame and the system matrix's sparsity
+//! pattern (with its symbolic factorizations, cached per insertion). Each world assembles
+//! and factorizes its own values.
 //!
 //! Placement: the mesh's material frame has its axis along +z with the proximal end at 0.
 //! A material point (x_r, y_r, s) sits at `exit + (s - s_exit0) a + x_r e1 + y_r e2` at
@@ -9,33 +11,13 @@
 //! `s_exit0 - insert` are inside the box: they only slide along `a`.
 
 use super::config::WorldConfig;
+pub use super::error::SimError;
 use super::fem::{Element, lame};
 use super::mesh::{Section, TetMesh};
 use super::solver::SystemPattern;
 use super::tendon::{Cable, MaterialPoint};
+use crate::util::units::{m_to_mm, mm_to_m, mm3_to_m};
 use nalgebra::Vector3;
-
-/// Why a robot could not be built or stepped.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum SimError {
-    /// The configuration is invalid.
-    #[error("invalid configuration: {0}")]
-    Config(String),
-    /// The mesh cannot be used as a robot.
-    #[error("unusable mesh: {0}")]
-    Mesh(String),
-    /// The scenery cannot hold the robot (for example its entry is too narrow).
-    #[error("unusable scene: {0}")]
-    Scene(String),
-    /// The simulation diverged; the world keeps its last good state.
-    #[error("simulation diverged at step {step}: {reason}")]
-    Diverged {
-        /// Control step at which it happened.
-        step: u64,
-        /// What was detected.
-        reason: String,
-    },
-}
 
 /// One segment of a cable as a stencil of the system matrix (for its geometric stiffness).
 #[derive(Debug, Clone)]
@@ -141,25 +123,26 @@ fn vec3(a: [f64; 3]) -> Vector3<f64> {
 }
 
 impl RobotModel {
-    /// Builds the model: renumbers, places, precomputes and factorizes.
+    /// Builds the model: renumbers, places, and precomputes masses, cables and the pattern.
     pub fn new(config: WorldConfig, mesh: &TetMesh) -> Result<Self, SimError> {
-        config.validate().map_err(SimError::Config)?;
+        config.validate()?;
         let length_m = mesh.length_m();
         let b = &config.box_pose;
-        let free_max_m = (b.free_length_mm + b.insert_range_mm[1]) * 1e-3;
+        let free_max_m = mm_to_m(b.free_length_mm + b.insert_range_mm[1]);
+        // 1e-4 m (0.1 mm): at least a sliver of the robot stays in the box.
         if free_max_m >= length_m - 1e-4 {
             return Err(SimError::Config(format!(
                 "the robot is {:.1} mm long, but free_length_mm + insert_range_mm[1] = {:.1} mm would push it all out of the box",
-                length_m * 1e3,
-                free_max_m * 1e3
+                m_to_mm(length_m),
+                m_to_mm(free_max_m)
             )));
         }
         let axis = vec3(b.axis).normalize();
         let t0 = vec3(b.tendon0_dir);
         let e1 = (t0 - axis * axis.dot(&t0)).normalize();
         let e2 = axis.cross(&e1);
-        let exit = vec3(b.exit_mm) * 1e-3;
-        let s_exit0 = length_m - b.free_length_mm * 1e-3;
+        let exit = vec3(mm3_to_m(b.exit_mm));
+        let s_exit0 = length_m - mm_to_m(b.free_length_mm);
 
         // Renumber nodes by decreasing axial coordinate: free nodes are then a prefix.
         let mut order: Vec<usize> = (0..mesh.nodes.len()).collect();
@@ -213,7 +196,7 @@ impl RobotModel {
         surface_nodes.sort_unstable();
         surface_nodes.dedup();
 
-        let tendon_offset_m = (config.tendon_offset_mm * 1e-3).min(0.9 * mesh.radius_m);
+        let tendon_offset_m = mm_to_m(config.tendon_offset_mm).min(0.9 * mesh.radius_m);
         let [back, tendon, front] = mesh.section_lengths_m;
         let locate_mat = |p: Vector3<f64>| section_point(&robot_frame, mesh.radius_m, p);
         let mut cables = Vec::new();
@@ -221,7 +204,7 @@ impl RobotModel {
         // generated mesh): finer points would couple to two layers at once for no gain.
         let spacing =
             median_axial_extent(&robot_frame, &elements, &element_sections, Section::Tendon)
-                .max(0.5e-3);
+                .max(MIN_CABLE_SPACING_M);
         let n_pts = ((tendon / spacing - 1e-6).ceil() as usize).max(2);
         for k in 0..4 {
             let angle = std::f64::consts::FRAC_PI_2 * k as f64;
@@ -238,7 +221,7 @@ impl RobotModel {
         let beta = config.theta * h;
         let mass_coef = 1.0 + beta * config.material.rayleigh_mass_per_s;
         let stiff_coef = beta * config.material.rayleigh_stiffness_s + beta * beta;
-        let s_exit_min = s_exit0 - b.insert_range_mm[1] * 1e-3;
+        let s_exit_min = s_exit0 - mm_to_m(b.insert_range_mm[1]);
         let max_free_nodes = s.partition_point(|&si| si > s_exit_min + 1e-9);
         if max_free_nodes == 0 {
             return Err(SimError::Config(
@@ -319,7 +302,7 @@ impl RobotModel {
 
     /// Number of nodes outside the box at insertion `insert_mm`.
     pub fn free_nodes(&self, insert_mm: f64) -> usize {
-        let s_exit = self.s_exit0 - insert_mm * 1e-3;
+        let s_exit = self.s_exit0 - mm_to_m(insert_mm);
         self.s
             .partition_point(|&si| si > s_exit + 1e-9)
             .min(self.max_free_nodes)
@@ -346,6 +329,20 @@ impl RobotModel {
     }
 }
 
+// Lengths in metres written as literals (not conversions from millimetres).
+
+/// Smallest spacing of a cable's points (m; 0.5 mm), whatever the mesh's element length.
+const MIN_CABLE_SPACING_M: f64 = 0.5e-3;
+
+/// Half-width of the first slab searched for a material point's cross-section (m; 0.1 mm).
+const FIRST_SLAB_HALF_WIDTH_M: f64 = 0.1e-3; // a literal in metres, not a conversion
+
+/// The slab search gives up at this half-width (m; 20 mm).
+const LAST_SLAB_HALF_WIDTH_M: f64 = 20e-3;
+
+/// Axial extent assumed for a section with no tets of its own (m; 1.5 mm).
+const FALLBACK_AXIAL_EXTENT_M: f64 = 1.5e-3;
+
 /// Attaches a material point (robot frame `p`) to the cross-section of nodes around its
 /// axial coordinate: the thinnest slab that holds at least 8 nodes (one layer of a
 /// generated mesh), with linear-field-reproducing weights (see [`MaterialPoint::coupling`]).
@@ -354,8 +351,8 @@ fn section_point(
     radius: f64,
     p: Vector3<f64>,
 ) -> Result<MaterialPoint, SimError> {
-    let mut half_width = 0.1e-3;
-    while half_width < 20e-3 {
+    let mut half_width = FIRST_SLAB_HALF_WIDTH_M;
+    while half_width < LAST_SLAB_HALF_WIDTH_M {
         let nodes: Vec<usize> = (0..robot_frame.len())
             .filter(|&i| (robot_frame[i].z - p.z).abs() <= half_width)
             .collect();
@@ -367,9 +364,9 @@ fn section_point(
     }
     Err(SimError::Mesh(format!(
         "no cross-section of nodes near the material point ({:.2}, {:.2}, {:.2}) mm (tendon or tip)",
-        p.x * 1e3,
-        p.y * 1e3,
-        p.z * 1e3
+        m_to_mm(p.x),
+        m_to_mm(p.y),
+        m_to_mm(p.z)
     )))
 }
 
@@ -391,8 +388,10 @@ fn median_axial_extent(
         })
         .collect();
     if extents.is_empty() {
-        return 1.5e-3;
+        return FALLBACK_AXIAL_EXTENT_M;
     }
+    // The middle element, not `util::median`'s mean of two: the extent of an element that
+    // exists, which the patch grouping compares against.
     extents.sort_by(f64::total_cmp);
     extents[extents.len() / 2]
 }

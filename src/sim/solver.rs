@@ -10,11 +10,12 @@
 //!
 //! Nodes are numbered by decreasing distance from the proximal end (no fill-reducing
 //! reordering: for a slender body that numbering is already banded, and it measured faster
-//! than AMD here), so the nodes outside the box are always a prefix and the system for any insertion is a leading principal block of
-//! one fixed upper-triangular CSC pattern: column j holds rows <= j only, so the first m
-//! columns are exactly the m×m block. Symbolic analyses are cached per block size and shared
-//! by all worlds of a model.
+//! than AMD here), so the nodes outside the box are always a prefix and the system for any
+//! insertion is a leading principal block of one fixed upper-triangular CSC pattern: column
+//! j holds rows <= j only, so the first m columns are exactly the m×m block. Symbolic
+//! analyses are cached per block size and shared by all worlds of a model.
 
+use super::error::Divergence;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::SupernodalThreshold;
@@ -146,7 +147,7 @@ impl SystemPattern {
     }
 
     /// The symbolic factorization of the leading `dim` block (computed once, then cached).
-    pub fn symbolic(&self, dim: usize) -> Result<Arc<SymbolicCholesky<usize>>, String> {
+    pub fn symbolic(&self, dim: usize) -> Result<Arc<SymbolicCholesky<usize>>, Divergence> {
         let mut cache = self.symbolic.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(s) = cache.get(&dim) {
             return Ok(s.clone());
@@ -161,7 +162,7 @@ impl SystemPattern {
             SymmetricOrdering::Identity,
             params,
         )
-        .map_err(|e| format!("symbolic Cholesky failed: {e:?}"))?;
+        .map_err(|e| Divergence::Symbolic(format!("{e:?}")))?;
         let s = Arc::new(s);
         cache.insert(dim, s.clone());
         Ok(s)
@@ -246,7 +247,7 @@ impl SystemMatrix {
     }
 
     /// Factorizes the assembled block.
-    pub fn factorize(&mut self, pattern: &SystemPattern) -> Result<(), String> {
+    pub fn factorize(&mut self, pattern: &SystemPattern) -> Result<(), Divergence> {
         let dim = self.dim;
         let symbolic = pattern.symbolic(dim)?;
         let a = SparseColMatRef::new(pattern.block(dim), &self.values[..pattern.nnz(dim)]);
@@ -268,7 +269,7 @@ impl SystemMatrix {
                 MemStack::new(mem),
                 Spec::default(),
             )
-            .map_err(|e| format!("the system matrix is not positive definite ({e:?})"))?;
+            .map_err(|e| Divergence::NotPositiveDefinite(format!("{e:?}")))?;
         self.symbolic = Some(symbolic);
         Ok(())
     }

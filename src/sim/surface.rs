@@ -5,6 +5,7 @@
 //!
 //! Coordinates are millimetres in the world frame, as every file users bring.
 
+use crate::util::write_atomically;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -142,10 +143,8 @@ impl TriSurface {
         for t in &self.triangles {
             let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
         }
-        let tmp = path.with_extension("obj.partial");
-        std::fs::write(&tmp, s)
-            .and_then(|_| std::fs::rename(&tmp, path))
-            .map_err(|e| SurfaceError::Io(format!("cannot write {}: {e}", path.display())))
+        // FileError reads "cannot write <path>: <reason>".
+        write_atomically(path, s).map_err(|e| SurfaceError::Io(e.to_string()))
     }
 
     /// Parses OBJ text (unvalidated).

@@ -1,12 +1,13 @@
 //! Tendons as cables through the mesh, behaving like SoftRobots' `CableConstraint`.
 //!
-//! A cable is a polyline of points fixed in the material (barycentric in their rest tets),
-//! running parallel to the axis at distance r from the proximal end of the tendon section to
-//! its anchor at the section's distal end, so its forces are internal to the robot. Its
-//! controlled value is the displacement δ = L_rest - L (mm in reports). One scalar tension
-//! λ ≥ 0 per cable: the cable only pulls, and a command that would need pushing leaves it
-//! slack. The tension acts as f = -λ ∇L, i.e. each middle point is pulled along
-//! unit(prev - cur) + unit(next - cur) as through frictionless eyelets.
+//! A cable is a polyline of points fixed in the material (each coupled to a whole
+//! cross-section: see [`MaterialPoint`]), running parallel to the axis at distance r from
+//! the proximal end of the tendon section to its anchor at the section's distal end, so
+//! its forces are internal to the robot. Its controlled value is the displacement
+//! δ = L_rest - L (mm in reports). One scalar tension λ ≥ 0 per cable: the cable only
+//! pulls, and a command that would need pushing leaves it slack. The tension acts as
+//! f = -λ ∇L, i.e. each middle point is pulled along unit(prev - cur) + unit(next - cur) as
+//! through frictionless eyelets.
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 

@@ -1,10 +1,12 @@
-//! The tasks the headless commands train and evaluate on, by name, and how their
-//! environments are built (the default robot in the default world).
+//! The tasks the commands and the app train and evaluate on, by name, what each one's
+//! policy sees and does (the observation and action sizes), and how their environments are
+//! built (the default robot in the default world). The three navigation tasks are also the
+//! app's scenes.
 
-use super::CliError;
-use crate::rl::policy_file::NAV_OBSERVATION_LAYOUT;
-use crate::rl::{EnvConfig, NavEnv, PendulumEnv, TargetRegion};
-use crate::sim::{RobotGeometry, World, WorldConfig};
+use super::RlError;
+use super::env::{ACTION_DIM, NAV_OBSERVATION_LAYOUT, NavEnv, OBSERVATION_DIM, default_world};
+use super::pendulum::{PENDULUM_ACTION_DIM, PENDULUM_OBSERVATION_DIM};
+use super::{EnvConfig, PendulumEnv, TargetRegion};
 use std::path::Path;
 
 /// A task name given on the command line.
@@ -25,6 +27,9 @@ pub enum Task {
 pub const TASK_NAMES: &str = "free-cylinder, free-sphere, stomach, pendulum";
 
 impl Task {
+    /// The navigation tasks, which are also the app's scenes, in the selector's order.
+    pub const NAVIGATION: [Task; 3] = [Self::FreeCylinder, Self::FreeSphere, Self::Stomach];
+
     /// Parses a `--env` value.
     pub fn parse(s: &str) -> Result<Self, String> {
         match s {
@@ -61,6 +66,16 @@ impl Task {
         }
     }
 
+    /// Parses a `--scene` value: a navigation task.
+    pub fn parse_scene(s: &str) -> Result<Self, String> {
+        Self::NAVIGATION
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                format!("unknown scene '{s}' (expected free-cylinder, free-sphere or stomach)")
+            })
+    }
+
     /// The observation layout the policy sees.
     pub fn observation_layout(self) -> &'static str {
         match self {
@@ -68,17 +83,44 @@ impl Task {
             _ => NAV_OBSERVATION_LAYOUT,
         }
     }
+
+    /// Length of the observation the policy sees.
+    pub fn observation_dim(self) -> usize {
+        match self {
+            Self::Pendulum => PENDULUM_OBSERVATION_DIM,
+            _ => OBSERVATION_DIM,
+        }
+    }
+
+    /// Length of the action the policy gives.
+    pub fn action_dim(self) -> usize {
+        match self {
+            Self::Pendulum => PENDULUM_ACTION_DIM,
+            _ => ACTION_DIM,
+        }
+    }
+
+    /// Folder name of the shipped policy of a navigation task under `assets/policies`
+    /// (the one the app drives clicked targets with).
+    pub fn shipped_policy(self) -> Option<&'static str> {
+        match self {
+            Self::FreeCylinder => Some("pi1-free-cylinder"),
+            Self::FreeSphere => Some("pi2-free-sphere"),
+            Self::Stomach => Some("pi3-stomach-retrained"),
+            Self::Pendulum => None,
+        }
+    }
 }
 
 /// One navigation environment for `task` with the given tolerance; `stomach` is the wall
 /// of the stomach task (the shipped one when `None`; other tasks refuse it).
-pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<NavEnv, CliError> {
+pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<NavEnv, RlError> {
     let config = EnvConfig {
         tolerance_mm,
         ..EnvConfig::default()
     };
     if task != Task::Stomach && stomach.is_some() {
-        return Err(CliError::input(format!(
+        return Err(RlError::Settings(format!(
             "--stomach only applies to --env stomach, not {}",
             task.name()
         )));
@@ -94,22 +136,14 @@ pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<
             (world, region)
         }
         Task::Stomach => {
-            let scene = super::stomach::scene(stomach)?;
+            let scene = super::stomach_scene::scene(stomach)?;
             (scene.world, TargetRegion::Wall(scene.targets))
         }
         Task::Pendulum => {
-            return Err(CliError::input("pendulum has no targets"));
+            return Err(RlError::Settings("pendulum has no targets".into()));
         }
     };
     Ok(NavEnv::new(world, region, config))
-}
-
-/// The default robot in the default world, in free space.
-pub fn default_world() -> Result<World, CliError> {
-    let mesh = RobotGeometry::default()
-        .build()
-        .map_err(|e| CliError::run(format!("default mesh: {e}")))?;
-    World::new(WorldConfig::default(), &mesh).map_err(|e| CliError::run(format!("world: {e}")))
 }
 
 /// `n` Pendulum-v1 environments.
@@ -119,7 +153,12 @@ pub fn pendulum_envs(n: usize) -> Vec<PendulumEnv> {
 
 /// Parses and checks a tolerance in mm.
 pub fn parse_tolerance(s: &str) -> Result<f64, String> {
-    let v = super::parse_finite(s)?;
+    let v = s
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| format!("'{s}' is not a finite number"))?;
     if v <= 0.0 {
         return Err(format!("tolerance must be positive, got {v} mm"));
     }

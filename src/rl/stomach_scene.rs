@@ -1,4 +1,4 @@
-//! The stomach scene for the commands: the wall (the shipped generated stomach, or a user's
+//! The stomach scene of the E_s task, for the commands and the app: the wall (the shipped generated stomach, or a user's
 //! OBJ/STL given with `--stomach PATH`), the world holding the robot inside it, and the
 //! reachable wall that E_s draws its targets from.
 //!
@@ -7,8 +7,8 @@
 //! while the mesh, the robot's configuration and the sweep settings are unchanged. The
 //! shipped stomach's cache is built into the binary; `endonav reach` recomputes a cache.
 
-use super::CliError;
-use crate::rl::reach::{SweepSettings, WallTargets, sweep_tips, triangles_near};
+use super::RlError;
+use super::reach::{SweepSettings, WallTargets, sweep_tips, triangles_near};
 use crate::sim::contact::Obstacle;
 use crate::sim::surface::TriSurface;
 use crate::sim::{World, WorldConfig};
@@ -52,34 +52,41 @@ pub struct StomachScene {
 }
 
 /// Reads and validates a wall: the shipped one when `path` is `None`.
-pub fn load_wall(path: Option<&Path>) -> Result<Arc<Obstacle>, CliError> {
+pub fn load_wall(path: Option<&Path>) -> Result<Arc<Obstacle>, RlError> {
     let (surface, name) = match path {
         Some(p) => (
-            TriSurface::read(p).map_err(|e| CliError::input(format!("--stomach: {e}")))?,
+            TriSurface::read(p).map_err(|e| RlError::Wall {
+                wall: "--stomach".into(),
+                reason: e.to_string(),
+            })?,
             p.display().to_string(),
         ),
         None => (
             TriSurface::from_obj_str(SHIPPED_OBJ)
-                .map_err(|e| CliError::run(format!("shipped stomach: {e}")))?,
+                .map_err(|e| RlError::ShippedStomach(e.to_string()))?,
             SHIPPED_PATH.to_string(),
         ),
     };
-    let wall = Obstacle::new(surface).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    let wall = Obstacle::new(surface).map_err(|e| RlError::Wall {
+        wall: name,
+        reason: e.to_string(),
+    })?;
     Ok(Arc::new(wall))
 }
 
 /// The default robot inside the wall; fails when the robot cannot enter it.
-pub fn world_in(wall: Arc<Obstacle>, name: &str) -> Result<World, CliError> {
-    let mut world = super::tasks::default_world()?;
-    world
-        .set_obstacle(Some(wall))
-        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+pub fn world_in(wall: Arc<Obstacle>, name: &str) -> Result<World, RlError> {
+    let mut world = super::env::default_world()?;
+    world.set_obstacle(Some(wall)).map_err(|e| RlError::Wall {
+        wall: name.to_string(),
+        reason: e.to_string(),
+    })?;
     Ok(world)
 }
 
 /// The scene for `--stomach PATH` (or the shipped stomach), computing and caching the
 /// reachable wall when no valid cache exists.
-pub fn scene(path: Option<&Path>) -> Result<StomachScene, CliError> {
+pub fn scene(path: Option<&Path>) -> Result<StomachScene, RlError> {
     let wall = load_wall(path)?;
     let source = path.map_or(SHIPPED_PATH.to_string(), |p| p.display().to_string());
     let world = world_in(wall.clone(), &source)?;
@@ -104,8 +111,11 @@ pub fn scene(path: Option<&Path>) -> Result<StomachScene, CliError> {
             cache
         }
     };
-    let targets = WallTargets::new(wall.surface(), &cache.triangles)
-        .map_err(|e| CliError::input(format!("{source}: {e}")))?;
+    let targets =
+        WallTargets::new(wall.surface(), &cache.triangles).map_err(|e| RlError::Wall {
+            wall: source.clone(),
+            reason: e.to_string(),
+        })?;
     Ok(StomachScene {
         world,
         targets,
@@ -118,12 +128,12 @@ pub fn compute(
     world: &World,
     settings: &SweepSettings,
     threads: usize,
-) -> Result<ReachCache, CliError> {
+) -> Result<ReachCache, RlError> {
     let wall = world
         .obstacle()
-        .ok_or_else(|| CliError::run("the sweep needs a wall"))?
+        .ok_or_else(|| RlError::Settings("the sweep needs a wall".into()))?
         .clone();
-    let threads = crate::rl::environment::thread_count(threads);
+    let threads = super::environment::thread_count(threads);
     eprintln!(
         "sweeping the reachable wall: {} steps on {threads} threads",
         settings.steps
@@ -140,7 +150,7 @@ pub fn compute(
     let triangles = triangles_near(wall.surface(), &tips, settings.radius_mm);
     let share = WallTargets::new(wall.surface(), &triangles)
         .map_err(|_| {
-            CliError::input(format!(
+            RlError::Settings(format!(
                 "no wall triangle came within {} mm of the tip in a {}-step sweep; sweep longer (endonav reach --steps N)",
                 settings.radius_mm, settings.steps
             ))
@@ -164,9 +174,9 @@ pub fn cache_path(mesh: &Path) -> PathBuf {
 }
 
 /// Writes a cache atomically.
-pub fn write_cache(path: &Path, cache: &ReachCache) -> Result<(), CliError> {
-    let text = serde_json::to_string(cache).map_err(|e| CliError::run(e.to_string()))?;
-    super::run_folder::write_atomically(path, &text)
+pub fn write_cache(path: &Path, cache: &ReachCache) -> Result<(), RlError> {
+    let text = serde_json::to_string(cache).map_err(|e| RlError::Training(e.to_string()))?;
+    Ok(crate::util::write_atomically(path, text)?)
 }
 
 /// FNV-1a over the wall's numbers and the world configuration.
@@ -189,36 +199,4 @@ pub fn fingerprint(surface: &TriSurface, config: &WorldConfig) -> String {
     }
     eat(serde_json::to_string(config).unwrap_or_default().as_bytes());
     format!("{h:016x}")
-}
-
-/// `endonav reach`: sweeps and writes `<mesh>.reach.json`.
-pub fn reach_command(
-    mesh: &Path,
-    steps: usize,
-    seed: u64,
-    threads: usize,
-) -> Result<String, CliError> {
-    if steps == 0 {
-        return Err(CliError::input("--steps must be at least 1"));
-    }
-    let wall = load_wall(Some(mesh))?;
-    let world = world_in(wall, &mesh.display().to_string())?;
-    let settings = SweepSettings {
-        steps,
-        seed,
-        ..SweepSettings::default()
-    };
-    let start = std::time::Instant::now();
-    let cache = compute(&world, &settings, threads)?;
-    let out = cache_path(mesh);
-    write_cache(&out, &cache)?;
-    Ok(format!(
-        "wrote {}: {} of {} triangles reachable ({:.1} % of the wall's area) from {} tip positions, {:.0} s",
-        out.display(),
-        cache.triangles.len(),
-        world.obstacle().map_or(0, |w| w.surface().triangles.len()),
-        100.0 * cache.share_of_wall,
-        cache.visited_tips,
-        start.elapsed().as_secs_f64()
-    ))
 }

@@ -3,12 +3,12 @@
 //! file is written atomically. This module has no native-only dependency, so the app's
 //! save and load compile for the web as well (where there is no file system to use them).
 
-use super::CliError;
+use super::RlError;
+use super::metrics::{UpdateMetrics, write_csv};
+use super::policy_file::{POLICY_FORMAT, load_model, save_model};
 use super::tasks::Task;
-use crate::rl::policy_file::{
-    POLICY_FORMAT, existing_or_old, load_model, save_model, write_dir_atomically,
-};
-use crate::rl::{Budget, Environment, PolicyMeta, PpoConfig, Trainer, TrainerState, UpdateMetrics};
+use super::{Budget, Environment, PolicyMeta, PpoConfig, Trainer, TrainerState};
+use crate::util::fs::{create_dir, existing_or_old, write_atomically, write_dir_atomically};
 use burn::optim::AdamConfig;
 use std::path::{Path, PathBuf};
 
@@ -26,16 +26,6 @@ pub struct RunInfo {
     /// The stomach wall of a stomach run (None: the shipped one).
     #[serde(default)]
     pub stomach: Option<PathBuf>,
-}
-
-/// Observation length of a task.
-pub fn obs_dim(task: Task) -> usize {
-    if task == Task::Pendulum { 3 } else { 12 }
-}
-
-/// Action length of a task.
-pub fn act_dim(task: Task) -> usize {
-    if task == Task::Pendulum { 1 } else { 5 }
 }
 
 /// A run folder's checkpoint, ready for [`Trainer::resume`].
@@ -56,28 +46,30 @@ pub struct Checkpoint {
 
 /// Reads the checkpoint of a run folder (`endonav train --out`, or the app's save);
 /// `budget` replaces the run's budget when given.
-pub fn load_checkpoint(dir: &Path, budget: Budget) -> Result<Checkpoint, CliError> {
+pub fn load_checkpoint(dir: &Path, budget: Budget) -> Result<Checkpoint, RlError> {
+    let bad = |reason: String| RlError::RunFolder {
+        dir: dir.to_path_buf(),
+        reason,
+    };
     let text = std::fs::read_to_string(dir.join("run.json"))
-        .map_err(|e| CliError::input(format!("--resume {}: no run.json ({e})", dir.display())))?;
-    let info: RunInfo = serde_json::from_str(&text)
-        .map_err(|e| CliError::input(format!("--resume {}: run.json: {e}", dir.display())))?;
+        .map_err(|e| bad(format!("no run.json ({e})")))?;
+    let info: RunInfo = serde_json::from_str(&text).map_err(|e| bad(format!("run.json: {e}")))?;
     let ckpt = existing_or_old(&dir.join("checkpoint"));
     let state_text = std::fs::read_to_string(ckpt.join("state.json"))
-        .map_err(|e| CliError::input(format!("--resume {}: no checkpoint ({e})", dir.display())))?;
-    let mut state: TrainerState = serde_json::from_str(&state_text).map_err(|e| {
-        CliError::input(format!("--resume {}: checkpoint state: {e}", dir.display()))
-    })?;
+        .map_err(|e| bad(format!("no checkpoint ({e})")))?;
+    let mut state: TrainerState =
+        serde_json::from_str(&state_text).map_err(|e| bad(format!("checkpoint state: {e}")))?;
     if budget.steps.is_some() || budget.episodes.is_some() {
         state.budget = budget;
     }
     let device = burn::tensor::Device::flex();
     let model = load_model(
         &ckpt.join("model.bpk"),
-        obs_dim(info.task),
-        act_dim(info.task),
+        info.task.observation_dim(),
+        info.task.action_dim(),
         &device,
     )
-    .map_err(|e| CliError::input(format!("--resume {}: {e}", dir.display())))?;
+    .map_err(|e| bad(e.to_string()))?;
     let optim_path = ckpt.join("optimizer.bpk");
     let optim = std::panic::catch_unwind(|| {
         AdamConfig::new()
@@ -85,13 +77,8 @@ pub fn load_checkpoint(dir: &Path, budget: Budget) -> Result<Checkpoint, CliErro
             .init()
             .load(&optim_path)
     })
-    .map_err(|_| {
-        CliError::input(format!(
-            "--resume {}: optimizer.bpk is corrupt",
-            dir.display()
-        ))
-    })?
-    .map_err(|e| CliError::input(format!("--resume {}: optimizer.bpk: {e:?}", dir.display())))?;
+    .map_err(|_| bad("optimizer.bpk is corrupt".into()))?
+    .map_err(|e| bad(format!("optimizer.bpk: {e:?}")))?;
     Ok(Checkpoint {
         task: info.task,
         tolerance_mm: info.tolerance_mm,
@@ -112,9 +99,8 @@ pub fn save_run<E: Environment>(
     tolerance_mm: Option<f64>,
     seed: u64,
     metrics: &[UpdateMetrics],
-) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::input(format!("cannot create {}: {e}", dir.display())))?;
+) -> Result<(), RlError> {
+    create_dir(dir)?;
     let info = RunInfo {
         task,
         tolerance_mm,
@@ -122,25 +108,15 @@ pub fn save_run<E: Environment>(
         init_from: None,
         stomach: None,
     };
-    write_atomically(
-        &dir.join("run.json"),
-        &serde_json::to_string_pretty(&info).unwrap_or_default(),
-    )?;
-    let mut csv = format!("{}\n", UpdateMetrics::CSV_HEADER);
-    for m in metrics {
-        csv.push_str(&m.csv_row());
-        csv.push('\n');
-    }
-    write_atomically(&dir.join("metrics.csv"), &csv)?;
+    write_run_info(dir, &info)?;
+    write_csv(&dir.join("metrics.csv"), metrics)?;
     save_all(trainer, dir, &info, &trainer.describe_env())
 }
 
-/// Writes a text file atomically (temporary file, then rename).
-pub fn write_atomically(path: &Path, text: &str) -> Result<(), CliError> {
-    let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| CliError::run(format!("cannot write {}: {e}", path.display())))
+/// Writes `run.json` atomically.
+pub fn write_run_info(dir: &Path, info: &RunInfo) -> Result<(), RlError> {
+    let text = serde_json::to_string_pretty(info).unwrap_or_default();
+    Ok(write_atomically(&dir.join("run.json"), text)?)
 }
 
 /// Policy metadata of a run; the trainer fills in sizes, statistics and counters.
@@ -179,19 +155,19 @@ pub fn save_all<E: Environment>(
     dir: &Path,
     info: &RunInfo,
     env: &serde_json::Value,
-) -> Result<(), CliError> {
+) -> Result<(), RlError> {
     write_dir_atomically(&dir.join("checkpoint"), |tmp| {
         save_model(trainer.model(), &tmp.join("model.bpk"))?;
         trainer
             .optimizer()
             .save(tmp.join("optimizer.bpk"))
-            .map_err(|e| format!("cannot write optimizer.bpk: {e:?}"))?;
-        let state = serde_json::to_string_pretty(&trainer.state()).map_err(|e| e.to_string())?;
-        std::fs::write(tmp.join("state.json"), state).map_err(|e| e.to_string())
-    })
-    .map_err(CliError::run)?;
+            .map_err(|e| RlError::Training(format!("cannot write optimizer.bpk: {e:?}")))?;
+        let state = serde_json::to_string_pretty(&trainer.state()).unwrap_or_default();
+        let path = tmp.join("state.json");
+        std::fs::write(&path, state)
+            .map_err(|e| RlError::File(crate::util::FileError::new("write", &path, e)))
+    })?;
     trainer
         .policy(meta_for(info, env.clone()))
         .save(&dir.join("policy"))
-        .map_err(CliError::run)
 }

@@ -1,0 +1,195 @@
+//! The robot's control steps: how many a frame runs (the elapsed time at the chosen speed,
+//! or one while single-stepping), whose action each takes (the keys', or the policy's
+//! while it drives toward a target), and the policy's runs themselves: to a clicked or
+//! random target, and along the Fig. 8 circle, point after point.
+
+use super::framing::pick;
+use super::{AppCore, FrameInput, HeldKeys, Mode, PolicyRun, TRAIL_LEN};
+use crate::app::error::AppError;
+use crate::rl::{StepResult, Task};
+use web_time::Instant;
+
+/// Most control steps one frame runs (a slow frame does not snowball).
+const MAX_STEPS_PER_FRAME: u32 = 4;
+/// The Fig. 8 circle: radius (mm) and number of points.
+const CIRCLE_RADIUS_MM: f64 = 50.0;
+const CIRCLE_POINTS: usize = 20; // as `endonav circle`
+
+impl AppCore {
+    /// The control steps this frame calls for; returns how many ran.
+    pub(super) fn sim_frame(&mut self, input: &FrameInput) -> u32 {
+        let dt = self.scene.env.world().model().config.control_dt_s;
+        let steps = if self.paused {
+            self.step_debt = 0.0;
+            u32::from(std::mem::take(&mut self.single_step))
+        } else {
+            self.step_debt += input.dt_s.max(0.0) * self.speed / dt;
+            let n = (self.step_debt.floor() as u32).min(MAX_STEPS_PER_FRAME);
+            self.step_debt = (self.step_debt - f64::from(n)).min(1.0);
+            n
+        };
+        for _ in 0..steps {
+            self.control_step(&input.keys);
+        }
+        steps
+    }
+
+    /// Control steps per second of the scene: `n` steps of a copy of its environment back
+    /// to back, with the tendons held still (the app's own robot does not move).
+    pub fn bench_steps(&self, n: u32) -> f64 {
+        let mut env = self.scene.env.clone();
+        let still = HeldKeys::default().action();
+        let start = Instant::now();
+        for _ in 0..n {
+            env.step(&still);
+        }
+        f64::from(n) / start.elapsed().as_secs_f64().max(1e-9)
+    }
+
+    /// One control step of the app's environment: the policy's action while it drives
+    /// toward a target, the keys' otherwise.
+    fn control_step(&mut self, keys: &HeldKeys) {
+        let start = Instant::now();
+        let action = match (&self.run, &self.scene.policy) {
+            (Some(_), Some(policy)) => {
+                let a = policy.act(&self.scene.env.observation());
+                [a[0], a[1], a[2], a[3], a[4]]
+            }
+            _ => keys.action(),
+        };
+        let result = self.scene.env.step(&action);
+        self.step_time_s = start.elapsed().as_secs_f64();
+        let tip = self.scene.env.world().tip_mm().map(|v| v as f32);
+        self.trail.push_back(tip);
+        while self.trail.len() > TRAIL_LEN {
+            self.trail.pop_front();
+        }
+        if let Some(e) = &result.error {
+            self.status = format!("simulation error: {e}; the robot was reset");
+            self.reset_robot();
+            return;
+        }
+        self.advance_run(&result);
+        self.last_step = Some(result);
+    }
+
+    /// Ends a policy run on success or at the episode's step limit, or moves the circle on.
+    fn advance_run(&mut self, result: &StepResult) {
+        let Some(run) = &mut self.run else { return };
+        run.steps += 1;
+        let done = result.success || run.steps >= self.scene.env.config().max_steps;
+        if !done {
+            return;
+        }
+        if run.circle.is_empty() {
+            self.status = format!(
+                "{} in {} steps, {:.1} mm from the target",
+                if result.success {
+                    "reached"
+                } else {
+                    "not reached"
+                },
+                run.steps,
+                result.distance_mm
+            );
+            self.run = None;
+            return;
+        }
+        run.circle_errors.push(result.distance_mm);
+        if run.next_circle_point < run.circle.len() {
+            let p = run.circle[run.next_circle_point];
+            run.next_circle_point += 1;
+            run.steps = 0;
+            self.scene.env.retarget(p);
+            self.status = format!(
+                "Fig. 8 circle: point {} of {}",
+                run.next_circle_point,
+                run.circle.len()
+            );
+        } else {
+            let errors = &run.circle_errors;
+            self.status = format!(
+                "Fig. 8 circle: {} points, median error {:.1} mm, max {:.1} mm",
+                errors.len(),
+                crate::util::median(errors),
+                errors.iter().copied().fold(0.0, f64::max)
+            );
+            self.run = None;
+        }
+    }
+
+    /// Puts the robot back at rest, keeping the target (the run toward it ends).
+    pub(super) fn reset_robot(&mut self) {
+        let target = self.scene.env.target_mm();
+        self.scene.env.reset(0);
+        self.scene.env.set_target(target);
+        self.trail.clear();
+        self.run = None;
+        self.last_step = None;
+    }
+
+    /// Sets the target and, in policy mode, lets the policy drive to it.
+    pub(super) fn drive_to(&mut self, target: [f64; 3]) {
+        self.scene.env.retarget(target);
+        self.run = None;
+        if self.mode == Mode::Training {
+            return;
+        }
+        if self.mode == Mode::Policy {
+            if self.scene.policy.is_some() {
+                self.run = Some(PolicyRun {
+                    steps: 0,
+                    circle: Vec::new(),
+                    next_circle_point: 0,
+                    circle_errors: Vec::new(),
+                });
+            } else {
+                self.status = "no policy loaded: drive with the keys".into();
+            }
+        }
+    }
+
+    /// The next of a fixed sequence of random targets from the scene's region.
+    pub(super) fn random_target(&mut self) -> [f64; 3] {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.next_random_target);
+        self.next_random_target += 1;
+        self.scene.env.region().sample(&mut rng)
+    }
+
+    /// Starts the Fig. 8 circle: the policy drives to each of its points in turn.
+    pub(super) fn circle(&mut self) -> Result<(), AppError> {
+        if self.scene.kind == Task::Stomach {
+            return Err(AppError::Refused(
+                "the Fig. 8 circle is a free-space task: open free-sphere (π2)".into(),
+            ));
+        }
+        if self.scene.policy.is_none() {
+            return Err(AppError::Refused("the circle needs a policy".into()));
+        }
+        let points = crate::rl::evaluate::circle_points(CIRCLE_RADIUS_MM, CIRCLE_POINTS);
+        self.mode = Mode::Policy;
+        self.drive_to(points[0]);
+        if let Some(run) = &mut self.run {
+            run.circle = points;
+            run.next_circle_point = 1;
+        }
+        Ok(())
+    }
+
+    /// Picks the target under pixel `(x, y)`: the first wall seen from inside, snapped to
+    /// the reachable wall, in the stomach; the region's surface (cylinder side) or the
+    /// depth of its centre (ball) in free space.
+    pub(super) fn click(&mut self, x: f32, y: f32, viewport: [f32; 2]) -> Result<(), AppError> {
+        let [w, h] = viewport;
+        if w < 1.0 || h < 1.0 {
+            return Ok(());
+        }
+        let ray = self.camera.ray(x, y, w, h);
+        let target = pick(&self.scene.env, ray.origin, ray.dir)
+            .ok_or_else(|| AppError::Refused("the click missed the target region".into()))?;
+        self.last_pick_snap_mm = Some(target.1);
+        self.drive_to(target.0);
+        Ok(())
+    }
+}

@@ -1,0 +1,333 @@
+//! The frame loop's state and its one step, [`AppCore::frame`], with no window, GPU or
+//! egui: each frame applies the input (held keys and discrete commands), advances the
+//! simulation by the control steps the elapsed time calls for (teleoperation or the policy
+//! toward the clicked target), advances the trainer within its per-frame time budget,
+//! and records what the panels and plots show. The window, the headless runner and the
+//! tests all drive this same function; time comes in through a [`Clock`] so tests can
+//! simulate it.
+//!
+//! This file holds the state and the frame's outline; the input vocabulary is in
+//! `input.rs`, the control steps and the policy's runs (a clicked target, the Fig. 8
+//! circle) in `driving.rs`, training (its budget, start, save and load) in `training.rs`,
+//! and the picking and camera geometry in `framing.rs`. Those files add to [`AppCore`];
+//! none of them is needed to read this one.
+
+mod driving;
+mod framing;
+mod input;
+mod training;
+
+pub use framing::{default_camera, pick};
+pub use input::{Clock, Command, FrameInput, HeldKeys, Mode, SystemClock};
+pub use training::{HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS};
+
+use super::error::AppError;
+use super::scene::{SceneStatics, add_cut_data, scene_of};
+use super::scenes::{self, LoadedScene};
+use crate::render::{Camera, SceneData, TargetMarker, ViewMode, ViewOptions};
+use crate::rl::{NavEnv, StepResult, Task, Trainer, UpdateMetrics};
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// A policy driving the tip to one target, or along the circle.
+#[derive(Clone, Debug, PartialEq)]
+struct PolicyRun {
+    steps: u32,
+    circle: Vec<[f64; 3]>,
+    next_circle_point: usize,
+    /// Tip-target distance (mm) when each circle point was left.
+    circle_errors: Vec<f64>,
+}
+
+/// Training state shown in the app.
+pub struct TrainingSession {
+    /// The trainer (the same state machine `endonav train` runs).
+    pub trainer: Trainer<NavEnv>,
+    /// Not paused.
+    pub running: bool,
+    /// Every completed update, in order (the plots).
+    pub metrics: Vec<UpdateMetrics>,
+    /// Draw the first training environment in the 3D view.
+    pub show_env: bool,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Initialised from the scene's policy.
+    pub from_policy: bool,
+}
+
+/// One sample of the frame loop's timing.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    /// Control steps run this frame.
+    pub sim_steps: u32,
+    /// Seconds spent in simulation steps this frame.
+    pub sim_s: f64,
+    /// Seconds spent training this frame.
+    pub train_s: f64,
+}
+
+/// Tip trail length (control steps).
+const TRAIL_LEN: usize = 400;
+
+/// The state of the app.
+pub struct AppCore {
+    /// The scene.
+    pub scene: LoadedScene,
+    /// A fresh copy of the scene's environment, for new training runs.
+    template: NavEnv,
+    /// Mode.
+    pub mode: Mode,
+    /// Simulation paused.
+    pub paused: bool,
+    /// Simulated seconds per real second.
+    pub speed: f64,
+    step_debt: f64,
+    single_step: bool,
+    /// The camera.
+    pub camera: Camera,
+    /// Drawing options.
+    pub view: ViewOptions,
+    /// The help overlay is shown.
+    pub help: bool,
+    /// Draw the target (off for `render` without a target).
+    pub show_target: bool,
+    /// Nothing advances (neither the simulation nor the trainer) and input is ignored:
+    /// a windowed autotest holds the state still while egui takes a screenshot.
+    pub frozen: bool,
+    /// A screenshot was asked for this frame.
+    pub screenshot_requested: bool,
+    trail: VecDeque<[f32; 3]>,
+    run: Option<PolicyRun>,
+    /// The last control step's result.
+    pub last_step: Option<StepResult>,
+    /// Wall time of the last control step (s).
+    pub step_time_s: f64,
+    /// Per-frame training time budget.
+    pub train_budget: Duration,
+    /// Fit the budget each frame so the window keeps [`TARGET_FPS`] (else it is fixed).
+    pub train_budget_auto: bool,
+    /// The training run, if one was started.
+    pub training: Option<TrainingSession>,
+    /// Seed for the next training run.
+    pub train_seed: u64,
+    /// Step budget of the next training run.
+    pub train_steps: u64,
+    /// A one-line message for the status bar: what the last command did, or why it
+    /// failed (every error of a command, a load or a save ends up here, once).
+    pub status: String,
+    /// The last pick's snap distance to the reachable wall (mm).
+    pub last_pick_snap_mm: Option<f64>,
+    stomach_path: Option<PathBuf>,
+    next_random_target: u64,
+    /// Timing of the last frame.
+    pub last_frame: FrameStats,
+}
+
+impl AppCore {
+    /// Loads `kind` (with a user wall for the stomach).
+    pub fn new(kind: Task, stomach: Option<&Path>) -> Result<Self, AppError> {
+        let scene = scenes::load(kind, stomach)?;
+        let template = scene.env.clone();
+        let camera = default_camera(&scene);
+        let status = match &scene.policy {
+            Some(_) => format!("{}: policy {}", kind.name(), scene.policy_source),
+            None => format!("{}: {}", kind.name(), scene.policy_source),
+        };
+        Ok(Self {
+            scene,
+            template,
+            mode: Mode::Policy,
+            paused: false,
+            speed: 1.0,
+            step_debt: 0.0,
+            single_step: false,
+            camera,
+            view: ViewOptions::default(),
+            help: false,
+            show_target: true,
+            frozen: false,
+            screenshot_requested: false,
+            trail: VecDeque::new(),
+            run: None,
+            last_step: None,
+            step_time_s: 0.0,
+            train_budget: Duration::from_millis(20),
+            train_budget_auto: true,
+            training: None,
+            train_seed: 1,
+            train_steps: 250_000,
+            status,
+            last_pick_snap_mm: None,
+            stomach_path: stomach.map(Path::to_path_buf),
+            next_random_target: 1,
+            last_frame: FrameStats::default(),
+        })
+    }
+
+    /// The environment the view shows: the first training environment while training
+    /// with the view on, else the app's own.
+    pub fn shown_env(&self) -> &NavEnv {
+        match &self.training {
+            Some(t) if self.mode == Mode::Training && t.show_env => &t.trainer.envs()[0],
+            _ => &self.scene.env,
+        }
+    }
+
+    /// Tip-target distance of the shown environment (mm).
+    pub fn distance_mm(&self) -> f64 {
+        let env = self.shown_env();
+        let (tip, target) = (env.world().tip_mm(), env.target_mm());
+        (0..3)
+            .map(|k| (tip[k] - target[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// Whether the policy is driving toward a target now.
+    pub fn policy_running(&self) -> bool {
+        self.run.is_some()
+    }
+
+    /// One frame: input, simulation, training. Returns the frame's timing.
+    pub fn frame(&mut self, input: &FrameInput, clock: &dyn Clock) -> FrameStats {
+        let mut stats = FrameStats::default();
+        self.screenshot_requested = false;
+        if self.frozen {
+            self.last_frame = stats;
+            return stats;
+        }
+        for c in &input.commands {
+            if let Err(e) = self.apply(c, input.viewport_px) {
+                self.status = e.to_string();
+            }
+        }
+        if self.mode == Mode::Training {
+            stats.train_s = self.train_frame(clock);
+        } else {
+            let start = clock.now();
+            stats.sim_steps = self.sim_frame(input);
+            stats.sim_s = (clock.now() - start).as_secs_f64();
+        }
+        self.last_frame = stats;
+        stats
+    }
+
+    /// Carries out one command; what it cannot do comes back as the error the status
+    /// line shows.
+    fn apply(&mut self, command: &Command, viewport: [f32; 2]) -> Result<(), AppError> {
+        match command {
+            Command::TogglePause => self.paused = !self.paused,
+            Command::SingleStep => {
+                self.paused = true;
+                self.single_step = true;
+            }
+            // ×4 is what MAX_STEPS_PER_FRAME allows at 30 FPS.
+            Command::Faster => self.speed = (self.speed * 2.0).min(4.0),
+            Command::Slower => self.speed = (self.speed / 2.0).max(1.0 / 16.0),
+            Command::ResetRobot => self.reset_robot(),
+            Command::CycleView => self.view.mode = self.view.mode.next(),
+            Command::SetView(m) => self.view.mode = *m,
+            Command::ResetCamera => self.camera = default_camera(&self.scene),
+            Command::FrameRobot => {
+                self.camera = framing::robot_camera(self.shown_env(), &self.camera);
+            }
+            Command::ToggleHelp => self.help = !self.help,
+            Command::Screenshot => self.screenshot_requested = true,
+            Command::SetMode(m) => self.set_mode(*m)?,
+            Command::SetScene(k) => self.set_scene(*k)?,
+            Command::Click { x, y } => self.click(*x, *y, viewport)?,
+            Command::SetTarget(p) => self.drive_to(*p),
+            Command::RandomTarget => {
+                let target = self.random_target();
+                self.drive_to(target);
+            }
+            Command::Circle => self.circle()?,
+            Command::Orbit(dx, dy) => self.camera.orbit(*dx, *dy),
+            Command::Zoom(f) => self.camera.zoom(*f),
+            Command::StartTraining { from_policy } => self.start_training(*from_policy)?,
+            Command::ToggleTraining => {
+                if let Some(t) = &mut self.training {
+                    t.running = !t.running;
+                    self.mode = Mode::Training;
+                }
+            }
+            Command::UseTrainedPolicy => self.use_trained_policy()?,
+            Command::SaveRun(dir) => self.save_run(dir)?,
+            Command::Load(dir) => self.load(dir)?,
+            Command::ToggleTrainingView => {
+                if let Some(t) = &mut self.training {
+                    t.show_env = !t.show_env;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn set_mode(&mut self, mode: Mode) -> Result<(), AppError> {
+        if mode == Mode::Training && self.training.is_none() {
+            return Err(AppError::Refused(
+                "start training from the panel (or the T key) first".into(),
+            ));
+        }
+        if mode != Mode::Policy {
+            self.run = None;
+        }
+        self.mode = mode;
+        Ok(())
+    }
+
+    /// Loads another scene, keeping the view, the speed and the training budget; a
+    /// training run of the old scene is closed (the status says so).
+    fn set_scene(&mut self, kind: Task) -> Result<(), AppError> {
+        if kind == self.scene.kind {
+            return Ok(());
+        }
+        let fresh = Self::new(kind, self.stomach_path.as_deref())?;
+        let (view, speed, budget) = (self.view, self.speed, self.train_budget);
+        let dropped = self.training.as_ref().map(|t| t.trainer.global_step());
+        let old = self.scene.kind;
+        *self = fresh;
+        self.view = view;
+        self.speed = speed;
+        self.train_budget = budget;
+        if let Some(steps) = dropped {
+            self.status = format!(
+                "{}: the training run of {} ({steps} steps) was closed; save a run before switching to keep it",
+                kind.name(),
+                old.name()
+            );
+        }
+        Ok(())
+    }
+
+    /// What the renderer draws this frame.
+    pub fn scene_data(&self) -> SceneData {
+        let env = self.shown_env();
+        let mut data = scene_of(env.world(), &self.scene.statics);
+        if self.view.mode == ViewMode::Cut {
+            add_cut_data(&mut data, env.world(), &self.scene.statics);
+        }
+        let target = env.target_mm();
+        let tolerance = env.config().tolerance_mm;
+        data.target = self.show_target.then(|| TargetMarker {
+            position_mm: target.map(|v| v as f32),
+            tolerance_mm: tolerance as f32,
+            reached: self.distance_mm() <= tolerance,
+        });
+        if std::ptr::eq(env, &self.scene.env) {
+            data.tip_trail_mm = self.trail.iter().copied().collect();
+        }
+        data
+    }
+
+    /// Replaces the tip trail (mm), oldest first.
+    pub fn set_trail(&mut self, trail: &[[f32; 3]]) {
+        self.trail = trail.iter().rev().take(TRAIL_LEN).rev().copied().collect();
+    }
+
+    /// The statics of the scene (wall, box, region).
+    pub fn statics(&self) -> &SceneStatics {
+        &self.scene.statics
+    }
+}

@@ -1,0 +1,292 @@
+//! Collecting a rollout: the policy's outputs for a vector step, the environments stepped
+//! one at a time (the app's slices) or all in parallel, the finished vector step recorded
+//! with its episode bookkeeping, and GAE over the full rollout.
+//!
+//! Time-limit truncations are bootstrapped with the value of the real final observation;
+//! terminated and failed steps never are (ppo.md).
+
+use super::buffers::{Pending, Rollout};
+use super::random::{mix_seed, standard_normal};
+use super::tensors::{tensor2, to_vec, widen};
+use super::{EpisodeRecord, Phase, Trainer};
+use crate::rl::environment::{Environment, Step, step_parallel};
+use crate::rl::gae::{Transition, gae};
+use crate::rl::policy_file::normalized;
+use burn::tensor::Device;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use web_time::Instant;
+
+/// A finished vector step's outcome per environment, as the rollout stores it.
+struct VectorStep {
+    results: Vec<Step>,
+    /// Rewards as the environments gave them.
+    raw: Vec<f64>,
+    /// Rewards as trained on (scaled when `norm_reward` is on).
+    rewards: Vec<f64>,
+    ended: Vec<bool>,
+    bootstrap: Vec<bool>,
+}
+
+impl<E: Environment> Trainer<E> {
+    /// Advances collection: one environment (`all` false) or every remaining one.
+    pub(super) fn collect(&mut self, all: bool) {
+        let start = Instant::now();
+        if self.rollout.steps == 0 && matches!(self.phase, Phase::Collect(None)) {
+            self.update_started = Instant::now();
+            self.update_start_step = self.global_step;
+            self.update_start_episodes = self.episodes;
+        }
+        let mut pending = match std::mem::replace(&mut self.phase, Phase::Collect(None)) {
+            Phase::Collect(Some(p)) => p,
+            _ => self.policy_outputs(),
+        };
+        let stepped = self.step_envs(&mut pending, all);
+        if pending.next_env == self.envs.len() {
+            self.finish_vector_step(pending);
+        } else {
+            self.phase = Phase::Collect(Some(pending));
+        }
+        self.costs
+            .add_env_steps(stepped as u64, start.elapsed().as_secs_f64());
+    }
+
+    /// Steps the next environment (`all` false) or every remaining one in parallel;
+    /// returns how many were stepped.
+    fn step_envs(&mut self, pending: &mut Pending, all: bool) -> usize {
+        let n = self.envs.len();
+        if all {
+            let from = pending.next_env;
+            let results = step_parallel(
+                &mut self.envs[from..],
+                &pending.actions[from..],
+                self.threads,
+            );
+            for (slot, r) in pending.results[from..].iter_mut().zip(results) {
+                *slot = Some(r);
+            }
+            pending.next_env = n;
+            n - from
+        } else {
+            let i = pending.next_env;
+            pending.results[i] = Some(self.envs[i].step(&pending.actions[i]));
+            pending.next_env += 1;
+            1
+        }
+    }
+
+    /// Policy outputs for every environment's current observation.
+    fn policy_outputs(&mut self) -> Pending {
+        let n = self.envs.len();
+        let obs = self.normalized_obs();
+        let flat: Vec<f32> = obs.iter().flatten().copied().collect();
+        let x = tensor2(flat, n, self.obs_dim, &Device::flex());
+        let mean = to_vec(self.inference.actor.forward(x.clone()));
+        let values = to_vec(self.inference.critic.forward(x));
+        let log_std = to_vec(self.inference.actor.log_std.val());
+        let (actions, logp) = (0..n)
+            .map(|i| self.sample_action(i, &mean, &log_std))
+            .unzip();
+        Pending {
+            obs,
+            actions,
+            logp,
+            values,
+            results: vec![None; n],
+            next_env: 0,
+        }
+    }
+
+    /// Environment `i`'s raw Gaussian action around its mean, and its log-probability.
+    fn sample_action(&self, i: usize, mean: &[f32], log_std: &[f32]) -> (Vec<f32>, f32) {
+        // One stream per (update, environment, step): independent of slicing.
+        let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(
+            self.seed ^ 0xA5A5,
+            self.updates * 1_000_003 + self.rollout.steps as u64,
+            i as u64,
+        ));
+        let mut a = Vec::with_capacity(self.act_dim);
+        let mut lp = 0.0f64;
+        for k in 0..self.act_dim {
+            let z = standard_normal(&mut rng);
+            let s = f64::from(log_std[k]);
+            a.push((f64::from(mean[i * self.act_dim + k]) + s.exp() * z) as f32);
+            lp += -0.5 * z * z - s - 0.5 * (std::f64::consts::TAU).ln();
+        }
+        (a, lp as f32)
+    }
+
+    /// Every environment's current observation as the networks see it.
+    fn normalized_obs(&self) -> Vec<Vec<f32>> {
+        self.current_obs
+            .iter()
+            .map(|o| normalized(&self.obs_norm, o, self.config.norm_obs))
+            .collect()
+    }
+
+    /// V(s) of every environment's current observation.
+    fn current_values(&self) -> Vec<f32> {
+        let flat: Vec<f32> = self.normalized_obs().concat();
+        let x = tensor2(flat, self.envs.len(), self.obs_dim, &Device::flex());
+        to_vec(self.inference.critic.forward(x))
+    }
+
+    /// Records a completed vector step in the rollout; resets ended episodes.
+    fn finish_vector_step(&mut self, mut pending: Pending) {
+        let step = self.vector_step(std::mem::take(&mut pending.results));
+        let final_values = self.truncation_values(&step);
+        self.rollout.push(&pending, &step, &final_values);
+        self.global_step += self.envs.len() as u64;
+        self.advance_episodes(step);
+        if self.config.norm_obs {
+            let batch: Vec<Vec<f64>> = self.current_obs.iter().map(|o| widen(o)).collect();
+            self.obs_norm.update(&batch);
+        }
+        if self.rollout.steps == self.config.num_steps {
+            self.start_update();
+        }
+    }
+
+    /// The environments' steps with their rewards (scaled) and how each one ended.
+    fn vector_step(&mut self, results: Vec<Option<Step>>) -> VectorStep {
+        let results: Vec<Step> = results
+            .into_iter()
+            .map(|r| r.expect("every environment was stepped"))
+            .collect();
+        let ended: Vec<bool> = results
+            .iter()
+            .map(|r| r.terminated || r.truncated)
+            .collect();
+        let raw: Vec<f64> = results.iter().map(|r| r.reward).collect();
+        let rewards = if self.config.norm_reward {
+            self.reward_scale.scale(&raw, &ended)
+        } else {
+            raw.clone()
+        };
+        let bootstrap: Vec<bool> = results
+            .iter()
+            .map(|r| !r.terminated && r.info.error.is_none())
+            .collect();
+        VectorStep {
+            results,
+            raw,
+            rewards,
+            ended,
+            bootstrap,
+        }
+    }
+
+    /// V(final observation) of time-limit truncations (they are bootstrapped); 0 for
+    /// every other environment.
+    fn truncation_values(&self, step: &VectorStep) -> Vec<f32> {
+        let n = self.envs.len();
+        let mut final_values = vec![0.0f32; n];
+        let truncated: Vec<usize> = (0..n)
+            .filter(|&i| step.ended[i] && step.bootstrap[i])
+            .collect();
+        if truncated.is_empty() {
+            return final_values;
+        }
+        let flat: Vec<f32> = truncated
+            .iter()
+            .flat_map(|&i| {
+                normalized(
+                    &self.obs_norm,
+                    &step.results[i].observation,
+                    self.config.norm_obs,
+                )
+            })
+            .collect();
+        let x = tensor2(flat, truncated.len(), self.obs_dim, &Device::flex());
+        for (&i, v) in truncated
+            .iter()
+            .zip(to_vec(self.inference.critic.forward(x)))
+        {
+            final_values[i] = v;
+        }
+        final_values
+    }
+
+    /// Adds the step to each episode; records and resets the episodes that ended.
+    fn advance_episodes(&mut self, step: VectorStep) {
+        for (i, result) in step.results.into_iter().enumerate() {
+            self.episode_return[i] += step.raw[i];
+            self.episode_length[i] += 1;
+            if step.ended[i] {
+                let record = EpisodeRecord {
+                    episodic_return: self.episode_return[i],
+                    length: self.episode_length[i],
+                    success: result.info.success,
+                    final_distance_mm: result.info.distance_mm,
+                    error: result.info.error.is_some(),
+                };
+                self.finished.push(record.clone());
+                self.recent.push(record);
+                self.episodes += 1;
+                self.current_obs[i] = self.reset_env(i);
+            } else {
+                self.current_obs[i] = result.observation;
+            }
+        }
+    }
+
+    /// GAE over the finished rollout: advantages and returns, indexed as the rollout.
+    pub(super) fn advantages_and_returns(&self) -> (Vec<f32>, Vec<f32>) {
+        let n = self.envs.len();
+        let t_max = self.rollout.steps;
+        let last = self.current_values(); // V(s_T) of the observations after the rollout
+        let mut advantages = vec![0.0f32; n * t_max];
+        let mut returns = vec![0.0f32; n * t_max];
+        for e in 0..n {
+            let steps = self.rollout.transitions(e, n, last[e]);
+            let (adv, ret) = gae(&steps, self.config.gamma, self.config.gae_lambda);
+            for t in 0..t_max {
+                advantages[t * n + e] = adv[t] as f32;
+                returns[t * n + e] = ret[t] as f32;
+            }
+        }
+        (advantages, returns)
+    }
+}
+
+impl Rollout {
+    /// Appends a completed vector step.
+    fn push(&mut self, pending: &Pending, step: &VectorStep, final_values: &[f32]) {
+        for (obs, action) in pending.obs.iter().zip(&pending.actions) {
+            self.obs.extend_from_slice(obs);
+            self.actions.extend_from_slice(action);
+        }
+        self.logp.extend_from_slice(&pending.logp);
+        self.values.extend_from_slice(&pending.values);
+        self.rewards.extend_from_slice(&step.rewards);
+        self.ended.extend_from_slice(&step.ended);
+        self.bootstrap.extend_from_slice(&step.bootstrap);
+        self.final_values.extend_from_slice(final_values);
+        self.steps += 1;
+    }
+
+    /// Environment `e`'s transitions (of `n`), for GAE; `last_value` is V(s_T) of its
+    /// observation after the rollout.
+    fn transitions(&self, e: usize, n: usize, last_value: f32) -> Vec<Transition> {
+        let t_max = self.steps;
+        (0..t_max)
+            .map(|t| {
+                let k = t * n + e;
+                let next_value = if self.ended[k] {
+                    self.final_values[k]
+                } else if t + 1 < t_max {
+                    self.values[k + n]
+                } else {
+                    last_value
+                };
+                Transition {
+                    reward: self.rewards[k],
+                    value: f64::from(self.values[k]),
+                    next_value: f64::from(next_value),
+                    bootstrap: !self.ended[k] || self.bootstrap[k],
+                    episode_end: self.ended[k],
+                }
+            })
+            .collect()
+    }
+}

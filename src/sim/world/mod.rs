@@ -1,0 +1,397 @@
+//! The simulated robot as plain data: [`World::step`] advances one control period.
+//!
+//! Time integration is the θ-method (default θ = 0.65), linearly implicit like SOFA's Euler
+//! solver: forces are weighted θ at the end of the step, linearised once with the element
+//! rotations frozen at the start, and 1 - θ at the start. Backward Euler (θ = 1) damps the
+//! hanging robot's swing numerically by about half its amplitude per period at 1/30 s; at
+//! θ = 0.65 the decay matches a time-converged reference (see `tests/validation.rs`), so the
+//! damping that remains is the material's. BDF2 was tried and diverged: with frozen
+//! rotations the stress-dependent stiffness is effectively explicit.
+//!
+//! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
+//! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
+//! exact corotational forces, so equilibria are exact. Cables enter through their 4×4
+//! compliance W = J A⁻¹ Jᵀ and a pull-only complementarity solve, the residual and the
+//! four cable directions sharing one five-column solve.
+//!
+//! Contact with an [`Obstacle`] (the stomach wall) is node-to-surface, SOFA-like: each
+//! robot surface node outside the box whose predicted position comes within
+//! `contact.margin_mm` of the wall gets a push-only constraint on its linearised clearance,
+//! g + nᵀ(x - p) ≥ 0, solved in the same complementarity problem as the cables (one more
+//! solve column per candidate, no re-factorization). A node that still ends beyond the wall
+//! joins the candidates (or, on the same face, is re-linearised where it ended) and the
+//! constraint solve is repeated, at most three times, so fast insertion cannot tunnel.
+//! Coulomb friction is implicit and lagged: each node that touched the wall in the last step
+//! gets a tangential damping μ F_n / max(|v_t|, v_stick) in the system matrix, which holds it
+//! (creeping below `stick_speed_mm_s`) while the load is under μ F_n and lets it slide at the
+//! friction bound above. Nodes inside the box never touch: their motion is prescribed.
+//!
+//! This file holds the world's data and public API; the sub-step is in `substep.rs`, phase by
+//! phase, with the system's assembly in `assemble.rs` and the cable and contact constraint
+//! solve in `constraints.rs`.
+
+mod assemble;
+mod constraints;
+mod substep;
+
+use crate::sim::config::WorldConfig;
+use crate::sim::contact::{Contact, ContactSummary, Obstacle, WallSample, mm};
+use crate::sim::error::SimError;
+use crate::sim::mesh::TetMesh;
+use crate::sim::model::RobotModel;
+use crate::sim::solver::SystemMatrix;
+use crate::sim::tendon::CableGradient;
+use crate::util::units::{m_to_mm, m3_to_mm, mm_to_m};
+use faer::Mat;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use std::sync::Arc;
+
+/// Commanded absolute actuator values for one control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Controls {
+    /// Accumulated tendon displacement per tendon (mm), clamped to the tendon limit.
+    pub tendon_mm: [f64; 4],
+    /// Insertion (mm), clamped to the insertion range.
+    pub insert_mm: f64,
+}
+
+/// What one control step produced.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StepReport {
+    /// Tip position (mm).
+    pub tip_mm: [f64; 3],
+    /// Unit direction of the front end.
+    pub tip_dir: [f64; 3],
+    /// Accumulated tendon values reached (mm).
+    pub tendon_values_mm: [f64; 4],
+    /// Tendon tensions (N), never negative.
+    pub tendon_tension_n: [f64; 4],
+    /// Insertion reached (mm).
+    pub insert_mm: f64,
+    /// Insertion change in this step (mm): the paper's "last axial motion".
+    pub insert_step_mm: f64,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall load of the step (all zero without an obstacle).
+    pub contact: ContactSummary,
+}
+
+/// The complete mutable state: cloning it is a snapshot.
+#[derive(Clone, Debug)]
+pub struct WorldState {
+    x: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    element_rot: Vec<UnitQuaternion<f64>>,
+    tendon_mm: [f64; 4],
+    tension_n: [f64; 4],
+    insert_mm: f64,
+    insert_step_mm: f64,
+    time_s: f64,
+    steps: u64,
+    contacts: Vec<Contact>,
+}
+
+/// Scratch buffers reused every step.
+#[derive(Debug)]
+struct Work {
+    x_hat: Vec<Vector3<f64>>,
+    v_guess: Vec<Vector3<f64>>,
+    residual: Vec<Vector3<f64>>,
+    matrix: SystemMatrix,
+    patch_u: Vec<[Vector3<f64>; 4]>,
+    patch_r: Vec<Matrix3<f64>>,
+    patch_c: Vec<Vector3<f64>>,
+    patch_blocks: Vec<Matrix3<f64>>,
+    rhs: Mat<f64>,
+    grads: [CableGradient; 4],
+    x_new: Vec<Vector3<f64>>,
+    v_new: Vec<Vector3<f64>>,
+    rot_new: Vec<UnitQuaternion<f64>>,
+    wall: Vec<WallSample>,
+}
+
+/// A simulated robot (see the module docs). `Send`: many worlds run in one process, sharing
+/// one [`RobotModel`].
+#[derive(Debug)]
+pub struct World {
+    model: Arc<RobotModel>,
+    state: WorldState,
+    initial: WorldState,
+    work: Work,
+    obstacle: Option<Arc<Obstacle>>,
+}
+
+impl Clone for World {
+    fn clone(&self) -> Self {
+        let mut world = Self::from_model(self.model.clone()).with_state(self.state.clone());
+        world.obstacle = self.obstacle.clone();
+        world
+    }
+}
+
+impl World {
+    /// Builds a world from a configuration and a mesh (see [`RobotModel::new`]).
+    pub fn new(config: WorldConfig, mesh: &TetMesh) -> Result<Self, SimError> {
+        Ok(Self::from_model(Arc::new(RobotModel::new(config, mesh)?)))
+    }
+
+    /// A world at rest from a shared model.
+    pub fn from_model(model: Arc<RobotModel>) -> Self {
+        let n = model.rest.len();
+        let insert_mm = model.config.box_pose.insert_range_mm[0]
+            .max(0.0)
+            .min(model.config.box_pose.insert_range_mm[1]);
+        let x: Vec<_> = model
+            .rest
+            .iter()
+            .map(|p| p + model.axis * mm_to_m(insert_mm))
+            .collect();
+        let state = WorldState {
+            x,
+            v: vec![Vector3::zeros(); n],
+            element_rot: vec![UnitQuaternion::identity(); model.elements.len()],
+            tendon_mm: [0.0; 4],
+            tension_n: [0.0; 4],
+            insert_mm,
+            insert_step_mm: 0.0,
+            time_s: 0.0,
+            steps: 0,
+            contacts: Vec::new(),
+        };
+        let m = model.pattern.max_dim();
+        let work = Work {
+            x_hat: vec![Vector3::zeros(); n],
+            v_guess: vec![Vector3::zeros(); n],
+            residual: vec![Vector3::zeros(); n],
+            matrix: SystemMatrix::default(),
+            patch_u: Vec::new(),
+            patch_r: Vec::new(),
+            patch_c: Vec::new(),
+            patch_blocks: Vec::new(),
+            rhs: Mat::zeros(m, 5),
+            grads: Default::default(),
+            x_new: vec![Vector3::zeros(); n],
+            v_new: vec![Vector3::zeros(); n],
+            rot_new: vec![UnitQuaternion::identity(); model.elements.len()],
+            wall: vec![WallSample::UNKNOWN; n],
+        };
+        Self {
+            model,
+            initial: state.clone(),
+            state,
+            work,
+            obstacle: None,
+        }
+    }
+
+    fn with_state(mut self, state: WorldState) -> Self {
+        self.state = state;
+        self
+    }
+
+    /// Puts rigid scenery around the robot (or removes it with `None`). Fails, leaving the
+    /// world unchanged, when the robot's initial pose does not fit inside the cavity: a
+    /// surface node outside the box lies beyond the wall.
+    pub fn set_obstacle(&mut self, obstacle: Option<Arc<Obstacle>>) -> Result<(), SimError> {
+        if let Some(wall) = &obstacle {
+            let free = self.model.free_nodes(self.initial.insert_mm);
+            let worst = self
+                .model
+                .free_surface_nodes(free)
+                .iter()
+                .map(|&i| (i, wall.clearance(mm(&self.initial.x[i]))))
+                .min_by(|a, b| a.1.gap_mm.total_cmp(&b.1.gap_mm));
+            if let Some((i, c)) = worst
+                && c.gap_mm < 0.0
+            {
+                let p = mm(&self.initial.x[i]);
+                return Err(SimError::Scene(format!(
+                    "the robot cannot enter the cavity: at its initial pose the surface point ({:.1}, {:.1}, {:.1}) mm is {:.1} mm beyond the wall (the entry must hold a {:.1} mm robot on the insertion axis, and the wall's normals must face out of the cavity)",
+                    p[0],
+                    p[1],
+                    p[2],
+                    -c.gap_mm,
+                    m_to_mm(2.0 * self.model.radius_m)
+                )));
+            }
+        }
+        self.obstacle = obstacle;
+        self.work.wall.fill(WallSample::UNKNOWN);
+        self.state.contacts.clear();
+        Ok(())
+    }
+
+    /// The scenery, if any.
+    pub fn obstacle(&self) -> Option<&Arc<Obstacle>> {
+        self.obstacle.as_ref()
+    }
+
+    /// Contacts of the last step: node, point, normal and forces.
+    pub fn contacts(&self) -> &[Contact] {
+        &self.state.contacts
+    }
+
+    /// The shared immutable model.
+    pub fn model(&self) -> &Arc<RobotModel> {
+        &self.model
+    }
+
+    /// Back to the initial rest state (no rebuild).
+    pub fn reset(&mut self) {
+        self.state.clone_from(&self.initial);
+    }
+
+    /// A copy of the full state.
+    pub fn snapshot(&self) -> WorldState {
+        self.state.clone()
+    }
+
+    /// Restores a snapshot taken from a world of the same model.
+    pub fn restore(&mut self, state: &WorldState) {
+        self.state.clone_from(state);
+    }
+
+    /// Current node positions (m), world node order.
+    pub fn positions(&self) -> &[Vector3<f64>] {
+        &self.state.x
+    }
+
+    /// Current node velocities (m/s).
+    pub fn velocities(&self) -> &[Vector3<f64>] {
+        &self.state.v
+    }
+
+    /// Tip position (mm).
+    pub fn tip_mm(&self) -> [f64; 3] {
+        m3_to_mm(self.model.tip.position(&self.state.x).into())
+    }
+
+    /// Unit direction of the front end: from the centre of its base to the tip.
+    pub fn tip_dir(&self) -> [f64; 3] {
+        let d =
+            self.model.tip.position(&self.state.x) - self.model.front_base.position(&self.state.x);
+        d.try_normalize(1e-12).unwrap_or(self.model.axis).into()
+    }
+
+    /// Accumulated tendon values (mm).
+    pub fn tendon_values_mm(&self) -> [f64; 4] {
+        self.state.tendon_mm
+    }
+
+    /// Tendon tensions of the last step (N).
+    pub fn tendon_tensions_n(&self) -> [f64; 4] {
+        self.state.tension_n
+    }
+
+    /// Measured cable displacements L_rest - L (mm).
+    pub fn cable_displacements_mm(&self) -> [f64; 4] {
+        let c = &self.model.cables;
+        [0, 1, 2, 3].map(|k| m_to_mm(c[k].rest_length_m - c[k].length(&self.state.x)))
+    }
+
+    /// Current insertion (mm).
+    pub fn insert_mm(&self) -> f64 {
+        self.state.insert_mm
+    }
+
+    /// Simulated time (s).
+    pub fn time_s(&self) -> f64 {
+        self.state.time_s
+    }
+
+    /// Control steps taken since the last reset.
+    pub fn steps(&self) -> u64 {
+        self.state.steps
+    }
+
+    /// Boundary triangles indexing [`World::positions`].
+    pub fn surface_triangles(&self) -> &[[usize; 3]] {
+        &self.model.surface
+    }
+
+    /// Surface vertex positions for rendering (mm, f32), indexed like the triangles.
+    pub fn positions_mm_f32(&self) -> Vec<[f32; 3]> {
+        self.state
+            .x
+            .iter()
+            .map(|p| m3_to_mm((*p).into()).map(|c| c as f32))
+            .collect()
+    }
+
+    /// Kinetic and elastic energy (J) of the current state.
+    pub fn energies_j(&self) -> (f64, f64) {
+        let m = &self.model;
+        let kinetic = m
+            .mass
+            .iter()
+            .zip(&self.state.v)
+            .map(|(mi, v)| 0.5 * mi * v.norm_squared())
+            .sum();
+        let mut elastic = 0.0;
+        for p in &m.patches {
+            let mut theta = 0.0;
+            for &ei in &p.elements {
+                let e = &m.elements[ei];
+                let r = self.state.element_rot[ei].to_rotation_matrix().into_inner();
+                let u = e.local_displacement(&self.state.x, &r);
+                elastic += e.energy(&self.state.x, &r, m.mu, 0.0);
+                theta += e.volume * e.dilatation(&u);
+            }
+            elastic += 0.5 * m.lambda * theta * theta / p.volume;
+        }
+        (kinetic, elastic)
+    }
+
+    /// The report of the current state.
+    pub fn report(&self) -> StepReport {
+        StepReport {
+            tip_mm: self.tip_mm(),
+            tip_dir: self.tip_dir(),
+            tendon_values_mm: self.state.tendon_mm,
+            tendon_tension_n: self.state.tension_n,
+            insert_mm: self.state.insert_mm,
+            insert_step_mm: self.state.insert_step_mm,
+            sim_time_s: self.state.time_s,
+            contact: ContactSummary::of(&self.state.contacts),
+        }
+    }
+
+    /// Advances one control period toward the commanded values. On divergence the world
+    /// keeps the state it had before the step and returns the reason.
+    pub fn step(&mut self, controls: &Controls) -> Result<StepReport, SimError> {
+        let cfg = &self.model.config;
+        if !controls.tendon_mm.iter().all(|v| v.is_finite()) || !controls.insert_mm.is_finite() {
+            return Err(SimError::Config("controls must be finite numbers".into()));
+        }
+        let limit = cfg.tendon_limit_mm;
+        let rate = cfg.tendon_rate_mm_per_step;
+        let [lo, hi] = cfg.box_pose.insert_range_mm;
+        let start_tendon = self.state.tendon_mm;
+        let start_insert = self.state.insert_mm;
+        let target_tendon = [0, 1, 2, 3].map(|k| {
+            start_tendon[k]
+                + (controls.tendon_mm[k].clamp(-limit, limit) - start_tendon[k]).clamp(-rate, rate)
+        });
+        let ins_rate = cfg.insert_rate_mm_per_step;
+        let target_insert = start_insert
+            + (controls.insert_mm.clamp(lo, hi) - start_insert).clamp(-ins_rate, ins_rate);
+        let before = self.state.clone();
+        let substeps = cfg.substeps;
+        for j in 1..=substeps {
+            let t = j as f64 / substeps as f64;
+            let tendon =
+                [0, 1, 2, 3].map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
+            let insert = start_insert + (target_insert - start_insert) * t;
+            if let Err(reason) = self.substep(tendon, insert) {
+                self.state = before;
+                return Err(SimError::Diverged {
+                    step: self.state.steps,
+                    reason: reason.to_string(),
+                });
+            }
+        }
+        self.state.insert_step_mm = target_insert - start_insert;
+        self.state.steps += 1;
+        Ok(self.report())
+    }
+}
