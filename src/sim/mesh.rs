@@ -3,9 +3,15 @@
 //! A [`TetMesh`] holds rest node positions in metres in the robot frame: the robot's axis is
 //! +z, its proximal end (the end held by the actuation box) at z = 0 and its tip at
 //! z = `length_m`. Each tet knows which [`Section`] it belongs to. The world places this frame
-//! in space (see `model`). Construction validates the mesh: indices in range, no degenerate
-//! or inverted tets, and it extracts the outward-oriented boundary triangles used for
-//! rendering and contact.
+//! in space (see `model`). Construction validates the mesh: indices in range, every node used
+//! by a tet (an unused node would have no mass and make the step's matrix singular), no
+//! degenerate or inverted tets, and it extracts the outward-oriented boundary triangles used
+//! for rendering and contact. Construction repairs nothing: loaders clean their input first
+//! (the Gmsh loader drops unused nodes, reorients tets and refuses slivers, see `gmsh`) and
+//! say what they changed in [`TetMesh::notes`].
+//!
+//! [`radius_ratio`] is the tet quality measure the loaders use: 3 r_in / r_circ, the
+//! normalised radius ratio (Gmsh's "gamma"), 1 for a regular tet and 0 for a flat one.
 
 use crate::util::units::volume_m3_to_mm3;
 use nalgebra::Vector3;
@@ -52,6 +58,16 @@ pub enum MeshError {
         /// Its signed volume.
         volume_mm3: f64,
     },
+    /// Some nodes belong to no tet: they would have no mass.
+    #[error(
+        "{count} nodes are used by no tet (the first is node {first}); they would have no mass"
+    )]
+    UnusedNodes {
+        /// How many nodes no tet uses.
+        count: usize,
+        /// The lowest such index.
+        first: usize,
+    },
     /// The mesh is empty or has non-finite coordinates.
     #[error("{0}")]
     Invalid(String),
@@ -78,6 +94,9 @@ pub struct TetMesh {
     /// volume-averaged dilatation, which relieves the volumetric locking of linear tets.
     /// By default every tet is its own patch (the standard element).
     pub tet_patches: Vec<usize>,
+    /// What the loader changed in the user's input (dropped nodes, reoriented tets), one
+    /// sentence each, for the user interface to show once; empty for generated meshes.
+    pub notes: Vec<String>,
 }
 
 /// Signed volume of the tet (a, b, c, d): positive when (b-a, c-a, d-a) is right-handed.
@@ -88,6 +107,29 @@ pub fn signed_volume(
     d: &Vector3<f64>,
 ) -> f64 {
     (b - a).cross(&(c - a)).dot(&(d - a)) / 6.0
+}
+
+/// Quality of the tet (a, b, c, d): the normalised radius ratio 3 r_in / r_circ (Gmsh's
+/// "gamma"), in [0, 1], 1 for a regular tet, 0 for a flat one; independent of scale and of
+/// corner order.
+pub fn radius_ratio(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, d: &Vector3<f64>) -> f64 {
+    let volume = signed_volume(a, b, c, d).abs();
+    let len = |p: &Vector3<f64>, q: &Vector3<f64>| (p - q).norm();
+    // Products of opposite edge lengths: 24 V r_circ = sqrt of Heron's product of them.
+    let (p, q, r) = (
+        len(a, b) * len(c, d),
+        len(a, c) * len(b, d),
+        len(a, d) * len(b, c),
+    );
+    let heron = (p + q + r) * (p + q - r) * (p - q + r) * (-p + q + r);
+    let area =
+        |p: &Vector3<f64>, q: &Vector3<f64>, r: &Vector3<f64>| 0.5 * (q - p).cross(&(r - p)).norm();
+    let faces = area(a, b, c) + area(a, b, d) + area(a, c, d) + area(b, c, d);
+    if volume == 0.0 || heron <= 0.0 || faces == 0.0 {
+        return 0.0;
+    }
+    // r_in = 3 V / faces and r_circ = sqrt(heron) / (24 V).
+    (216.0 * volume * volume / (faces * heron.sqrt())).min(1.0)
 }
 
 impl TetMesh {
@@ -125,6 +167,7 @@ impl TetMesh {
                 });
             }
         }
+        check_all_nodes_used(nodes.len(), &tets)?;
         let mean_edge = mean_edge_length(&nodes, &tets);
         let min_volume = 1e-6 * mean_edge.powi(3) / (6.0 * std::f64::consts::SQRT_2);
         for (t, tet) in tets.iter().enumerate() {
@@ -149,6 +192,7 @@ impl TetMesh {
             radius_m,
             lumen_radius_m,
             tet_patches,
+            notes: Vec::new(),
         })
     }
 
@@ -222,6 +266,19 @@ pub fn face_adjacent_patches(tets: &[[usize; 4]], size: usize) -> Vec<usize> {
         next += 1;
     }
     patch
+}
+
+/// Refuses nodes that no tet uses (indices are already known to be in range).
+fn check_all_nodes_used(node_count: usize, tets: &[[usize; 4]]) -> Result<(), MeshError> {
+    let mut used = vec![false; node_count];
+    for &n in tets.iter().flatten() {
+        used[n] = true;
+    }
+    let count = used.iter().filter(|u| !**u).count();
+    match used.iter().position(|u| !u) {
+        Some(first) => Err(MeshError::UnusedNodes { count, first }),
+        None => Ok(()),
+    }
 }
 
 fn mean_edge_length(nodes: &[Vector3<f64>], tets: &[[usize; 4]]) -> f64 {
@@ -322,6 +379,50 @@ mod tests {
             one(nodes, [0, 1, 2, 7]),
             Err(MeshError::BadIndex { node: 7, .. })
         ));
+    }
+
+    #[test]
+    fn unused_nodes_are_rejected() {
+        let (mut nodes, tets) = unit_tet();
+        nodes.push(Vector3::new(5.0, 5.0, 5.0));
+        let m = TetMesh::new(nodes, tets, vec![Section::Back], [1.0, 0.0, 0.0], 1.0, 0.0);
+        assert_eq!(
+            m.unwrap_err(),
+            MeshError::UnusedNodes { count: 1, first: 4 }
+        );
+    }
+
+    #[test]
+    fn radius_ratio_is_one_for_a_regular_tet_and_small_for_a_sliver() {
+        let regular = [
+            Vector3::new(1.0, 1.0, 1.0),
+            Vector3::new(1.0, -1.0, -1.0),
+            Vector3::new(-1.0, 1.0, -1.0),
+            Vector3::new(-1.0, -1.0, 1.0),
+        ];
+        let q = |p: &[Vector3<f64>; 4]| radius_ratio(&p[0], &p[1], &p[2], &p[3]);
+        assert!((q(&regular) - 1.0).abs() < 1e-12, "{}", q(&regular));
+        // Scale and corner order do not matter.
+        let scaled = regular.map(|p| p * 1e-3);
+        assert!((q(&scaled) - 1.0).abs() < 1e-12);
+        let swapped = [regular[0], regular[2], regular[1], regular[3]];
+        assert!((q(&swapped) - 1.0).abs() < 1e-12);
+        // The unit corner tet: 3 r_in / r_circ = 3 (3 - sqrt 3) / (3 + sqrt 3) / (sqrt 3 / 2).
+        let (nodes, _) = unit_tet();
+        let corner = [nodes[0], nodes[1], nodes[2], nodes[3]];
+        let s3 = 3f64.sqrt();
+        let expected = 3.0 * ((3.0 - s3) / 6.0) / (s3 / 2.0);
+        assert!((q(&corner) - expected).abs() < 1e-12, "{}", q(&corner));
+        // A sliver: four nearly coplanar corners of a square.
+        let sliver = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(1.0, 1.0, 0.01),
+            Vector3::new(0.0, 1.0, 0.0),
+        ];
+        assert!(q(&sliver) < 0.05, "{}", q(&sliver));
+        let flat = [sliver[0], sliver[1], Vector3::new(1.0, 1.0, 0.0), sliver[3]];
+        assert_eq!(q(&flat), 0.0);
     }
 
     #[test]
