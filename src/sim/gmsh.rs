@@ -5,6 +5,16 @@
 //! trailing spaces, and tags that need not be contiguous. Only linear tets (type 4) are
 //! used. MSH 2.2 and binary files are refused with a message naming the version.
 //!
+//! Before a file becomes a robot it is cleaned (`gmsh/clean.rs`), and every change is told
+//! to the user through [`TetMesh::notes`] (the command line prints them to stderr):
+//! - nodes used by no tet (Gmsh keeps the geometry's points) are dropped;
+//! - negatively oriented tets are reoriented by swapping two corners;
+//! - slivers are refused: a tet whose quality, the normalised radius ratio 3 r_in / r_circ
+//!   (Gmsh's "gamma", 1 for a regular tet), is below [`MIN_TET_QUALITY`] = 0.05. The error
+//!   names the worst one by its index, element and node tags in the file, its quality and
+//!   its centroid in the file's millimetres. Gmsh's optimiser keeps its meshes far above
+//!   that: the shipped rods' worst tets are 0.31 and 0.33.
+//!
 //! A loaded mesh becomes a robot like the generated one ([`robot_from_msh`]):
 //! - Units: the file is in millimetres.
 //! - Axis: the principal axis of the nodes (largest spread). With physical volumes named
@@ -18,6 +28,10 @@
 //! - Lateral frame: tendon 0 points along the file's +x projected off the axis (+y when the
 //!   axis is close to x); the axis passes through the centre of the lateral bounding box.
 
+mod clean;
+
+pub use clean::{MIN_TET_QUALITY, Sliver};
+
 use super::mesh::{MeshError, Section, TetMesh, face_adjacent_patches};
 use crate::util::units::{m_to_mm, mm_to_m};
 use nalgebra::{Matrix3, Vector3};
@@ -28,8 +42,12 @@ use std::collections::HashMap;
 pub struct MshFile {
     /// Node coordinates (mm), in file order.
     pub nodes: Vec<Vector3<f64>>,
-    /// Tets as indices into `nodes`.
+    /// Each node's tag in the file (tags may have gaps), for messages.
+    pub node_tags: Vec<usize>,
+    /// Tets as indices into `nodes`, corners in file order.
     pub tets: Vec<[usize; 4]>,
+    /// Each tet's element tag in the file, for messages.
+    pub tet_tags: Vec<usize>,
     /// Physical group names of each tet's volume entity.
     pub tet_groups: Vec<Vec<String>>,
 }
@@ -53,6 +71,9 @@ pub enum MshError {
         /// What is wrong.
         message: String,
     },
+    /// A tet is too flat to simulate (see [`MIN_TET_QUALITY`]).
+    #[error(transparent)]
+    Sliver(#[from] Sliver),
     /// The elements do not form a valid mesh.
     #[error(transparent)]
     Mesh(#[from] MeshError),
@@ -117,7 +138,9 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
     let mut volume_groups: HashMap<i32, Vec<i32>> = HashMap::new();
     let mut node_index: HashMap<usize, usize> = HashMap::new();
     let mut nodes = Vec::new();
+    let mut node_tags = Vec::new();
     let mut tets = Vec::new();
+    let mut tet_tags = Vec::new();
     let mut tet_entity = Vec::new();
     let (mut seen_format, mut seen_nodes, mut seen_elements) = (false, false, false);
     while l.pos < l.lines.len() {
@@ -209,6 +232,7 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
                             return l.err(format!("node tag {} appears twice", t[0]));
                         }
                         nodes.push(Vector3::new(c[0], c[1], c[2]));
+                        node_tags.push(t[0]);
                     }
                 }
                 l.expect("$EndNodes")?;
@@ -242,6 +266,7 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
                             }
                         }
                         tets.push(tet);
+                        tet_tags.push(e[0]);
                         tet_entity.push(b[1] as i32);
                     }
                 }
@@ -289,7 +314,9 @@ pub fn parse_msh(text: &str) -> Result<MshFile, MshError> {
         .collect();
     Ok(MshFile {
         nodes,
+        node_tags,
         tets,
+        tet_tags,
         tet_groups,
     })
 }
@@ -315,7 +342,23 @@ fn section_of(groups: &[String]) -> Option<Section> {
 }
 
 /// Turns a parsed file into a robot mesh in the material frame (see the module docs).
+///
+/// The file is cleaned first: slivers are refused, negatively oriented tets reoriented and
+/// unused nodes dropped; the mesh's `notes` say what changed.
 pub fn robot_from_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
+    let mut msh = msh.clone();
+    let notes = clean::clean(
+        &mut msh.nodes,
+        &mut msh.node_tags,
+        &mut msh.tets,
+        &msh.tet_tags,
+    )?;
+    let mut mesh = robot_from_clean_msh(&msh)?;
+    mesh.notes = notes;
+    Ok(mesh)
+}
+
+fn robot_from_clean_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
     let sections: Vec<Option<Section>> = msh
         .tets
         .iter()

@@ -52,8 +52,9 @@
 //!   return an error that names the reason. The world keeps its last good state.
 //!
 //! Gmsh MSH 4.1 ASCII files load with `--mesh` (`src/sim/gmsh.rs` documents how the axis and
-//! sections are found). The fixtures in `tests/fixtures/` were written by Gmsh 4.15 with
-//! `make_gmsh_fixtures.py`.
+//! sections are found, and how unused nodes, negatively oriented tets and slivers are
+//! handled). The Gmsh fixtures in `tests/fixtures/` were written by Gmsh 4.15 with
+//! `make_gmsh_fixtures.py`; `make_robustness_fixtures.py` derives flawed copies from them.
 //!
 //! # The stomach wall
 //!
