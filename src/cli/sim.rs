@@ -51,11 +51,17 @@ pub struct SimArgs {
     pub json: bool,
 }
 
-/// Loads `--mesh PATH` or builds the default robot.
+/// Loads `--mesh PATH` or builds the default robot. What the loader changed in the file
+/// (dropped nodes, reoriented tets) goes to stderr, once per load.
 pub fn load_mesh(path: Option<&Path>) -> Result<TetMesh, CliError> {
     match path {
         Some(p) => {
-            gmsh::load_robot(p).map_err(|e| CliError::input(format!("mesh {}: {e}", p.display())))
+            let mesh = gmsh::load_robot(p)
+                .map_err(|e| CliError::input(format!("mesh {}: {e}", p.display())))?;
+            for note in &mesh.notes {
+                eprintln!("mesh {}: {note}", p.display());
+            }
+            Ok(mesh)
         }
         None => RobotGeometry::default()
             .build()
