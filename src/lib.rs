@@ -131,6 +131,7 @@ pub mod render;
 pub mod rl;
 pub mod sim;
 pub mod util;
+pub mod validate;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
