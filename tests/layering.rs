@@ -1,26 +1,31 @@
 //! The layers and the files' import graph, read from the sources.
 //!
 //! Layers go one way: `util` ← `sim` ← `rl` ← `render` (plain data, knows neither sim nor
-//! rl) ← `app` ← `cli` / `main`. Every `crate::…`, `super::…` and `self::…` path in a file
+//! rl) ← `app` ← `cli` / `main`. Beside them, `validate` (the independent references the
+//! FEM is checked against) may use `util` and the simulator's configuration types
+//! (`sim::config`) and nothing else of the crate, so it shares no FEM code; only `cli` may
+//! use it. Every `crate::…`, `super::…` and `self::…` path in a file
 //! (in `use` statements, braces expanded, and inline in code) is resolved to the file that
 //! defines it, following `pub use` re-exports of folder modules. A path into a forbidden
 //! layer fails, and so does any cycle between files. External crates are checked by name:
 //! the simulator uses no GPU, window, UI or learning crate; the learning code no GPU or UI
-//! crate; the renderer no learning or UI-shell crate.
+//! crate; the renderer no learning or UI-shell crate; the references no crate but nalgebra.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const LAYERS: [&str; 6] = ["util", "sim", "rl", "render", "app", "cli"];
+const LAYERS: [&str; 7] = ["util", "sim", "validate", "rl", "render", "app", "cli"];
 
 /// The layers each layer must not reach.
 fn forbidden(layer: &str) -> &'static [&'static str] {
     match layer {
-        "util" => &["sim", "rl", "render", "app", "cli"],
-        "sim" => &["rl", "render", "app", "cli"],
-        "rl" => &["render", "app", "cli"],
-        "render" => &["sim", "rl", "app", "cli"],
-        "app" => &["cli"],
+        "util" => &["sim", "validate", "rl", "render", "app", "cli"],
+        "sim" => &["validate", "rl", "render", "app", "cli"],
+        // Its `sim` paths are limited to `sim::config` by `validate_uses_only_sim_config`.
+        "validate" => &["rl", "render", "app", "cli"],
+        "rl" => &["validate", "render", "app", "cli"],
+        "render" => &["sim", "validate", "rl", "app", "cli"],
+        "app" => &["validate", "cli"],
         _ => &[],
     }
 }
@@ -370,6 +375,37 @@ fn no_layer_reaches_a_layer_above_it() {
 }
 
 #[test]
+fn validate_uses_only_sim_config() {
+    // The references must not share the FEM's code: of the simulator, only its settings.
+    let sources = sources();
+    let reexports = reexports(&sources);
+    let allowed = PathBuf::from("sim/config.rs");
+    let (mut problems, mut seen) = (Vec::new(), 0);
+    for s in sources.iter().filter(|s| layer_of(&s.file) == "validate") {
+        for (path, _) in paths_in(&s.code) {
+            let Some(abs) = absolute(&path, &s.module) else {
+                continue;
+            };
+            if abs.first().is_none_or(|l| l != "sim") {
+                continue;
+            }
+            seen += 1;
+            let target = resolve(&abs, &reexports, 0);
+            if target.as_ref() != Some(&allowed) {
+                problems.push(format!("{}: {path} ({target:?})", s.file.display()));
+            }
+        }
+    }
+    // The references do read the simulator's settings: a check that sees none is blind.
+    assert!(seen > 0, "no sim path found in validate");
+    assert!(
+        problems.is_empty(),
+        "validate reaches into the simulator beyond sim::config:\n{}",
+        problems.join("\n")
+    );
+}
+
+#[test]
 fn the_checker_sees_a_forbidden_path_and_a_cycle() {
     // The checks themselves, on code they must refuse: a path through `super::super`
     // into the CLI, and two files that use each other.
@@ -531,6 +567,27 @@ fn sim_uses_no_gpu_ui_or_learning_crate() {
 #[test]
 fn rl_uses_no_gpu_or_ui_crate() {
     check_crates("rl", &["wgpu", "winit", "egui", "eframe", "clap"]);
+}
+
+#[test]
+fn validate_uses_no_crate_but_nalgebra() {
+    check_crates(
+        "validate",
+        &[
+            "faer",
+            "parry3d",
+            "thiserror",
+            "serde",
+            "rand",
+            "burn",
+            "glam",
+            "wgpu",
+            "winit",
+            "egui",
+            "eframe",
+            "clap",
+        ],
+    );
 }
 
 #[test]

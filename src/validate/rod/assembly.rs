@@ -106,16 +106,45 @@ fn scatter(
     sys: &mut System,
 ) {
     for a in 0..6 {
+        if let Some(ga) = mesh.global_dof(e, a) {
+            sys.residual[ga] += factor * g[a];
+        }
+    }
+    scatter_matrix(mesh, e, &(k * factor), &mut sys.tangent);
+}
+
+/// Adds an element matrix into a global one.
+fn scatter_matrix(mesh: &Mesh, e: usize, k: &Matrix6<f64>, global: &mut DMatrix<f64>) {
+    for a in 0..6 {
         let Some(ga) = mesh.global_dof(e, a) else {
             continue;
         };
-        sys.residual[ga] += factor * g[a];
         for b in 0..6 {
             if let Some(gb) = mesh.global_dof(e, b) {
-                sys.tangent[(ga, gb)] += factor * k[(a, b)];
+                global[(ga, gb)] += k[(a, b)];
             }
         }
     }
+}
+
+/// The material stiffness at `state`: Σ Jᵀ (h D) J over the elements, the tangent without
+/// its geometric terms. It is what a corotational FEM's stiffness-proportional damping
+/// multiplies (the element's rest stiffness, rotated).
+pub(super) fn material_stiffness(rod: &ClampedRod, mesh: &Mesh, state: &State) -> DMatrix<f64> {
+    let n = mesh.dofs();
+    let mut k = DMatrix::zeros(n, n);
+    for e in 0..mesh.elements() {
+        let h = mesh.element_length[e];
+        let ends = (
+            (state.x[e], state.theta[e]),
+            (state.x[e + 1], state.theta[e + 1]),
+        );
+        let es = element_strain(ends.0, ends.1, h);
+        let j = &es.jacobian;
+        let energy = elastic_energy(&rod.section, h, &es.strain);
+        scatter_matrix(mesh, e, &(j.transpose() * energy.hessian * j), &mut k);
+    }
+    k
 }
 
 /// Lumped node masses (kg): half of each adjacent element's ρ A h.

@@ -12,7 +12,9 @@
 //! - [`ClampedRod::modes`]: the linearised modes about an equilibrium, K_t φ = ω² M φ with
 //!   the geometric (gravity and tension) stiffness and translational and rotary inertia,
 //!   each flagged bending or axial; [`rayleigh_damping_ratio`] and [`decay_per_period`]
-//!   turn Rayleigh damping into a mode's amplitude ratio per period.
+//!   turn Rayleigh damping into a mode's amplitude ratio per period, with β_K on the whole
+//!   tangent or, as the FEM applies it, on the material stiffness only
+//!   ([`DampedStiffness`]).
 //! - [`robot`]: the default endonav robot's figures.
 //!
 //! # Discretisation
@@ -44,7 +46,7 @@ mod statics;
 
 pub use clamped::{ClampedRod, ENDONAV_FRONT_MM, ENDONAV_TENDON_SECTION_MM, TendonSpan};
 pub use error::RodError;
-pub use modes::{Mode, ModeKind, decay_per_period, rayleigh_damping_ratio};
+pub use modes::{DampedStiffness, Mode, ModeKind, decay_per_period, rayleigh_damping_ratio};
 pub use robot::{EndonavFigures, endonav_figures};
 pub use section::{RodSection, solid_circle_shear_correction};
 pub use statics::StaticSolution;

@@ -15,7 +15,7 @@
 //! Each mode is classified by where its kinetic energy goes: translations along the
 //! section normal (axial) or across it (bending).
 
-use super::assembly::{State, assemble, node_weights};
+use super::assembly::{State, assemble, material_stiffness, node_weights};
 use super::clamped::{ClampedRod, Mesh};
 use super::error::RodError;
 use super::statics::StaticSolution;
@@ -43,23 +43,40 @@ pub struct Mode {
     pub kind: ModeKind,
     /// Share of the translational kinetic energy along the section normals (0 to 1).
     pub axial_fraction: f64,
+    /// Share of the mode's stiffness φᵀK_tφ that is material stiffness (the rest is the
+    /// geometric stiffness of gravity and tension): 1 without prestress, well under 1 for a
+    /// long hanging rod, whose swing gravity stiffens.
+    pub material_fraction: f64,
     /// (δx, δy, δθ) of each node, clamp included, scaled so the largest translation is 1.
     pub shape: Vec<[f64; 3]>,
 }
 
+/// Which stiffness the Rayleigh term β_K K multiplies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DampedStiffness {
+    /// The whole tangent K_t of the modes: ζ = α/(2ω) + β_K ω/2.
+    Tangent,
+    /// The material stiffness only, as endonav's corotational FEM does (its element
+    /// stiffness, rotated, without geometric terms): ζ = α/(2ω) + β_K ω f/2, with f the
+    /// mode's [`Mode::material_fraction`].
+    Material,
+}
+
 impl Mode {
     /// The mode's damping ratio under the material's Rayleigh damping.
-    pub fn damping_ratio(&self, material: &Material) -> f64 {
-        rayleigh_damping_ratio(
-            material.rayleigh_mass_per_s,
-            material.rayleigh_stiffness_s,
-            self.angular_frequency_rad_s,
-        )
+    pub fn damping_ratio(&self, material: &Material, damped: DampedStiffness) -> f64 {
+        let omega = self.angular_frequency_rad_s;
+        let share = match damped {
+            DampedStiffness::Tangent => 1.0,
+            DampedStiffness::Material => self.material_fraction,
+        };
+        material.rayleigh_mass_per_s / (2.0 * omega)
+            + material.rayleigh_stiffness_s * share * omega / 2.0
     }
 
     /// The amplitude ratio from one period to the next under the material's damping.
-    pub fn decay_per_period(&self, material: &Material) -> Option<f64> {
-        decay_per_period(self.damping_ratio(material))
+    pub fn decay_per_period(&self, material: &Material, damped: DampedStiffness) -> Option<f64> {
+        decay_per_period(self.damping_ratio(material, damped))
     }
 }
 
@@ -100,11 +117,13 @@ impl ClampedRod {
         };
         let pairs = generalized_eigen(k, &m)?;
         let weights = node_weights(self, &mesh);
+        let material = material_stiffness(self, &mesh, &state);
         let mut modes: Vec<Mode> = pairs
             .into_iter()
             .map(|(omega, phi)| {
                 let phi = held.as_ref().map_or(phi.clone(), |q| q.expand(&phi));
-                mode(omega, &phi, &state, &weights)
+                let fraction = phi.dot(&(&material * &phi)) / phi.dot(&(&sys.tangent * &phi));
+                mode(omega, fraction, &phi, &state, &weights)
             })
             .collect();
         modes.sort_by(|a, b| {
@@ -219,15 +238,15 @@ impl Reflector {
 
 /// Builds a [`Mode`]: classifies φ by its kinetic energy along the section normals and
 /// normalises it.
-fn mode(omega: f64, phi: &DVector<f64>, state: &State, weights: &[f64]) -> Mode {
+fn mode(omega: f64, fraction: f64, phi: &DVector<f64>, state: &State, weights: &[f64]) -> Mode {
     let (mut along, mut total, mut largest) = (0.0, 0.0, 0.0_f64);
     let mut shape = vec![[0.0; 3]];
-    for node in 1..state.x.len() {
-        let k = 3 * (node - 1);
+    let free_nodes = state.theta.iter().zip(weights).skip(1);
+    for (k, (theta, weight)) in (0..).step_by(3).zip(free_nodes) {
         let u = Vector2::new(phi[k], phi[k + 1]);
-        let normal = Vector2::new(state.theta[node].cos(), state.theta[node].sin());
-        along += weights[node] * u.dot(&normal).powi(2);
-        total += weights[node] * u.norm_squared();
+        let normal = Vector2::new(theta.cos(), theta.sin());
+        along += weight * u.dot(&normal).powi(2);
+        total += weight * u.norm_squared();
         largest = largest.max(u.norm());
         shape.push([phi[k], phi[k + 1], phi[k + 2]]);
     }
@@ -242,6 +261,172 @@ fn mode(omega: f64, phi: &DVector<f64>, state: &State, weights: &[f64]) -> Mode 
             ModeKind::Bending
         },
         axial_fraction,
+        material_fraction: fraction,
         shape: shape.into_iter().map(|s| s.map(|c| c * scale)).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::validate::rod::{RodSection, TendonSpan};
+    use std::f64::consts::PI;
+
+    fn section(radius: f64) -> RodSection {
+        RodSection::solid_circle(&Material::default(), radius, 0.75 * radius).unwrap()
+    }
+
+    fn frequencies(rod: &ClampedRod, delta: f64) -> Result<Vec<f64>, RodError> {
+        rod.bending_frequencies_hz(&rod.solve_statics(delta)?, 3)
+    }
+
+    #[test]
+    fn weightless_cantilever_modes_match_euler_bernoulli_and_the_axial_bar() {
+        // L/R = 200: shear and rotary inertia shift mode 2 by about 3e-4.
+        let (r, l) = (1e-3, 0.2);
+        let s = section(r);
+        let rod = ClampedRod::new(s.clone(), l, 200);
+        let modes = rod.modes(&rod.solve_statics(0.0).unwrap()).unwrap();
+        let bending: Vec<_> = modes
+            .iter()
+            .filter(|m| m.kind == ModeKind::Bending)
+            .collect();
+        let scale = (s.bending_stiffness_n_m2() / s.mass_per_length_kg_m()).sqrt() / (TAU * l * l);
+        for (mode, beta_l) in bending.iter().zip([1.875_104, 4.694_091]) {
+            let expected = beta_l * beta_l * scale;
+            let error = mode.frequency_hz / expected - 1.0;
+            println!(
+                "bending {:.5} Hz, Euler–Bernoulli {expected:.5} Hz ({error:+.1e})",
+                mode.frequency_hz
+            );
+            assert!(error.abs() < 1e-3);
+        }
+        // Clamped-free bar: ω = (π/2L) √(E/ρ).
+        let axial = modes.iter().find(|m| m.kind == ModeKind::Axial).unwrap();
+        let m = &s.material;
+        let expected = (m.young_modulus_pa / m.density_kg_m3).sqrt() / (4.0 * l);
+        assert!(
+            (axial.frequency_hz / expected - 1.0).abs() < 1e-4,
+            "{}",
+            axial.frequency_hz
+        );
+        assert!(bending[0].axial_fraction < 1e-12 && axial.axial_fraction > 1.0 - 1e-12);
+        // No prestress, no geometric stiffness: both damping readings agree.
+        assert!((bending[0].material_fraction - 1.0).abs() < 1e-9);
+        let tangent = bending[0].damping_ratio(m, DampedStiffness::Tangent);
+        let omega = bending[0].angular_frequency_rad_s;
+        let textbook = rayleigh_damping_ratio(m.rayleigh_mass_per_s, m.rayleigh_stiffness_s, omega);
+        assert!((tangent - textbook).abs() < 1e-15);
+        assert!((bending[0].damping_ratio(m, DampedStiffness::Material) - tangent).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_hanging_chain_swings_at_the_bessel_zeros() {
+        // Stiff in stretch and shear, with bending negligible (EI/(qL³) ≈ 2e-8): the hanging
+        // chain, ω_n = (j₀,ₙ/2) √(g/L), j₀,ₙ the zeros of J₀.
+        let stiff = Material {
+            young_modulus_pa: 1e9,
+            ..Material::default()
+        };
+        let area = PI * 1e-6;
+        let s = RodSection::from_area_inertia(&stiff, area, area * 1e-6 * 0.25e-6, 0.0).unwrap();
+        let (l, g) = (1.0, 9.81);
+        let rod = ClampedRod::new(s, l, 200).with_gravity(g, 0.0);
+        let modes = rod.modes(&rod.solve_statics(0.0).unwrap()).unwrap();
+        let bending = modes.iter().filter(|m| m.kind == ModeKind::Bending);
+        // Gravity holds a chain up: almost none of its stiffness is material.
+        assert!(
+            modes[0].material_fraction < 1e-3,
+            "{}",
+            modes[0].material_fraction
+        );
+        let found: Vec<f64> = bending.map(|m| m.frequency_hz).collect();
+        for (f, j) in found.iter().zip([2.404_826, 5.520_078, 8.653_728]) {
+            let expected = j / 2.0 * (g / l).sqrt() / TAU;
+            println!("chain mode {f:.5} Hz, closed form {expected:.5} Hz");
+            assert!((f / expected - 1.0).abs() < 2e-3, "{f} against {expected}");
+        }
+    }
+
+    #[test]
+    fn gravity_stiffens_a_hanging_rod_and_softens_a_standing_one() {
+        let rod = ClampedRod::new(section(5.9e-3), 0.12, 100);
+        let weightless = frequencies(&rod, 0.0).unwrap()[0];
+        let hanging = frequencies(&rod.clone().with_gravity(9.81, 0.0), 0.0).unwrap()[0];
+        let standing = frequencies(&rod.clone().with_gravity(9.81, PI), 0.0).unwrap()[0];
+        println!("standing {standing:.4} < weightless {weightless:.4} < hanging {hanging:.4} Hz");
+        assert!(standing < weightless && weightless < hanging);
+    }
+
+    #[test]
+    fn a_standing_rod_buckles_under_its_own_weight_at_greenhill_load() {
+        // A heavy column clamped at its foot buckles at q L³/(E I) = 7.837 (Greenhill 1881);
+        // shear softens this slender one (L/R ≈ 57) by about 0.2 %.
+        let s = section(1e-3);
+        let q = s.mass_per_length_kg_m() * 9.81;
+        let critical = (7.837 * s.bending_stiffness_n_m2() / q).cbrt();
+        for (factor, stable) in [(0.98, true), (1.02, false)] {
+            let rod = ClampedRod::new(s.clone(), factor * critical, 100).with_gravity(9.81, PI);
+            let result = frequencies(&rod, 0.0);
+            assert_eq!(result.is_ok(), stable, "L = {factor} L_cr: {result:?}");
+            if !stable {
+                assert!(matches!(result, Err(RodError::Unstable(_))));
+            }
+        }
+    }
+
+    #[test]
+    fn holding_the_tendon_interlaces_the_modes() {
+        // One constraint: ω_k ≤ ω_k(held) ≤ ω_{k+1} (Cauchy interlacing). A 1 µm pull makes
+        // the cable taut with a negligible prestress.
+        let rod = ClampedRod::new(section(5.9e-3), 0.12, 60).with_tendon(TendonSpan::endonav(0.12));
+        let all = |delta: f64| {
+            let sol = rod.solve_statics(delta).unwrap();
+            (sol.tension_n, rod.modes(&sol).unwrap())
+        };
+        let (slack_t, free) = all(0.0);
+        let (held_t, held) = all(1e-6);
+        assert!(slack_t == 0.0 && held_t > 0.0);
+        for k in 0..6 {
+            let (lo, mid, hi) = (
+                free[k].frequency_hz,
+                held[k].frequency_hz,
+                free[k + 1].frequency_hz,
+            );
+            assert!(
+                lo <= mid * (1.0 + 1e-6) && mid <= hi * (1.0 + 1e-6),
+                "mode {k}: {lo} {mid} {hi}"
+            );
+        }
+    }
+
+    #[test]
+    fn modes_converge_as_one_over_n_squared() {
+        let first = |n: usize| {
+            let rod = ClampedRod::new(section(5.9e-3), 0.2, n).with_gravity(9.81, 0.0);
+            frequencies(&rod, 0.0).unwrap()
+        };
+        let (a, b, c) = (first(50), first(100), first(200));
+        for k in 0..2 {
+            let ratio = (a[k] - b[k]) / (b[k] - c[k]);
+            let change = (b[k] - c[k]).abs() / c[k];
+            println!(
+                "mode {k}: {:.6} {:.6} {:.6} Hz, ratio {ratio:.2}, last change {change:.1e}",
+                a[k], b[k], c[k]
+            );
+            assert!((3.5..4.5).contains(&ratio) && change < 2e-4);
+        }
+    }
+
+    #[test]
+    fn rayleigh_damping_has_its_textbook_minimum_and_decay() {
+        // ζ(ω) = α/(2ω) + βω/2 is least, √(αβ), at ω = √(α/β).
+        let (alpha, beta) = (0.1, 0.005);
+        let least = rayleigh_damping_ratio(alpha, beta, (alpha / beta).sqrt());
+        assert!((least - (alpha * beta).sqrt()).abs() < 1e-15);
+        // Logarithmic decrement 2πζ/√(1−ζ²): ζ = 0.1 gives 0.6315.
+        assert!((decay_per_period(0.1).unwrap().ln() + 0.631_483).abs() < 1e-6);
+        assert_eq!(decay_per_period(0.0), Some(1.0));
+        assert_eq!(decay_per_period(1.0), None);
     }
 }

@@ -6,7 +6,7 @@
 //! and gravity 9.81 m/s² (`WorldConfig::default()`), and a tendon along the 68 mm that end
 //! 19 mm before the tip.
 
-use super::{ClampedRod, ModeKind, RodError, RodSection, TendonSpan};
+use super::{ClampedRod, DampedStiffness, ModeKind, RodError, RodSection, TendonSpan};
 use crate::sim::config::WorldConfig;
 use crate::util::units::{m_to_mm, mm_to_m};
 use std::f64::consts::FRAC_PI_2;
@@ -44,8 +44,13 @@ pub struct HangingFigures {
     pub bending_hz: Vec<f64>,
     /// The same without gravity (Hz).
     pub without_gravity_hz: Vec<f64>,
-    /// The first bending mode's amplitude ratio per period under the default damping.
-    pub first_mode_decay_per_period: Option<f64>,
+    /// The first bending mode's amplitude ratio per period under the default damping, with
+    /// β_K on the whole tangent stiffness (ζ = α/(2ω) + β_K ω/2).
+    pub first_mode_decay_tangent: Option<f64>,
+    /// The same with β_K on the material stiffness only, as the FEM damps.
+    pub first_mode_decay_material: Option<f64>,
+    /// The first bending mode's share of material (not gravity) stiffness.
+    pub first_mode_material_fraction: f64,
     /// The lowest axial frequency, hanging (Hz).
     pub first_axial_hz: f64,
 }
@@ -117,11 +122,14 @@ fn hanging_figures(free_length_m: f64, elements: usize) -> Result<HangingFigures
         .collect();
     let first_axial = modes.iter().find(|m| m.kind == ModeKind::Axial);
     let free = rod.clone().with_gravity(0.0, 0.0);
+    let (first, material) = (bending[0], &rod.section.material);
     Ok(HangingFigures {
         free_length_m,
         bending_hz: bending.iter().take(2).map(|m| m.frequency_hz).collect(),
         without_gravity_hz: free.bending_frequencies_hz(&free.solve_statics(0.0)?, 2)?,
-        first_mode_decay_per_period: bending[0].decay_per_period(&rod.section.material),
+        first_mode_decay_tangent: first.decay_per_period(material, DampedStiffness::Tangent),
+        first_mode_decay_material: first.decay_per_period(material, DampedStiffness::Material),
+        first_mode_material_fraction: first.material_fraction,
         first_axial_hz: first_axial.map_or(f64::NAN, |m| m.frequency_hz),
     })
 }
@@ -171,17 +179,20 @@ impl fmt::Display for EndonavFigures {
             self.elements
         )?;
         for h in &self.hanging {
-            let decay = h.first_mode_decay_per_period.unwrap_or(f64::NAN);
+            let tangent = h.first_mode_decay_tangent.unwrap_or(f64::NAN);
+            let material = h.first_mode_decay_material.unwrap_or(f64::NAN);
             writeln!(
                 f,
                 "hanging L = {:.0} mm: bending {:.4}, {:.4} Hz (no gravity {:.4}, {:.4} Hz); \
-                 first axial {:.2} Hz; mode 1 amplitude ×{decay:.3} per period",
+                 first axial {:.2} Hz; mode 1 amplitude per period ×{tangent:.3} (β_K on K_t), \
+                 ×{material:.3} (β_K on material stiffness, {:.0} % of K_t)",
                 m_to_mm(h.free_length_m),
                 h.bending_hz[0],
                 h.bending_hz[1],
                 h.without_gravity_hz[0],
                 h.without_gravity_hz[1],
                 h.first_axial_hz,
+                100.0 * h.first_mode_material_fraction,
             )?;
         }
         writeln!(
@@ -208,5 +219,40 @@ impl fmt::Display for EndonavFigures {
             )?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::generate::RobotGeometry;
+    use crate::validate::rod::{ENDONAV_FRONT_MM, ENDONAV_TENDON_SECTION_MM};
+
+    #[test]
+    fn the_constants_are_the_generated_robot_s() {
+        let g = RobotGeometry::default();
+        assert_eq!(
+            (g.diameter_mm, g.tendon_mm, g.front_mm),
+            (
+                ENDONAV_DIAMETER_MM,
+                ENDONAV_TENDON_SECTION_MM,
+                ENDONAV_FRONT_MM
+            )
+        );
+    }
+
+    #[test]
+    fn default_robot_figures() {
+        // `cargo test --release --lib validate::rod::robot -- --nocapture` prints them.
+        let figures = endonav_figures(200).unwrap();
+        println!("{figures}");
+        for t in &figures.tendon {
+            assert!((t.tip_angle_rad / t.closed_form_rad - 1.0).abs() < 1e-9);
+        }
+        let h = &figures.hanging;
+        assert!(h[0].bending_hz[0] > h[0].without_gravity_hz[0]);
+        assert!(h[1].bending_hz[0] > h[1].without_gravity_hz[0]);
+        let c = &figures;
+        assert!(c.cantilever_sag_m > 0.9 * c.cantilever_timoshenko_m);
     }
 }

@@ -247,13 +247,15 @@ mod tests {
 
     #[test]
     fn small_cantilever_sag_is_euler_bernoulli_plus_timoshenko_shear() {
-        // Slender (L/R ≈ 34) and thick (L/R ≈ 5, shear about 15 % of the sag). At
-        // qL³/EI = 1e-4 the geometric nonlinearity is ~1e-9 relative; 200 elements leave a
-        // discretisation error of ~1e-5 (the convergence test measures it).
-        for length in [0.2, 0.03] {
+        // Slender (L/R ≈ 34) and thick (L/R ≈ 5, shear 11 % of the sag). At qL³/EI = 1e-4
+        // the geometric nonlinearity is ~1e-9 relative. In this linear limit the
+        // midpoint-integrated element is nodally exact (1e-10 even at 8 elements), so this
+        // checks the continuum theory; the convergence test below measures the
+        // discretisation where it is not exact.
+        for (length, n) in [(0.2, 200), (0.03, 200), (0.2, 8)] {
             let section = robot_section();
             let g = gravity_for(&section, length, 1e-4);
-            let rod = ClampedRod::new(section.clone(), length, 200).with_gravity(g, FRAC_PI_2);
+            let rod = ClampedRod::new(section.clone(), length, n).with_gravity(g, FRAC_PI_2);
             let sag = -rod.solve_statics(0.0).unwrap().tip_m().y;
             let q = section.mass_per_length_kg_m() * g;
             let bending = q * length.powi(4) / (8.0 * section.bending_stiffness_n_m2());
