@@ -18,6 +18,9 @@
 //!
 //! - [`util`]: atomic file writes, shared summary statistics, millimetre/metre conversion.
 //! - [`sim`]: the simulator (FEM, tendons, insertion, contact); no GPU, UI or learning crate.
+//! - [`validate`]: independent references the FEM is checked against (a planar geometrically
+//!   exact rod with its own solver); it uses `util` and `sim::config` only, and only `cli`
+//!   may use it.
 //! - [`rl`]: the navigation environments on the simulator, PPO on burn, policy files.
 //! - [`render`]: draws plain scene data with wgpu and knows neither `sim` nor `rl`.
 //! - [`app`]: glues them into the interactive app (window, headless, autotest, browser).
