@@ -48,6 +48,44 @@ pub struct Contact {
     pub gap_mm: f64,
 }
 
+/// Where one step's contact solve could not vouch for its result, counted over the step's
+/// sub-steps (all zero for a step the solver resolved). A sub-step is unsure when its
+/// constraint solve stopped at its round cap (`ContactConfig::max_rounds`) with a node still
+/// beyond the wall, when a complementarity solve stopped at its pivot cap, or when it ended
+/// with a node deeper beyond the wall than `ContactConfig::penetration_bound_mm`. The step
+/// is still taken: these flag it, so that a caller can count, log or refuse it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ContactUnsure {
+    /// Sub-steps with any of the conditions below.
+    pub substeps: u32,
+    /// Sub-steps whose re-solves stopped at the round cap with a node still beyond the wall
+    /// (by more than the re-solve threshold).
+    pub capped_rounds: u32,
+    /// Complementarity solves (any round) that stopped at their pivot cap.
+    pub lcp_capped: u32,
+    /// Sub-steps that ended with a penetration above the bound.
+    pub over_penetration: u32,
+    /// Deepest penetration a sub-step left unresolved (mm): a node the solve left beyond
+    /// the wall by more than the re-solve threshold; 0 when none.
+    pub unresolved_mm: f64,
+}
+
+impl ContactUnsure {
+    /// Whether anything was unsure.
+    pub fn any(&self) -> bool {
+        self.substeps > 0
+    }
+
+    /// Adds another count (a sub-step's, a step's, an episode's).
+    pub fn add(&mut self, other: &Self) {
+        self.substeps += other.substeps;
+        self.capped_rounds += other.capped_rounds;
+        self.lcp_capped += other.lcp_capped;
+        self.over_penetration += other.over_penetration;
+        self.unresolved_mm = self.unresolved_mm.max(other.unresolved_mm);
+    }
+}
+
 /// The wall load of one step, for logs and displays.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ContactSummary {
@@ -57,13 +95,16 @@ pub struct ContactSummary {
     pub total_force_n: f64,
     /// Largest normal force on one node (N).
     pub max_force_n: f64,
-    /// Deepest penetration after the step (mm), 0 when none.
+    /// Deepest penetration after the step (mm), 0 when none: over the contacts and any
+    /// node the solve left beyond the wall.
     pub max_penetration_mm: f64,
+    /// What the step's contact solve could not vouch for.
+    pub unsure: ContactUnsure,
 }
 
 impl ContactSummary {
-    /// Sums a step's contacts.
-    pub fn of(contacts: &[Contact]) -> Self {
+    /// Sums a step's contacts, with its sub-steps' unsure counts.
+    pub fn of(contacts: &[Contact], unsure: ContactUnsure) -> Self {
         Self {
             count: contacts.len(),
             total_force_n: contacts.iter().map(|c| c.normal_force_n).sum(),
@@ -71,7 +112,11 @@ impl ContactSummary {
                 .iter()
                 .map(|c| c.normal_force_n)
                 .fold(0.0, f64::max),
-            max_penetration_mm: contacts.iter().map(|c| -c.gap_mm).fold(0.0, f64::max),
+            max_penetration_mm: contacts
+                .iter()
+                .map(|c| -c.gap_mm)
+                .fold(unsure.unresolved_mm, f64::max),
+            unsure,
         }
     }
 }

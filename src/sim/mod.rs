@@ -91,15 +91,28 @@
 //!   method), with one extra solve column per candidate and no re-factorisation. A node that
 //!   still ends a step beyond the wall (it met another face, or the face curved away) is added
 //!   or re-linearised and the constraints re-solved, up to three times, so fast insertion does
-//!   not tunnel. Measured: pressing the robot into a floor at the fastest insertion (5 mm per
-//!   step) leaves 0.004 mm of penetration; the 300-target evaluations in the stomach
-//!   (600 episodes per policy) stay within 0.021 mm. The tolerance the tests hold is 0.5 mm.
+//!   not tunnel (`contact.max_rounds`). Only the candidates that the solution violates
+//!   enter the complementarity problem (those of the last step's contacts start in it): a
+//!   robot lying along a wall has two or three candidates within the margin per pushing
+//!   node, and each costs a solve column. Measured: pressing the robot into a floor at the
+//!   fastest insertion (5 mm per step) leaves 0.004 mm of penetration; the 300-target
+//!   evaluations in the stomach (600 episodes per policy) stay within 0.021 mm. The bound the
+//!   solver vouches for, and the tests hold, is `contact.penetration_bound_mm` (0.05 mm).
+//! - **Unsure solves.** A sub-step whose re-solves stop at the round cap with a node still
+//!   beyond the wall, whose complementarity solve stops at its pivot cap (`src/sim/lcp.rs`),
+//!   or that ends with a penetration above the bound is still taken, but counted in the
+//!   step's report (`StepReport.contact.unsure`, a `ContactUnsure`: sub-steps, capped rounds,
+//!   capped LCP solves, over-penetrations, deepest unresolved penetration). `eval` sums them
+//!   over its episodes (`wall_load.unsure_steps`, `wall_load.unsure`), the contact benches
+//!   and `bench --soak N` report them.
 //! - **Friction.** Coulomb, μ = 0.1 (the authors' SOFA scene), implicit and lagged by one
 //!   step: a node that touched the wall gets a tangential damping `μ F_n / max(|v_t|, 0.05 mm/s)`
 //!   in the system matrix. Inside the friction cone it holds (a tip pushed at 3° from the
 //!   normal slides 0.016 mm, against 5 mm without friction); outside it slides with friction at
-//!   about its bound (at 15°: 0.93 mm, median friction/normal 0.07, below 0.1 because the
-//!   normal force it uses trails a growing load by one step). Clearances are cached per node
+//!   with friction about its bound or above it (at 15°: 0.93 mm). The reported friction is
+//!   the one the system applied, the lagged damping times the solved velocity: while a slide
+//!   speeds up it exceeds μ F_n by about the speed ratio (median friction/normal 0.19 at 15°),
+//!   a limit of friction lagged outside the complementarity solve. Clearances are cached per node
 //!   with the 1-Lipschitz bound, so most nodes skip the query.
 //! - **Reports.** `World::contacts()` gives every contact's node, point, normal, normal force
 //!   and friction force; `StepReport.contact` sums them (count, total, max, deepest
@@ -109,7 +122,9 @@
 //! - **Cost.** `endonav bench --scene stomach` drives the same random waypoints in free space
 //!   and in the stomach (the figures are in the crate docs' "Measured" table).
 //!
-//! Settings are in `WorldConfig::contact` (`friction`, `margin_mm`, `stick_speed_mm_s`).
+//! Settings are in `WorldConfig::contact` (`friction`, `margin_mm`, `stick_speed_mm_s`,
+//! `max_rounds`, `penetration_bound_mm`). `endonav bench --scene floor` times the robot
+//! lying along a floor (about 30 contacts) against free space.
 //!
 //! # Modules
 //!

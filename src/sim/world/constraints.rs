@@ -2,22 +2,30 @@
 //! the factorized system for the residual and every constraint direction, the pull-only /
 //! push-only complementarity problem on the constraints' compliance, and the integration of
 //! its result, repeated when a node tunnels beyond the wall.
+//!
+//! The solve says when it cannot vouch for its result ([`ContactUnsure`]): when it stops at
+//! its round cap (`ContactConfig::max_rounds`) with a node still beyond the wall, when a
+//! complementarity solve stops at its pivot cap, or when a node ends deeper beyond the wall
+//! than `ContactConfig::penetration_bound_mm`. The end-of-round check probes every free
+//! surface node at its new position, so after it no node is deeper than the re-solve
+//! threshold (the smaller of `TUNNEL_SLACK_M` and the bound) except the ones it found.
 
 use super::Work;
-use crate::sim::contact::{Candidate, Obstacle, probe};
-use crate::sim::lcp::solve_lcp;
+use crate::sim::contact::{Candidate, Contact, ContactUnsure, Obstacle, probe};
+use crate::sim::lcp::{Lcp, solve_lcp};
 use crate::sim::model::RobotModel;
 use crate::sim::tendon::solve_cable_lcp;
-use crate::util::units::mm_to_m;
-use faer::{Mat, MatRef};
+use crate::util::units::{m_to_mm, mm_to_m};
+use faer::MatRef;
 use nalgebra::{DMatrix, DVector, Matrix4, Vector3, Vector4};
 
 /// Penetration (m) beyond which a node that was no contact candidate is added and the step's
-/// constraints re-solved.
+/// constraints re-solved (unless the penetration bound is smaller).
 const TUNNEL_SLACK_M: f64 = 1e-5;
 
-/// Constraint re-solves per sub-step after the first.
-const MAX_CONTACT_ROUNDS: usize = 3;
+/// Linearised clearance (m) below which a waiting contact constraint counts as violated and
+/// joins the complementarity problem: far below any physical scale, above round-off.
+const VIOLATION_TOL_M: f64 = 1e-10;
 
 /// What the constraint solve found.
 #[derive(Debug)]
@@ -28,6 +36,8 @@ pub(super) struct Solved {
     pub(super) impulses: Vec<f64>,
     /// The contact constraints, in the order of their impulses.
     pub(super) candidates: Vec<Candidate>,
+    /// What this sub-step's solve could not vouch for.
+    pub(super) unsure: ContactUnsure,
 }
 
 /// Contact candidates: surface nodes outside the box whose free-motion prediction
@@ -49,52 +59,109 @@ pub(super) fn contact_candidates(
     candidates
 }
 
+/// The contact constraints of one sub-step's solve: the `active` ones have a solved column
+/// (constraint 4 + j is column 5 + j) and enter the complementarity problem; the `waiting`
+/// ones have held with zero impulse so far.
+struct ConstraintSet {
+    active: Vec<Candidate>,
+    waiting: Vec<Candidate>,
+}
+
 /// Solves the constraints with cable targets `g` and integrates the result into `w.v_new`
-/// and `w.x_new`. Repeated, at most `MAX_CONTACT_ROUNDS` more times, while a node ends
-/// beyond the wall: it becomes a candidate, or its candidate is re-linearised.
+/// and `w.x_new`. Repeated, at most `contact.max_rounds` more times, while a node ends
+/// beyond the wall: it becomes a candidate, or its candidate is re-linearised. The
+/// candidates of the nodes that pushed in the last sub-step (`last`) start active: they
+/// mostly push again, and without them the robot's free fall onto the wall violates every
+/// candidate within the margin.
 pub(super) fn solve_constraints(
     m: &RobotModel,
     w: &mut Work,
     wall: Option<&Obstacle>,
     free: usize,
     g: Vector4<f64>,
-    mut candidates: Vec<Candidate>,
+    candidates: Vec<Candidate>,
+    last: &[Contact],
 ) -> Solved {
-    let beta = m.beta;
+    let contact = &m.config.contact;
+    let bound_m = mm_to_m(contact.penetration_bound_mm);
+    let threshold = TUNNEL_SLACK_M.min(bound_m);
+    let (active, waiting) = candidates
+        .into_iter()
+        .partition(|c| last.iter().any(|l| l.node == c.node));
+    let mut set = ConstraintSet { active, waiting };
+    let mut unsure = ContactUnsure::default();
+    solve_base_columns(w, free);
+    solve_contact_columns(w, free, &set.active, 0..set.active.len());
     let mut round = 0;
     loop {
-        let cols = solve_columns(w, free, &candidates);
-        let (tension_n, impulses) = if candidates.is_empty() {
-            cable_impulses(beta, w, free, cols, g)
-        } else {
-            coupled_impulses(beta, w, free, cols, g, &candidates)
+        let (tension_n, impulses, capped) = solve_active_set(m.beta, w, free, g, &mut set);
+        unsure.lcp_capped += capped;
+        let hits = match wall {
+            None => Vec::new(),
+            Some(wall) => beyond_wall(wall, w, m.free_surface_nodes(free), threshold),
         };
-        integrate(beta, w, free, cols, &impulses);
-        let done = match wall {
-            None => true,
-            Some(_) if round == MAX_CONTACT_ROUNDS => true,
-            Some(wall) => !add_tunnelled(wall, w, m.free_surface_nodes(free), &mut candidates),
-        };
-        if done {
+        if hits.is_empty() || round == contact.max_rounds {
+            let deepest_m = hits.iter().map(|c| -c.gap_m).fold(0.0, f64::max);
+            unsure.capped_rounds = u32::from(!hits.is_empty());
+            unsure.over_penetration = u32::from(deepest_m > bound_m);
+            unsure.unresolved_mm = m_to_mm(deepest_m);
+            unsure.substeps =
+                u32::from(unsure.capped_rounds + unsure.lcp_capped + unsure.over_penetration > 0);
             return Solved {
                 tension_n,
                 impulses,
-                candidates,
+                candidates: set.active,
+                unsure,
             };
         }
+        merge_hits(w, free, &mut set, hits);
         round += 1;
     }
 }
 
-/// One solve for the residual (column 0), the four cable directions and one column per
-/// contact candidate (constraint b is column b + 1); returns the number of columns.
-fn solve_columns(w: &mut Work, free: usize, candidates: &[Candidate]) -> usize {
-    let dim = 3 * free;
-    let cols = 5 + candidates.len();
-    if w.rhs.ncols() < cols {
-        w.rhs = Mat::zeros(w.rhs.nrows(), cols);
+/// The complementarity solve of the cables and the active contacts, activating every
+/// waiting contact its result violates and solving again until none is: that is the
+/// solution of the problem with every candidate, but a wall touched along its length has
+/// several candidates per pushing node (a ring's neighbours lie within the margin), and
+/// each active one costs a solve column. Returns the tensions, the impulses (cables, then
+/// the active contacts) and how many complementarity solves stopped at their cap.
+fn solve_active_set(
+    beta: f64,
+    w: &mut Work,
+    free: usize,
+    g: Vector4<f64>,
+    set: &mut ConstraintSet,
+) -> (Vector4<f64>, Vec<f64>, u32) {
+    let mut capped = 0;
+    loop {
+        let cols = 5 + set.active.len();
+        let (tension_n, impulses) = if set.active.is_empty() {
+            cable_impulses(beta, w, free, cols, g)
+        } else {
+            let (tension_n, impulses, lcp_capped) =
+                coupled_impulses(beta, w, free, cols, g, &set.active);
+            capped += u32::from(lcp_capped);
+            (tension_n, impulses)
+        };
+        integrate(beta, w, free, cols, &impulses);
+        let first_new = set.active.len();
+        let (violated, holding): (Vec<_>, Vec<_>) = set
+            .waiting
+            .iter()
+            .partition(|c| c.gap_m + c.normal.dot(&(w.x_new[c.node] - c.p_m)) < -VIOLATION_TOL_M);
+        if violated.is_empty() {
+            return (tension_n, impulses, capped);
+        }
+        set.active.extend(violated);
+        set.waiting = holding;
+        solve_contact_columns(w, free, &set.active, first_new..set.active.len());
     }
-    let mut rhs = w.rhs.as_mut().subrows_mut(0, dim).subcols_mut(0, cols);
+}
+
+/// Solves the residual (column 0) and the four cable directions (columns 1 to 4).
+fn solve_base_columns(w: &mut Work, free: usize) {
+    let dim = 3 * free;
+    let mut rhs = w.rhs.as_mut().subrows_mut(0, dim).subcols_mut(0, 5);
     rhs.fill(0.0);
     for i in 0..free {
         for c in 0..3 {
@@ -110,13 +177,37 @@ fn solve_columns(w: &mut Work, free: usize, candidates: &[Candidate]) -> usize {
             }
         }
     }
-    for (j, cand) in candidates.iter().enumerate() {
+    w.matrix.solve_in_place(rhs.as_mut());
+}
+
+/// Solves the columns of the active contacts `range` (contact j is column 5 + j), growing
+/// the buffer as needed and keeping the columns already solved.
+fn solve_contact_columns(
+    w: &mut Work,
+    free: usize,
+    active: &[Candidate],
+    range: std::ops::Range<usize>,
+) {
+    let cols = 5 + range.end;
+    if w.rhs.ncols() < cols {
+        let rows = w.rhs.nrows();
+        w.rhs
+            .resize_with(rows, cols.next_power_of_two(), |_, _| 0.0);
+    }
+    let dim = 3 * free;
+    let first = 5 + range.start;
+    let mut rhs = w
+        .rhs
+        .as_mut()
+        .subrows_mut(0, dim)
+        .subcols_mut(first, range.len());
+    rhs.fill(0.0);
+    for (j, cand) in active[range].iter().enumerate() {
         for c in 0..3 {
-            rhs[(3 * cand.node + c, 5 + j)] = -cand.normal[c];
+            rhs[(3 * cand.node + c, j)] = -cand.normal[c];
         }
     }
     w.matrix.solve_in_place(rhs.as_mut());
-    cols
 }
 
 /// The solved columns of the `free` nodes.
@@ -158,7 +249,7 @@ fn cable_impulses(
 }
 
 /// Cables and contacts in one complementarity problem on the impulses; returns the cable
-/// tensions and every impulse.
+/// tensions, every impulse, and whether the complementarity solve stopped at its cap.
 fn coupled_impulses(
     beta: f64,
     w: &Work,
@@ -166,7 +257,7 @@ fn coupled_impulses(
     cols: usize,
     g: Vector4<f64>,
     candidates: &[Candidate],
-) -> (Vector4<f64>, Vec<f64>) {
+) -> (Vector4<f64>, Vec<f64>, bool) {
     let rhs = solved_columns(w, free, cols);
     // Constraint rows J: the cable length gradients, and -nᵀ at a contact node.
     let row_dot = |a: usize, col: usize| -> f64 {
@@ -182,7 +273,15 @@ fn coupled_impulses(
         }
     };
     let size = 4 + candidates.len();
-    let wm = DMatrix::from_fn(size, size, |a, b| row_dot(a, b + 1));
+    // W is symmetric: a cable row against a contact column is taken as the contact row
+    // against the cable column, three products instead of a sum over the cable's nodes.
+    let wm = DMatrix::from_fn(size, size, |a, b| {
+        if a < 4 && b >= 4 {
+            row_dot(b, a + 1)
+        } else {
+            row_dot(a, b + 1)
+        }
+    });
     let wm = (&wm + wm.transpose()) * 0.5;
     // Slack rows in velocity units: cable g, contact clearance / β at x̂ + β v.
     let q = DVector::from_fn(size, |a, _| {
@@ -195,9 +294,12 @@ fn coupled_impulses(
         };
         target - row_dot(a, 0)
     });
-    let impulses = solve_lcp(&wm, &q);
+    let Lcp {
+        lambda: impulses,
+        capped,
+    } = solve_lcp(&wm, &q);
     let lambda = Vector4::from_fn(|k, _| impulses[k] / beta);
-    (lambda, impulses.as_slice().to_vec())
+    (lambda, impulses.as_slice().to_vec(), capped)
 }
 
 /// The new velocities and positions of the free nodes: the residual's solution less each
@@ -216,27 +318,34 @@ fn integrate(beta: f64, w: &mut Work, free: usize, cols: usize, impulses: &[f64]
     }
 }
 
-/// Whether a surface node ended beyond the wall: it either met another face (a new
-/// candidate) or its face curved away from the linearisation (re-linearised where it ended).
-fn add_tunnelled(
+/// The surface nodes that ended deeper beyond the wall than `threshold` (m), each as a
+/// constraint linearised where it ended.
+fn beyond_wall(
     wall: &Obstacle,
     w: &mut Work,
     surface_nodes: &[usize],
-    candidates: &mut Vec<Candidate>,
-) -> bool {
-    let mut changed = false;
-    for &i in surface_nodes {
-        let Some(hit) = probe(wall, &mut w.wall[i], i, w.x_new[i], -TUNNEL_SLACK_M) else {
-            continue;
-        };
-        match candidates
-            .iter_mut()
-            .find(|c| c.node == i && c.normal.dot(&hit.normal) > 0.99)
-        {
-            Some(same_face) => *same_face = hit,
-            None => candidates.push(hit),
+    threshold: f64,
+) -> Vec<Candidate> {
+    surface_nodes
+        .iter()
+        .filter_map(|&i| probe(wall, &mut w.wall[i], i, w.x_new[i], -threshold))
+        .collect()
+}
+
+/// Adds the nodes that ended beyond the wall to the constraints: a node that met another
+/// face becomes a new (waiting) candidate, one whose face curved away from its
+/// linearisation is re-linearised where it ended (an active one re-solves its column).
+fn merge_hits(w: &mut Work, free: usize, set: &mut ConstraintSet, hits: Vec<Candidate>) {
+    let same_face =
+        |c: &Candidate, hit: &Candidate| c.node == hit.node && c.normal.dot(&hit.normal) > 0.99;
+    for hit in hits {
+        if let Some(j) = set.active.iter().position(|c| same_face(c, &hit)) {
+            set.active[j] = hit;
+            solve_contact_columns(w, free, &set.active, j..j + 1);
+        } else if let Some(c) = set.waiting.iter_mut().find(|c| same_face(c, &hit)) {
+            *c = hit;
+        } else {
+            set.waiting.push(hit);
         }
-        changed = true;
     }
-    changed
 }

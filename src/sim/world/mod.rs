@@ -35,7 +35,7 @@ mod constraints;
 mod substep;
 
 use crate::sim::config::WorldConfig;
-use crate::sim::contact::{Contact, ContactSummary, Obstacle, WallSample, mm};
+use crate::sim::contact::{Contact, ContactSummary, ContactUnsure, Obstacle, WallSample, mm};
 use crate::sim::error::SimError;
 use crate::sim::mesh::TetMesh;
 use crate::sim::model::RobotModel;
@@ -89,6 +89,8 @@ pub struct WorldState {
     time_s: f64,
     steps: u64,
     contacts: Vec<Contact>,
+    /// What the last step's contact solves could not vouch for, over its sub-steps.
+    unsure: ContactUnsure,
 }
 
 /// Scratch buffers reused every step.
@@ -157,6 +159,7 @@ impl World {
             time_s: 0.0,
             steps: 0,
             contacts: Vec::new(),
+            unsure: ContactUnsure::default(),
         };
         let m = model.pattern.max_dim();
         let work = Work {
@@ -218,6 +221,7 @@ impl World {
         self.obstacle = obstacle;
         self.work.wall.fill(WallSample::UNKNOWN);
         self.state.contacts.clear();
+        self.state.unsure = ContactUnsure::default();
         Ok(())
     }
 
@@ -352,7 +356,7 @@ impl World {
             insert_mm: self.state.insert_mm,
             insert_step_mm: self.state.insert_step_mm,
             sim_time_s: self.state.time_s,
-            contact: ContactSummary::of(&self.state.contacts),
+            contact: ContactSummary::of(&self.state.contacts, self.state.unsure),
         }
     }
 
@@ -376,6 +380,7 @@ impl World {
         let target_insert = start_insert
             + (controls.insert_mm.clamp(lo, hi) - start_insert).clamp(-ins_rate, ins_rate);
         let before = self.state.clone();
+        self.state.unsure = ContactUnsure::default();
         let substeps = cfg.substeps;
         for j in 1..=substeps {
             let t = j as f64 / substeps as f64;

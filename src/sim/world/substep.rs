@@ -36,11 +36,12 @@ impl World {
         w.matrix.factorize(&m.pattern)?;
         let g = linearise_cables(m, st, w, tendon_mm, free, explicit);
         let candidates = contact_candidates(m, w, wall, free);
-        let solved = solve_constraints(m, w, wall, free, g, candidates);
+        let solved = solve_constraints(m, w, wall, free, g, candidates, &st.contacts);
 
         check_motion(w, free, &solved.impulses)?;
         let updated = update_rotations(m, st, w, free)?;
-        st.contacts = wall_contacts(wall, w, &st.v, &solved, &friction, m.h);
+        st.contacts = wall_contacts(wall, w, &solved, &friction, m.h);
+        st.unsure.add(&solved.unsure);
         commit(st, w, updated, solved.tension_n, tendon_mm, insert_mm, m.h);
         Ok(())
     }
@@ -111,12 +112,11 @@ fn update_rotations(
 }
 
 /// The contacts that pushed (positive impulse), at the new positions `w.x_new`. The
-/// friction force is reported from `velocities` (the caller passes the start-of-sub-step
-/// velocities), with the lagged damping the system used.
+/// friction force is the one the implicit system applied: the lagged damping times the
+/// solved velocity `w.v_new`.
 fn wall_contacts(
     wall: Option<&Obstacle>,
     w: &mut Work,
-    velocities: &[Vector3<f64>],
     solved: &Solved,
     friction: &[FrictionDamping],
     h: f64,
@@ -129,7 +129,7 @@ fn wall_contacts(
         .filter(|(_, p)| **p > 0.0)
         .map(|(c, &p)| {
             let x = w.x_new[c.node];
-            let v = velocities[c.node];
+            let v = w.v_new[c.node];
             let friction_force = friction
                 .iter()
                 .find(|f| f.node == c.node && f.normal.dot(&c.normal) > 0.99)
