@@ -11,6 +11,7 @@ use super::charts;
 use crate::rl::evaluate::{EpisodeOutcome, drive_to_target};
 use crate::rl::tasks::{Task, nav_env, parse_tolerance};
 use crate::rl::{NavEnv, Policy};
+use crate::sim::contact::ContactUnsure;
 use crate::util::{median, write_atomically};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -134,11 +135,19 @@ fn run_all(
     out
 }
 
-/// Medians and extremes over episodes of the wall load (N, mm).
+/// Medians and extremes over episodes of the wall load (N, mm), and the unsure contact
+/// solves summed over them (`unsure_steps`: steps with any; then sub-step counts by kind).
 fn wall_load_json(results: &[EpisodeOutcome]) -> serde_json::Value {
     let of = |f: fn(&EpisodeOutcome) -> f64| results.iter().map(f).collect::<Vec<_>>();
     let max = |v: Vec<f64>| v.into_iter().fold(0.0, f64::max);
+    let mut unsure = ContactUnsure::default();
+    for r in results {
+        unsure.add(&r.wall.unsure);
+    }
+    let unsure_steps: u64 = results.iter().map(|r| u64::from(r.wall.unsure_steps)).sum();
     serde_json::json!({
+        "unsure_steps": unsure_steps,
+        "unsure": unsure,
         "median_mean_total_n": median(&of(|r| r.wall.mean_total_n)),
         "median_peak_total_n": median(&of(|r| r.wall.peak_total_n)),
         "median_peak_contact_n": median(&of(|r| r.wall.peak_contact_n)),

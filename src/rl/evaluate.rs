@@ -7,6 +7,7 @@
 
 use super::env::{ACTION_DIM, NavEnv};
 use super::policy_file::Policy;
+use crate::sim::contact::{ContactSummary, ContactUnsure};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -44,15 +45,21 @@ pub struct WallLoad {
     pub touching_share: f64,
     /// Deepest penetration after a step (mm).
     pub max_penetration_mm: f64,
+    /// Steps whose contact solve was unsure (see [`ContactUnsure`]).
+    pub unsure_steps: u32,
+    /// The unsure counts summed over the steps.
+    pub unsure: ContactUnsure,
 }
 
 impl WallLoad {
-    fn add(&mut self, c: &crate::sim::contact::ContactSummary) {
+    fn add(&mut self, c: &ContactSummary) {
         self.mean_total_n += c.total_force_n;
         self.peak_total_n = self.peak_total_n.max(c.total_force_n);
         self.peak_contact_n = self.peak_contact_n.max(c.max_force_n);
         self.touching_share += f64::from(u8::from(c.count > 0));
         self.max_penetration_mm = self.max_penetration_mm.max(c.max_penetration_mm);
+        self.unsure_steps += u32::from(c.unsure.any());
+        self.unsure.add(&c.unsure);
     }
 
     fn averaged(mut self, steps: u32) -> Self {
