@@ -2,13 +2,20 @@
 //! a seeded random sequence of tendon and axial increments at the RL action scale
 //! (0.5 mm of tendon and 2 mm of insertion per step at most), single thread.
 //! `--scene stomach` compares free space and the stomach under the reachability sweep's
-//! waypoint commands, which press the robot on the wall.
+//! waypoint commands, which press the robot on the wall; `--scene floor` (`floor.rs`) the
+//! robot pressed along a floor, tens of contacts at once, against free space. `--soak N`
+//! (`soak.rs`) runs N random and extreme steps in the stomach and counts what went wrong.
+//! The contact scenes report the unsure contact solves (`ContactUnsure`).
+
+mod floor;
+mod soak;
 
 use super::CliError;
 use crate::rl::reach::{SweepSettings, WaypointDriver};
 use crate::rl::stomach_scene::{SHIPPED_PATH, load_wall, world_in};
 use crate::rl::tasks::{Task, nav_env};
 use crate::rl::{Budget, PpoConfig, Trainer};
+use crate::sim::contact::ContactUnsure;
 use crate::sim::{Controls, RobotGeometry, World, WorldConfig};
 use crate::util::median;
 use crate::util::stats::quantile;
@@ -31,9 +38,14 @@ pub struct BenchArgs {
     /// Also time the PPO trainer's smallest slices (one update, about 10 s).
     #[arg(long)]
     pub trainer: bool,
-    /// free (default), or stomach: contact against free space under the same commands.
+    /// free (default), stomach or floor: contact against free space under the same
+    /// commands.
     #[arg(long)]
     pub scene: Option<String>,
+    /// Instead of timing, N random and extreme steps in the stomach, with a JSON summary
+    /// of the errors, non-finite states, step times and unsure contact solves.
+    #[arg(long, value_name = "N")]
+    pub soak: Option<usize>,
 }
 
 /// Largest tendon increment per step in the benchmark (mm), the RL action scale.
@@ -70,17 +82,22 @@ fn trainer_slices(seed: u64) -> Result<(f64, f64), CliError> {
     Ok((median(&env_ms), median(&mb_ms)))
 }
 
+/// What `waypoint_steps` measured: step times (ms) of the two worlds, the stomach's contact
+/// count per step, and its unsure contact solves.
+type Waypoints = ([Vec<f64>; 2], Vec<usize>, Unsure);
+
 /// Step times (ms) of a world in free space and one in the stomach driven by the same
 /// random waypoints of the reachability sweep, in episodes of 128 steps from the initial
-/// pose, interleaved step by step so that both see the same machine load; and the stomach's
-/// contact count per step.
+/// pose, interleaved step by step so that both see the same machine load; the stomach's
+/// contact count per step, and its unsure contact solves.
 fn waypoint_steps(
     mut worlds: [&mut World; 2],
     steps: usize,
     seed: u64,
-) -> Result<([Vec<f64>; 2], Vec<usize>), CliError> {
+) -> Result<Waypoints, CliError> {
     let settings = SweepSettings::default();
     let (mut times, mut contacts) = ([Vec::new(), Vec::new()], Vec::new());
+    let mut unsure = Unsure::default();
     let mut episode = 0u64;
     while contacts.len() < steps {
         for w in worlds.iter_mut() {
@@ -96,11 +113,34 @@ fn waypoint_steps(
                 times[k].push(s_to_ms(t0.elapsed().as_secs_f64()));
                 if k == 1 {
                     contacts.push(report.contact.count);
+                    unsure.add(&report.contact.unsure);
                 }
             }
         }
     }
-    Ok((times, contacts))
+    Ok((times, contacts, unsure))
+}
+
+/// Unsure contact solves over a run: the steps with any, and the counts summed.
+#[derive(Clone, Copy, Debug, Default)]
+struct Unsure {
+    steps: u32,
+    counts: ContactUnsure,
+}
+
+impl Unsure {
+    fn add(&mut self, step: &ContactUnsure) {
+        self.steps += u32::from(step.any());
+        self.counts.add(step);
+    }
+
+    fn text(&self) -> String {
+        let c = &self.counts;
+        format!(
+            "unsure steps {}: capped rounds {}, capped LCP solves {}, over-penetration {}, deepest unresolved {:.4} mm",
+            self.steps, c.capped_rounds, c.lcp_capped, c.over_penetration, c.unresolved_mm
+        )
+    }
 }
 
 /// `bench --scene stomach`: the same waypoint commands in free space and in the stomach.
@@ -110,7 +150,8 @@ fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError
     let mut free = inside.clone();
     free.set_obstacle(None)?;
     let steps = steps.max(128);
-    let ([free_ms, stomach_ms], counts) = waypoint_steps([&mut free, &mut inside], steps, seed)?;
+    let ([free_ms, stomach_ms], counts, unsure) =
+        waypoint_steps([&mut free, &mut inside], steps, seed)?;
     let touching: Vec<f64> = stomach_ms
         .iter()
         .zip(&counts)
@@ -130,6 +171,7 @@ fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError
             "ratio": stomach_median / free_median,
             "contacts_median": contacts_median, "contacts_max": max_contacts,
             "steps_with_contact": share, "contact_step_ms_median": touching_median,
+            "unsure_steps": unsure.steps, "unsure": unsure.counts,
         })
         .to_string());
     }
@@ -137,10 +179,12 @@ fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError
         "endonav bench --scene stomach: {steps} steps of random waypoints (episodes of 128 from the initial pose), 1 thread, interleaved\n\
          free space: step median {free_median:.3} ms\n\
          stomach:    step median {stomach_median:.3} ms ({:.2}× free), contacts_median {contacts_median}, max {max_contacts}\n\
-         steps with contact: {:.0} %, their median {touching_median:.3} ms ({:.2}× free)",
+         steps with contact: {:.0} %, their median {touching_median:.3} ms ({:.2}× free)\n\
+         {}",
         stomach_median / free_median,
         100.0 * share,
-        touching_median / free_median
+        touching_median / free_median,
+        unsure.text()
     ))
 }
 
@@ -153,12 +197,20 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
         trainer,
         ..
     } = *args;
-    match args.scene.as_deref() {
-        None | Some("free") => {}
-        Some("stomach") => return stomach_bench(json, steps, seed),
-        Some(other) => {
+    match (args.soak, args.scene.as_deref()) {
+        (Some(0), _) => return Err(CliError::input("--soak must be at least 1 step")),
+        (Some(_), Some(_)) => {
+            return Err(CliError::input(
+                "--soak runs in the shipped stomach; it takes no --scene",
+            ));
+        }
+        (Some(n), None) => return soak::soak(n, seed),
+        (None, None | Some("free")) => {}
+        (None, Some("stomach")) => return stomach_bench(json, steps, seed),
+        (None, Some("floor")) => return floor::floor_bench(json, steps, seed),
+        (None, Some(other)) => {
             return Err(CliError::input(format!(
-                "--scene: unknown scene '{other}' (expected free or stomach)"
+                "--scene: unknown scene '{other}' (expected free, stomach or floor)"
             )));
         }
     }
