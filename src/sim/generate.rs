@@ -8,8 +8,9 @@
 //! sections and grow geometrically (`growth`, up to `max_spacing_mm`) along the back end, so
 //! the part of the back end that can leave the actuation box stays well resolved while the
 //! part that never leaves it costs few nodes. The default gives 1599 nodes and 4392 tets,
-//! close to the paper's Gmsh mesh (1920 nodes, 4728 tets). Each prism is one volumetric
-//! patch (see [`TetMesh::tet_patches`]).
+//! close to the paper's Gmsh mesh (1920 nodes, 4728 tets). The prisms themselves are kept
+//! ([`TetMesh::prisms`]): the integrator uses them as 6-node wedge elements (see `cell`),
+//! which do not lock in bending; the tets are for display and for tools that need tets.
 
 use super::mesh::{MeshError, Section, TetMesh, signed_volume};
 use crate::util::units::mm_to_m;
@@ -140,6 +141,7 @@ impl RobotGeometry {
         let mut tets = Vec::with_capacity(3 * triangles.len() * (z.len() - 1));
         let mut sections = Vec::with_capacity(tets.capacity());
         let mut patches = Vec::with_capacity(tets.capacity());
+        let mut prisms = Vec::with_capacity(triangles.len() * (z.len() - 1));
         for l in 0..z.len() - 1 {
             let mid = 0.5 * (z[l] + z[l + 1]);
             let section = if mid < back_end {
@@ -153,7 +155,9 @@ impl RobotGeometry {
                 let bottom = tri.map(|i| l * per_layer + i);
                 let top = tri.map(|i| (l + 1) * per_layer + i);
                 let prism = patches.last().map_or(0, |p| p + 1);
-                for tet in split_prism([bottom[0], bottom[1], bottom[2], top[0], top[1], top[2]]) {
+                let wedge = [bottom[0], bottom[1], bottom[2], top[0], top[1], top[2]];
+                prisms.push((wedge, section));
+                for tet in split_prism(wedge) {
                     tets.push(orient(tet, &nodes));
                     sections.push(section);
                     patches.push(prism);
@@ -161,7 +165,9 @@ impl RobotGeometry {
             }
         }
         let lengths = [self.back_mm, self.tendon_mm, self.front_mm].map(mm_to_m);
-        TetMesh::new(nodes, tets, sections, lengths, self.radius_m(), 0.0)?.with_patches(patches)
+        TetMesh::new(nodes, tets, sections, lengths, self.radius_m(), 0.0)?
+            .with_patches(patches)?
+            .with_prisms(prisms)
     }
 
     /// Outer radius (m).

@@ -94,6 +94,10 @@ pub struct TetMesh {
     /// volume-averaged dilatation, which relieves the volumetric locking of linear tets.
     /// By default every tet is its own patch (the standard element).
     pub tet_patches: Vec<usize>,
+    /// Wedges (bottom triangle, then the top nodes above it) and their sections, when the
+    /// mesh was built from prisms (the generated robot): the integrator then uses them as
+    /// its elements (see `cell`), and the tets only for display. Empty for loaded meshes.
+    pub prisms: Vec<([usize; 6], Section)>,
     /// What the loader changed in the user's input (dropped nodes, reoriented tets), one
     /// sentence each, for the user interface to show once; empty for generated meshes.
     pub notes: Vec<String>,
@@ -192,6 +196,7 @@ impl TetMesh {
             radius_m,
             lumen_radius_m,
             tet_patches,
+            prisms: Vec::new(),
             notes: Vec::new(),
         })
     }
@@ -209,6 +214,22 @@ impl TetMesh {
             ));
         }
         self.tet_patches = patches;
+        Ok(self)
+    }
+
+    /// Attaches the wedges the tets were split from (see [`TetMesh::prisms`]).
+    pub fn with_prisms(mut self, prisms: Vec<([usize; 6], Section)>) -> Result<Self, MeshError> {
+        if let Some(bad) = prisms
+            .iter()
+            .flat_map(|p| p.0)
+            .find(|&n| n >= self.nodes.len())
+        {
+            return Err(MeshError::Invalid(format!(
+                "a prism refers to node {bad}, but the mesh has only {} nodes",
+                self.nodes.len()
+            )));
+        }
+        self.prisms = prisms;
         Ok(self)
     }
 

@@ -21,9 +21,23 @@
 //! - **Mesh.** The body is made of layers, each a centre node plus a ring of 12 nodes. Layers
 //!   are 2 mm apart in the tendon and front sections, and the spacing grows by ×1.04 per layer
 //!   along the back end. That gives 1599 nodes and 4392 tets (the paper: 1920 and 4728).
-//! - **Element.** Tets are linear and corotational, as SOFA's "large" tet FEM. The λ (volume)
-//!   energy is averaged over each prism's three tets. Without that averaging, linear tets at
-//!   ν = 0.45 came out 2.7× too stiff in bending.
+//! - **Element.** The prisms between layers are 6-node corotational wedges (`cell`): linear
+//!   on the cross-section's triangle times linear along the axis, integrated at three points
+//!   on their axial mid-plane, with one mean dilatation per wedge for the λ energy. Their
+//!   shape functions hold the bending field u_z ∝ x·z that one ring of linear tets cannot,
+//!   and the mid-plane points remove the parasitic shear of pure bending; the tests check
+//!   that only the six rigid modes are free. Against the rod reference (`validate::rod`, an
+//!   independent planar geometrically exact rod with the meshed 12-gon's A and I), measured
+//!   with `cargo test --release --test validation -- --nocapture`:
+//!   - one tendon pulled by Δ = 0.5–7 mm (others released, gravity off), tip angle within
+//!     2 % (the linear tets it replaces were 7–9 % short);
+//!   - the 87 mm horizontal cantilever under gravity sags 0.958 of the rod (4.2 % stiff; the
+//!     rest is the in-plane Poisson contraction that linear triangles cannot follow, and it
+//!     shrinks as rings are added), where the linear tets reached 0.70.
+//!
+//!   Loaded Gmsh tets have no prisms: they are grouped into patches of up to three
+//!   face-adjacent tets sharing one mean dilatation (volumetric locking only; they still lock
+//!   in bending).
 //! - **Material.** E = 1 MPa: the paper's "1000" in SOFA's mm/kg/s units, a soft silicone.
 //!   ν = 0.45, density 1100 kg/m³. Rayleigh damping is α = 0.1 /s and β_K = 0.005 s.
 //! - **Tendons.** The four tendons are at r = 4.5 mm. Each cable's points are coupled to whole
@@ -41,15 +55,23 @@
 //! - **Time step.** Each control step is 1/30 s, integrated with a linearly implicit θ-method
 //!   (θ = 0.65; θ = 1 is backward Euler). Every step assembles the warped stiffness R K Rᵀ
 //!   exactly, adds the taut cables' geometric stiffness, and factorizes with faer's sparse
-//!   Cholesky.
+//!   Cholesky. The rotations are frozen over the step, so the stress (geometric) part of the
+//!   stiffness acts explicitly; making it implicit (Newton iterations with the corotational
+//!   stress stiffness) is open work.
 //!   - The factorization costs about 1.2 ms, not the 7–11 ms of a general 5760-unknown
 //!     system: only nodes outside the box enter it, and numbering them along the axis keeps
 //!     the factor banded.
 //!   - Backward Euler at 1/30 s damps the swing numerically by about half per period.
 //!   - At θ = 0.65 the decay matches a time-converged reference (8 sub-steps, θ = 0.55), so
 //!     what remains is the material's damping.
-//! - **Divergence.** A NaN, an inverted element or a node faster than 100 m/s makes the step
-//!   return an error that names the reason. The world keeps its last good state.
+//! - **Divergence.** A NaN anywhere in the new state (every component of every free node's
+//!   position and velocity, every impulse and tension is checked; a maximum would skip a
+//!   NaN), an inverted quadrature point (or a NaN determinant) or a node faster than
+//!   100 m/s makes the step return an error that names the reason. The world keeps its last
+//!   good state.
+//! - **External forces.** `World::set_external_forces` applies constant nodal forces (N) in
+//!   every following step; `World::energy` counts their potential −Σ f·x with the kinetic,
+//!   elastic and gravitational energy.
 //!
 //! Gmsh MSH 4.1 ASCII files load with `--mesh` (`src/sim/gmsh.rs` documents how the axis and
 //! sections are found, and how unused nodes, negatively oriented tets and slivers are
@@ -132,7 +154,8 @@
 //! - [`mesh`]: validated tet meshes in the robot's material frame, with surface extraction.
 //! - [`generate`]: the paper's robot as a graded layered tet mesh.
 //! - [`gmsh`]: loader for Gmsh MSH 4.1 ASCII files.
-//! - [`fem`]: corotational linear tetrahedra.
+//! - [`cell`]: the integrator's elements: corotational wedges and tet patches.
+//! - [`fem`]: mesh tets' rest data and the polar rotation.
 //! - [`tendon`]: cables through the mesh and their pull-only complementarity solve.
 //! - [`lcp`]: the complementarity solve of cables and contacts together.
 //! - [`solver`]: the per-step sparse factorization and its prefix solves.
@@ -141,6 +164,7 @@
 //! - [`contact`]: wall clearance and ray picking against rigid scenery (parry3d).
 //! - [`config`], [`model`], [`world`]: settings, shared robot data, and the stepping world.
 
+pub mod cell;
 pub mod config;
 pub mod contact;
 pub mod error;
@@ -161,4 +185,4 @@ pub use error::{Divergence, SimError};
 pub use generate::RobotGeometry;
 pub use mesh::{MeshError, Section, TetMesh};
 pub use model::RobotModel;
-pub use world::{Controls, StepReport, World, WorldState};
+pub use world::{Controls, Energy, StepReport, World, WorldState};

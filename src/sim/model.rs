@@ -10,6 +10,7 @@
 //! `s_exit0 = length - free_length`. Points with s at or below the exit coordinate
 //! `s_exit0 - insert` are inside the box: they only slide along `a`.
 
+use super::cell::Cell;
 use super::config::WorldConfig;
 pub use super::error::SimError;
 use super::fem::{Element, lame};
@@ -30,19 +31,6 @@ pub struct CableSegment {
     pub weights: Vec<f64>,
 }
 
-/// A group of elements whose volumetric (λ) energy uses their volume-averaged dilatation.
-#[derive(Debug, Clone)]
-pub struct Patch {
-    /// Element indices.
-    pub elements: Vec<usize>,
-    /// Distinct nodes of those elements.
-    pub nodes: Vec<usize>,
-    /// For each element, the position in `nodes` of each of its corners.
-    pub corner_slots: Vec<[usize; 4]>,
-    /// Total rest volume (m³).
-    pub volume: f64,
-}
-
 /// Immutable robot data shared by worlds (see the module docs).
 #[derive(Debug)]
 pub struct RobotModel {
@@ -54,16 +42,16 @@ pub struct RobotModel {
     pub s: Vec<f64>,
     /// Lumped node masses (kg).
     pub mass: Vec<f64>,
-    /// Elements sorted by their smallest node index.
+    /// The mesh's tets (world node order), for display and strain views: the integrator
+    /// uses `cells`.
     pub elements: Vec<Element>,
-    /// Smallest node index of each element.
-    pub element_min_node: Vec<usize>,
-    /// Section of each element.
-    pub element_sections: Vec<Section>,
-    /// Volumetric patches, sorted by their smallest node index.
-    pub patches: Vec<Patch>,
-    /// Smallest node index of each patch.
-    pub patch_min_node: Vec<usize>,
+    /// The finite elements of the integrator (wedges, or tet patches for loaded meshes),
+    /// sorted by their smallest node index.
+    pub cells: Vec<Cell>,
+    /// Smallest node index of each cell.
+    pub cell_min_node: Vec<usize>,
+    /// Quadrature points of all cells (each has its own rotation in the world's state).
+    pub point_count: usize,
     /// Boundary triangles (world node order), outward.
     pub surface: Vec<[usize; 3]>,
     /// Nodes on the boundary, ascending (so those outside the box are a prefix): the
@@ -156,37 +144,29 @@ impl RobotModel {
         let s: Vec<f64> = order.iter().map(|&i| mesh.nodes[i].z).collect();
         let robot_frame: Vec<_> = order.iter().map(|&i| mesh.nodes[i]).collect();
 
-        let mut elements: Vec<(Element, Section, usize)> = mesh
+        let elements: Vec<Element> = mesh
             .tets
             .iter()
-            .zip(&mesh.tet_sections)
-            .zip(&mesh.tet_patches)
-            .map(|((t, &sec), &patch)| (Element::new(t.map(|i| new_index[i]), &rest), sec, patch))
+            .map(|t| Element::new(t.map(|i| new_index[i]), &rest))
             .collect();
-        elements.sort_by_key(|(e, ..)| e.nodes.iter().copied().min().unwrap_or(0));
-        let element_patch: Vec<usize> = elements.iter().map(|(.., p)| *p).collect();
-        let (elements, element_sections): (Vec<_>, Vec<_>) =
-            elements.into_iter().map(|(e, s, _)| (e, s)).unzip();
-        let element_min_node: Vec<usize> = elements
-            .iter()
-            .map(|e| e.nodes.iter().copied().min().unwrap_or(0))
-            .collect();
-
+        let cells = build_cells(mesh, &new_index, &rest)?;
+        let cell_min_node: Vec<usize> = cells.iter().map(Cell::min_node).collect();
+        let point_count = cells.iter().map(|c| c.points.len()).sum();
         let (mu, lambda) = lame(
             config.material.young_modulus_pa,
             config.material.poisson_ratio,
         );
         let mut mass = vec![0.0; rest.len()];
-        for e in &elements {
-            for &n in &e.nodes {
-                mass[n] += config.material.density_kg_m3 * e.volume / 4.0;
+        for c in &cells {
+            for (&n, v) in c.nodes.iter().zip(&c.node_volume_m3) {
+                mass[n] += config.material.density_kg_m3 * v;
             }
         }
-        let patches = build_patches(&elements, &element_patch);
-        let patch_min_node: Vec<usize> = patches
-            .iter()
-            .map(|p| p.nodes.iter().copied().min().unwrap_or(0))
-            .collect();
+        if let Some(i) = mass.iter().position(|&m| m <= 0.0) {
+            return Err(SimError::Mesh(format!(
+                "node {i} belongs to no element (it would have no mass)"
+            )));
+        }
         let surface: Vec<[usize; 3]> = mesh
             .surface
             .iter()
@@ -203,7 +183,7 @@ impl RobotModel {
         // One cable point per axial element length of the tendon section (the layers of a
         // generated mesh): finer points would couple to two layers at once for no gain.
         let spacing =
-            median_axial_extent(&robot_frame, &elements, &element_sections, Section::Tendon)
+            median_axial_extent(&robot_frame, &elements, &mesh.tet_sections, Section::Tendon)
                 .max(MIN_CABLE_SPACING_M);
         let n_pts = ((tendon / spacing - 1e-6).ceil() as usize).max(2);
         for k in 0..4 {
@@ -228,11 +208,7 @@ impl RobotModel {
                 "no node of the robot is ever outside the box".into(),
             ));
         }
-        let mut stencils: Vec<Vec<usize>> = elements
-            .iter()
-            .map(|e| e.nodes.to_vec())
-            .chain(patches.iter().map(|p| p.nodes.clone()))
-            .collect();
+        let mut stencils: Vec<Vec<usize>> = cells.iter().map(|c| c.nodes.clone()).collect();
         let cable_segments = cables
             .iter()
             .map(|cable| {
@@ -269,10 +245,9 @@ impl RobotModel {
             s,
             mass,
             elements,
-            element_min_node,
-            element_sections,
-            patches,
-            patch_min_node,
+            cells,
+            cell_min_node,
+            point_count,
             surface,
             surface_nodes,
             cables,
@@ -313,14 +288,9 @@ impl RobotModel {
         &self.surface_nodes[..self.surface_nodes.partition_point(|&i| i < free)]
     }
 
-    /// Number of elements with at least one node among the first `free` nodes.
-    pub fn active_elements(&self, free: usize) -> usize {
-        self.element_min_node.partition_point(|&m| m < free)
-    }
-
-    /// Number of patches (a prefix) with at least one node among the first `free` nodes.
-    pub fn active_patches(&self, free: usize) -> usize {
-        self.patch_min_node.partition_point(|&m| m < free)
+    /// Number of cells (a prefix) with at least one node among the first `free` nodes.
+    pub fn active_cells(&self, free: usize) -> usize {
+        self.cell_min_node.partition_point(|&m| m < free)
     }
 
     /// Unit vectors from the axis toward each tendon in the rest pose.
@@ -396,36 +366,54 @@ fn median_axial_extent(
     extents[extents.len() / 2]
 }
 
-/// Groups elements by patch id, ordered by each patch's smallest node index.
-fn build_patches(elements: &[Element], element_patch: &[usize]) -> Vec<Patch> {
-    let mut by_id: std::collections::BTreeMap<usize, Vec<usize>> =
-        std::collections::BTreeMap::new();
-    for (e, &p) in element_patch.iter().enumerate() {
-        by_id.entry(p).or_default().push(e);
-    }
-    let mut patches: Vec<Patch> = by_id
-        .into_values()
-        .map(|members| {
-            let mut nodes: Vec<usize> = members.iter().flat_map(|&e| elements[e].nodes).collect();
-            nodes.sort_unstable();
-            nodes.dedup();
-            let corner_slots = members
-                .iter()
-                .map(|&e| {
-                    elements[e]
-                        .nodes
-                        .map(|n| nodes.binary_search(&n).unwrap_or(0))
+/// The integrator's cells in world node order, sorted by their smallest node, each with the
+/// offset of its first quadrature point: the mesh's wedges if it has them, else its tet
+/// patches.
+fn build_cells(
+    mesh: &TetMesh,
+    new_index: &[usize],
+    rest: &[Vector3<f64>],
+) -> Result<Vec<Cell>, SimError> {
+    let mut cells = if mesh.prisms.is_empty() {
+        let mut by_patch: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+        for (t, &p) in mesh.tet_patches.iter().enumerate() {
+            by_patch.entry(p).or_default().push(t);
+        }
+        by_patch
+            .into_values()
+            .flat_map(|members| {
+                // A patch holds at most `MAX_POINTS` tets: larger groups are split.
+                members
+                    .chunks(crate::sim::cell::MAX_POINTS)
+                    .map(|chunk| {
+                        let tets: Vec<[usize; 4]> = chunk
+                            .iter()
+                            .map(|&t| mesh.tets[t].map(|i| new_index[i]))
+                            .collect();
+                        Cell::tet_patch(&tets, rest, mesh.tet_sections[chunk[0]])
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    } else {
+        mesh.prisms
+            .iter()
+            .enumerate()
+            .map(|(k, (nodes, section))| {
+                Cell::prism(nodes.map(|i| new_index[i]), rest, *section).map_err(|bad| {
+                    SimError::Mesh(format!(
+                        "prism {k} is inverted or degenerate (Jacobian determinant {:.3e} m^3)",
+                        bad.det
+                    ))
                 })
-                .collect();
-            let volume = members.iter().map(|&e| elements[e].volume).sum();
-            Patch {
-                elements: members,
-                nodes,
-                corner_slots,
-                volume,
-            }
-        })
-        .collect();
-    patches.sort_by_key(|p| p.nodes[0]);
-    patches
+            })
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    cells.sort_by_key(Cell::min_node);
+    let mut first = 0;
+    for c in &mut cells {
+        c.first_point = first;
+        first += c.points.len();
+    }
+    Ok(cells)
 }

@@ -32,6 +32,7 @@
 
 mod assemble;
 mod constraints;
+mod modes;
 mod substep;
 
 use crate::sim::config::WorldConfig;
@@ -81,7 +82,8 @@ pub struct StepReport {
 pub struct WorldState {
     x: Vec<Vector3<f64>>,
     v: Vec<Vector3<f64>>,
-    element_rot: Vec<UnitQuaternion<f64>>,
+    /// Rotation of each cell quadrature point (polar at `x`).
+    point_rot: Vec<UnitQuaternion<f64>>,
     tendon_mm: [f64; 4],
     tension_n: [f64; 4],
     insert_mm: f64,
@@ -97,18 +99,22 @@ pub struct WorldState {
 #[derive(Debug)]
 struct Work {
     x_hat: Vec<Vector3<f64>>,
+    /// The velocity the system is linearised at (the free nodes' start velocity;
+    /// prescribed in the box).
     v_guess: Vec<Vector3<f64>>,
+    /// The momentum terms that do not depend on the unknown velocity.
+    base: Vec<Vector3<f64>>,
     residual: Vec<Vector3<f64>>,
     matrix: SystemMatrix,
-    patch_u: Vec<[Vector3<f64>; 4]>,
-    patch_r: Vec<Matrix3<f64>>,
-    patch_c: Vec<Vector3<f64>>,
-    patch_blocks: Vec<Matrix3<f64>>,
+    cell_forces: Vec<Vector3<f64>>,
+    cell_c: Vec<Vector3<f64>>,
+    cell_blocks: Vec<Matrix3<f64>>,
+    /// The point rotations of the sub-step's linearisation, then its new polar rotations.
+    rot_new: Vec<UnitQuaternion<f64>>,
     rhs: Mat<f64>,
     grads: [CableGradient; 4],
     x_new: Vec<Vector3<f64>>,
     v_new: Vec<Vector3<f64>>,
-    rot_new: Vec<UnitQuaternion<f64>>,
     wall: Vec<WallSample>,
 }
 
@@ -121,12 +127,36 @@ pub struct World {
     initial: WorldState,
     work: Work,
     obstacle: Option<Arc<Obstacle>>,
+    /// Constant nodal forces (N) applied in every step (see [`World::set_external_forces`]).
+    external: Vec<(usize, Vector3<f64>)>,
+}
+
+/// The parts of the mechanical energy (J). Gravity's zero is at the world origin, so only
+/// differences mean something.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Energy {
+    /// ½ Σ m v².
+    pub kinetic_j: f64,
+    /// The cells' elastic energy.
+    pub elastic_j: f64,
+    /// −Σ m g·x.
+    pub gravity_j: f64,
+    /// −Σ f·x of the external forces in effect.
+    pub external_j: f64,
+}
+
+impl Energy {
+    /// Kinetic + elastic + gravitational + external potential.
+    pub fn total_j(&self) -> f64 {
+        self.kinetic_j + self.elastic_j + self.gravity_j + self.external_j
+    }
 }
 
 impl Clone for World {
     fn clone(&self) -> Self {
         let mut world = Self::from_model(self.model.clone()).with_state(self.state.clone());
         world.obstacle = self.obstacle.clone();
+        world.external = self.external.clone();
         world
     }
 }
@@ -151,7 +181,7 @@ impl World {
         let state = WorldState {
             x,
             v: vec![Vector3::zeros(); n],
-            element_rot: vec![UnitQuaternion::identity(); model.elements.len()],
+            point_rot: vec![UnitQuaternion::identity(); model.point_count],
             tendon_mm: [0.0; 4],
             tension_n: [0.0; 4],
             insert_mm,
@@ -165,17 +195,17 @@ impl World {
         let work = Work {
             x_hat: vec![Vector3::zeros(); n],
             v_guess: vec![Vector3::zeros(); n],
+            base: vec![Vector3::zeros(); n],
             residual: vec![Vector3::zeros(); n],
             matrix: SystemMatrix::default(),
-            patch_u: Vec::new(),
-            patch_r: Vec::new(),
-            patch_c: Vec::new(),
-            patch_blocks: Vec::new(),
+            cell_forces: Vec::new(),
+            cell_c: Vec::new(),
+            cell_blocks: Vec::new(),
+            rot_new: vec![UnitQuaternion::identity(); model.point_count],
             rhs: Mat::zeros(m, 5),
             grads: Default::default(),
             x_new: vec![Vector3::zeros(); n],
             v_new: vec![Vector3::zeros(); n],
-            rot_new: vec![UnitQuaternion::identity(); model.elements.len()],
             wall: vec![WallSample::UNKNOWN; n],
         };
         Self {
@@ -184,6 +214,7 @@ impl World {
             state,
             work,
             obstacle: None,
+            external: Vec::new(),
         }
     }
 
@@ -240,9 +271,10 @@ impl World {
         &self.model
     }
 
-    /// Back to the initial rest state (no rebuild).
+    /// Back to the initial rest state (no rebuild), without external forces.
     pub fn reset(&mut self) {
         self.state.clone_from(&self.initial);
+        self.external.clear();
     }
 
     /// A copy of the full state.
@@ -324,26 +356,76 @@ impl World {
 
     /// Kinetic and elastic energy (J) of the current state.
     pub fn energies_j(&self) -> (f64, f64) {
+        let e = self.energy();
+        (e.kinetic_j, e.elastic_j)
+    }
+
+    /// The mechanical energy of the current state, each part (J). Elastic energy uses the
+    /// points' rotations, which are polar at the current positions after every step.
+    pub fn energy(&self) -> Energy {
         let m = &self.model;
-        let kinetic = m
+        let x = &self.state.x;
+        let kinetic_j = m
             .mass
             .iter()
             .zip(&self.state.v)
             .map(|(mi, v)| 0.5 * mi * v.norm_squared())
             .sum();
-        let mut elastic = 0.0;
-        for p in &m.patches {
-            let mut theta = 0.0;
-            for &ei in &p.elements {
-                let e = &m.elements[ei];
-                let r = self.state.element_rot[ei].to_rotation_matrix().into_inner();
-                let u = e.local_displacement(&self.state.x, &r);
-                elastic += e.energy(&self.state.x, &r, m.mu, 0.0);
-                theta += e.volume * e.dilatation(&u);
-            }
-            elastic += 0.5 * m.lambda * theta * theta / p.volume;
+        let elastic_j = m
+            .cells
+            .iter()
+            .map(|c| {
+                let rots: Vec<Matrix3<f64>> = self.state.point_rot
+                    [c.first_point..c.first_point + c.points.len()]
+                    .iter()
+                    .map(|q| q.to_rotation_matrix().into_inner())
+                    .collect();
+                c.energy(x, &rots, m.mu, m.lambda)
+            })
+            .sum();
+        let gravity_j = -m
+            .mass
+            .iter()
+            .zip(x)
+            .map(|(mi, p)| mi * m.gravity.dot(p))
+            .sum::<f64>();
+        let external_j = -self
+            .external
+            .iter()
+            .map(|(i, f)| f.dot(&x[*i]))
+            .sum::<f64>();
+        Energy {
+            kinetic_j,
+            elastic_j,
+            gravity_j,
+            external_j,
         }
-        (kinetic, elastic)
+    }
+
+    /// Applies constant forces (N, world frame) to nodes in every following step, until
+    /// replaced or cleared (an empty list): a push on the robot, as the app's perturbation
+    /// does. They act on nodes outside the box (a node inside follows the box). Their
+    /// potential −Σ f·x is counted in [`World::energy`].
+    pub fn set_external_forces(&mut self, forces: &[(usize, [f64; 3])]) -> Result<(), SimError> {
+        let n = self.model.rest.len();
+        if let Some((i, f)) = forces
+            .iter()
+            .find(|(i, f)| *i >= n || !f.iter().all(|c| c.is_finite()))
+        {
+            return Err(SimError::Config(format!(
+                "external force on node {i} ({f:?} N): the node must exist (the robot has {n}) and the force be finite"
+            )));
+        }
+        self.external = forces
+            .iter()
+            .map(|(i, f)| (*i, Vector3::from(*f)))
+            .collect();
+        Ok(())
+    }
+
+    /// The external forces in effect (node, N).
+    pub fn external_forces(&self) -> &[(usize, Vector3<f64>)] {
+        &self.external
     }
 
     /// The report of the current state.
@@ -398,5 +480,113 @@ impl World {
         self.state.insert_step_mm = target_insert - start_insert;
         self.state.steps += 1;
         Ok(self.report())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::RobotGeometry;
+
+    fn pulled_world() -> World {
+        let mesh = RobotGeometry::default().build().unwrap();
+        let mut world = World::new(WorldConfig::default(), &mesh).unwrap();
+        let pull = Controls {
+            tendon_mm: [2.0, 0.0, 0.0, 0.0],
+            insert_mm: 10.0,
+        };
+        for _ in 0..5 {
+            world.step(&pull).unwrap();
+        }
+        world
+    }
+
+    /// A NaN in one component of the state must stop the step, with the state kept: the
+    /// solve spreads it, and `f64::max` and `<=` ignore a NaN, so only a check of every
+    /// value sees it.
+    #[test]
+    fn a_nan_in_the_state_is_an_error_and_nothing_is_committed() {
+        let pull = Controls {
+            tendon_mm: [3.0, 0.0, 0.0, 0.0],
+            insert_mm: 12.0,
+        };
+        for inject in ["velocity", "position"] {
+            let mut world = pulled_world();
+            let mut state = world.snapshot();
+            // Node 0 is outside the box (free nodes come first); a node in the box gets its
+            // prescribed motion and would not carry the NaN into the step.
+            match inject {
+                "velocity" => state.v[0].y = f64::NAN,
+                _ => state.x[0].x = f64::NAN,
+            }
+            world.restore(&state);
+            let error = world.step(&pull).expect_err("a NaN state must not step");
+            assert!(
+                matches!(error, SimError::Diverged { .. }),
+                "{inject}: {error}"
+            );
+            let after = world.snapshot();
+            assert_eq!(after.steps, state.steps, "{inject}: no step counted");
+            assert_eq!(after.tendon_mm, state.tendon_mm, "{inject}: tendons kept");
+            let spread = after.x[1..]
+                .iter()
+                .chain(&after.v[1..])
+                .any(|p| !p.iter().all(|c| c.is_finite()));
+            assert!(!spread, "{inject}: the NaN spread into the kept state");
+        }
+    }
+
+    #[test]
+    fn a_nan_cable_command_is_refused_before_the_step() {
+        let mut world = pulled_world();
+        let before = world.snapshot();
+        let nan = Controls {
+            tendon_mm: [f64::NAN, 0.0, 0.0, 0.0],
+            insert_mm: 10.0,
+        };
+        assert!(matches!(world.step(&nan), Err(SimError::Config(_))));
+        assert_eq!(world.positions(), before.x.as_slice());
+        assert_eq!(world.steps(), before.steps);
+    }
+
+    /// A constant sideways push on the tip's ring settles where the hanging robot's stiffness
+    /// balances it, and at rest the push's potential −f·x is what the energy counts: the
+    /// total barely moves once the motion has died out.
+    #[test]
+    fn an_external_force_pushes_the_robot_and_is_counted_in_the_energy() {
+        let mesh = RobotGeometry::default().build().unwrap();
+        let mut world = World::new(WorldConfig::default(), &mesh).unwrap();
+        let slack = Controls {
+            tendon_mm: [-7.0; 4],
+            insert_mm: 0.0,
+        };
+        for _ in 0..60 {
+            world.step(&slack).unwrap();
+        }
+        let before = world.tip_mm();
+        // 10 mN along +x on node 0, a node of the distal face.
+        world.set_external_forces(&[(0, [0.01, 0.0, 0.0])]).unwrap();
+        for _ in 0..300 {
+            world.step(&slack).unwrap();
+        }
+        let pushed = world.tip_mm();
+        assert!(pushed[0] - before[0] > 1.0, "{before:?} → {pushed:?}");
+        let e1 = world.energy();
+        world.step(&slack).unwrap();
+        let e2 = world.energy();
+        assert!(e2.kinetic_j < 1e-6 * e2.elastic_j.abs().max(1e-9) + 1e-9);
+        assert!((e2.total_j() - e1.total_j()).abs() < 1e-6 * e1.external_j.abs());
+        assert!(
+            world
+                .set_external_forces(&[(usize::MAX, [0.0; 3])])
+                .is_err()
+        );
+        assert!(
+            world
+                .set_external_forces(&[(0, [f64::NAN, 0.0, 0.0])])
+                .is_err()
+        );
+        world.reset();
+        assert!(world.external_forces().is_empty());
     }
 }

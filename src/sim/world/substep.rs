@@ -1,13 +1,18 @@
 //! One sub-step of [`World::step`], phase by phase: the prescribed motion of the nodes in
-//! the box, the assembly and factorization of the θ-method system, the cables'
+//! the box, the fixed terms, residual and factorized matrix of the θ-method, the cables'
 //! linearisation, the cable and contact constraint solve with the integration of its
-//! result, the checks and element rotations of the new state, and its commit. Nothing is
+//! result, the checks and the new points' polar rotations, and the commit. Nothing is
 //! written to the world's state before every check has passed.
+//!
+//! The step is linearly implicit, as SOFA's: the elastic forces at the end of the step are
+//! linearised with the points' rotations frozen at the start, so the stress (geometric)
+//! part of the stiffness acts explicitly (making it implicit is open work, see the crate
+//! docs).
 
-use super::assemble::{assemble_system, linearise_cables};
+use super::assemble::{assemble_matrix, fixed_terms, linearise_cables, residual};
 use super::constraints::{Solved, contact_candidates, solve_constraints};
 use super::{Work, World, WorldState};
-use crate::sim::contact::{Contact, FrictionDamping, Obstacle, clearance_at, mm};
+use crate::sim::contact::{Contact, FrictionDamping, Obstacle, clearance_at, lagged_friction, mm};
 use crate::sim::error::Divergence;
 use crate::sim::fem::extract_rotation;
 use crate::sim::model::RobotModel;
@@ -32,17 +37,22 @@ impl World {
         let (st, w) = (&mut self.state, &mut self.work);
 
         prescribe_motion(m, st, w, insert_mm, free, explicit);
-        let friction = assemble_system(m, st, w, free, explicit);
+        let friction = lagged_friction(&st.contacts, &st.v, free, &m.config.contact);
+        fixed_terms(m, st, w, &self.external, free, explicit);
+        w.rot_new.clone_from(&st.point_rot);
+        residual(m, w, &friction, free);
+        assemble_matrix(m, &st.x, &st.tension_n, w, &friction, free);
         w.matrix.factorize(&m.pattern)?;
-        let g = linearise_cables(m, st, w, tendon_mm, free, explicit);
+        let g = linearise_cables(m, &st.x, w, tendon_mm);
         let candidates = contact_candidates(m, w, wall, free);
         let solved = solve_constraints(m, w, wall, free, g, candidates, &st.contacts);
 
-        check_motion(w, free, &solved.impulses)?;
-        let updated = update_rotations(m, st, w, free)?;
+        check_motion(w, free, &solved)?;
+        // Cells that entered the box in this sub-step turn back with it too.
+        update_rotations(m, w, free.max(m.free_nodes(st.insert_mm)))?;
         st.contacts = wall_contacts(wall, w, &solved, &friction, m.h);
         st.unsure.add(&solved.unsure);
-        commit(st, w, updated, solved.tension_n, tendon_mm, insert_mm, m.h);
+        commit(st, w, solved.tension_n, tendon_mm, insert_mm, m.h);
         Ok(())
     }
 }
@@ -72,13 +82,20 @@ fn prescribe_motion(
     }
 }
 
-/// Refuses a new state with a non-finite velocity or impulse, or a node faster than
-/// 100 m/s.
-fn check_motion(w: &Work, free: usize, impulses: &[f64]) -> Result<(), Divergence> {
-    let max_speed = w.v_new[..free].iter().map(|v| v.norm()).fold(0.0, f64::max);
-    if !max_speed.is_finite() || !impulses.iter().all(|l| l.is_finite()) {
+/// Refuses a new state with a non-finite position, velocity, impulse or cable tension, or
+/// a node faster than 100 m/s.
+fn check_motion(w: &Work, free: usize, solved: &Solved) -> Result<(), Divergence> {
+    // Every component is checked itself: `f64::max` and comparisons ignore a NaN, so a
+    // maximum or a threshold alone would let one through.
+    let finite = |v: &Vector3<f64>| v.iter().all(|c| c.is_finite());
+    if !w.v_new[..free].iter().all(finite)
+        || !w.x_new[..free].iter().all(finite)
+        || !solved.impulses.iter().all(|l| l.is_finite())
+        || !solved.tension_n.iter().all(|t| t.is_finite())
+    {
         return Err(Divergence::NotFinite);
     }
+    let max_speed = w.v_new[..free].iter().map(|v| v.norm()).fold(0.0, f64::max);
     if max_speed > 100.0 {
         return Err(Divergence::Exploding {
             speed_m_s: max_speed,
@@ -87,28 +104,22 @@ fn check_motion(w: &Work, free: usize, impulses: &[f64]) -> Result<(), Divergenc
     Ok(())
 }
 
-/// The new rotations (into `w.rot_new`) of every element that has a node outside the box
-/// before or after the sub-step; returns how many elements that is. Refuses an inverted
-/// element.
-fn update_rotations(
-    m: &RobotModel,
-    st: &WorldState,
-    w: &mut Work,
-    free: usize,
-) -> Result<usize, Divergence> {
-    let active = m.active_elements(free);
-    let updated = active.max(m.active_elements(m.free_nodes(st.insert_mm)));
-    for (ei, e) in m.elements[..updated].iter().enumerate() {
-        let f = e.deformation_gradient(&w.x_new);
-        let det = f.determinant();
-        if det <= 0.0 {
-            return Err(Divergence::Inverted { element: ei, det });
+/// The polar rotations (into `w.rot_new`, warm-started from it) of every point of the
+/// cells that touch a free node, at the new positions `w.x_new`. Cells wholly in the box
+/// move rigidly along its axis and keep their rotations. Refuses an inverted point.
+fn update_rotations(m: &RobotModel, w: &mut Work, free: usize) -> Result<(), Divergence> {
+    for (ci, c) in m.cells[..m.active_cells(free)].iter().enumerate() {
+        for (k, p) in c.points.iter().enumerate() {
+            let f = c.deformation_gradient(p, &w.x_new);
+            let det = f.determinant();
+            // Written so that a NaN determinant (a NaN position) is refused too.
+            if det.is_nan() || det <= 0.0 {
+                return Err(Divergence::Inverted { element: ci, det });
+            }
+            extract_rotation(&f, &mut w.rot_new[c.first_point + k], 8);
         }
-        let mut q = st.element_rot[ei];
-        extract_rotation(&f, &mut q, 4);
-        w.rot_new[ei] = q;
     }
-    Ok(updated)
+    Ok(())
 }
 
 /// The contacts that pushed (positive impulse), at the new positions `w.x_new`. The
@@ -151,14 +162,13 @@ fn wall_contacts(
 fn commit(
     st: &mut WorldState,
     w: &mut Work,
-    updated: usize,
     tension_n: Vector4<f64>,
     tendon_mm: [f64; 4],
     insert_mm: f64,
     h: f64,
 ) {
     std::mem::swap(&mut st.v, &mut w.v_new);
-    st.element_rot[..updated].copy_from_slice(&w.rot_new[..updated]);
+    std::mem::swap(&mut st.point_rot, &mut w.rot_new);
     st.tension_n = tension_n.into();
     std::mem::swap(&mut st.x, &mut w.x_new);
     st.tendon_mm = tendon_mm;
