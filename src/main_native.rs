@@ -41,6 +41,16 @@ fn run(cli: Cli) -> Result<Option<String>, CliError> {
         Some(Command::StomachMesh(args)) => cli::stomach_mesh::run(&args),
         Some(Command::Reach(args)) => cli::reach::run(&args),
         Some(Command::Plot(args)) => cli::plot::run(&args),
+        Some(Command::Validate(args)) => cli::validate::run(&args).and_then(|(text, passes)| {
+            if passes {
+                return Ok(text);
+            }
+            // The report is the user's evidence: print it before the failure.
+            print_out(&text);
+            Err(CliError::run(
+                "validate: figures outside their tolerance (marked OUTSIDE, or rel_error > tolerance in the JSON)",
+            ))
+        }),
     }?;
     Ok(Some(text))
 }

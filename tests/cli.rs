@@ -99,3 +99,38 @@ fn bench_json_smoke() {
         assert!(v[key].as_f64().is_some(), "missing {key}");
     }
 }
+
+/// `validate --json` reports every group with its fields, and its exit code says whether
+/// every figure met its tolerance (1 when one did not, never 2 on the default robot).
+#[test]
+fn validate_reports_each_figure_beside_its_reference() {
+    let (code, out, err) = endonav(&["validate", "--json"]);
+    assert!(code == 0 || code == 1, "exit {code}: {err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("one JSON object");
+    let mut outside = false;
+    for group in [
+        "tendon_bending",
+        "cantilever",
+        "frequencies",
+        "energy_drift",
+    ] {
+        let rows = v[group]
+            .as_array()
+            .unwrap_or_else(|| panic!("{group}: {v}"));
+        assert!(!rows.is_empty(), "{group} is empty");
+        for row in rows {
+            for key in ["case", "measured", "reference", "rel_error", "tolerance"] {
+                assert!(!row[key].is_null(), "{group}: {key} missing in {row}");
+            }
+            outside |= row["rel_error"].as_f64() > row["tolerance"].as_f64();
+        }
+    }
+    assert_eq!(code == 1, outside, "exit {code} vs the figures: {out}");
+}
+
+#[test]
+fn validate_refuses_a_missing_mesh_with_code_2() {
+    let (code, _, err) = endonav(&["validate", "--mesh", "no/such/robot.msh"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("robot.msh"), "{err}");
+}

@@ -1,9 +1,11 @@
-//! Validation of the simulation core against analytic references (issue: simulation core).
+//! Validation of the simulation core against the independent rod reference
+//! (`validate::rod`, through `endonav validate`'s comparisons) and physical expectations.
 //! Each test prints what it measured, so `cargo test --release -- --nocapture` shows the
 //! figures quoted in the README.
 
 mod common;
 use common::{default_world, dot, hold, polygon_section};
+use endonav::cli::validate::{cantilever, frequencies, tendon_bending};
 use endonav::sim::{Controls, RobotGeometry, World, WorldConfig};
 
 fn tip_angle(world: &World) -> f64 {
@@ -11,69 +13,63 @@ fn tip_angle(world: &World) -> f64 {
     dot(world.tip_dir(), axis).clamp(-1.0, 1.0).acos()
 }
 
-/// Validation 1. One tendon shortened by Δ (the others released, so they stay slack) bends
-/// the tendon section toward it, in its plane, by θ = Δ / (r + I / (A r)).
+/// Validation 1. One tendon shortened by Δ (the others released, so they stay slack, gravity
+/// off) bends the tendon section toward it, in its plane, by the rod reference's angle
+/// (`validate::rod`: θ = Δ / (r + I / (A r)) for this load, up to large angles), within
+/// 5 %: tendons 0 to 3 at Δ = 0.5, 2, 4 and 7 mm (`endonav validate`'s cases). The 5 % is
+/// the issue's bound for an element that does not lock; the linear tets were 7–9 % short.
 #[test]
-fn tendon_bending_matches_the_elastic_rod() {
+fn tendon_bending_matches_the_rod_reference() {
+    let mesh = RobotGeometry::default().build().unwrap();
+    let section = polygon_section(12, mesh.radius_m);
+    for row in tendon_bending(&mesh, section).unwrap() {
+        println!(
+            "{}: {:.4}, rod {:.4}, ratio {:.3}",
+            row.case,
+            row.measured,
+            row.reference,
+            row.measured / row.reference
+        );
+        assert!(row.rel_error < 0.05, "{row:?}");
+    }
+    // The direction: toward the pulled tendon, in its plane.
     let config = WorldConfig {
         gravity_m_s2: 0.0,
         ..WorldConfig::default()
     };
     let mut world = default_world(config);
-    let (r, radius) = (world.model().tendon_offset_m, world.model().radius_m);
-    let (a, i) = polygon_section(12, radius);
     let dirs = world.model().tendon_dirs();
-    for (delta_mm, tolerance) in [(1.0, 0.10), (3.0, 0.10), (7.0, 0.20)] {
+    for tendon in 0..4 {
         world.reset();
+        let mut pull = [-7.0; 4];
+        pull[tendon] = 3.0;
         hold(
             &mut world,
             Controls {
-                tendon_mm: [delta_mm, -7.0, -7.0, -7.0],
+                tendon_mm: pull,
                 insert_mm: 0.0,
             },
-            200,
+            150,
         );
-        let theta = tip_angle(&world);
-        let reference = delta_mm * 1e-3 / (r + i / (a * r));
         let tip = world.tip_mm();
-        let toward = dot(tip, dirs[0]);
-        let sideways = dot(tip, dirs[1]).abs();
-        println!(
-            "tendon Δ = {delta_mm} mm: θ = {theta:.4} rad, rod reference {reference:.4}, ratio {:.3}; tip lateral {toward:.2} mm toward, {sideways:.3} mm sideways",
-            theta / reference
-        );
-        assert!(toward > 0.0, "bends away from the pulled tendon");
-        assert!(sideways < 0.01 * toward, "leaves the tendon's plane");
+        let toward = dot(tip, dirs[tendon]);
+        let sideways = dot(tip, dirs[(tendon + 1) % 4]).abs();
+        assert!(toward > 5.0, "tendon {tendon} bends away: {tip:?}");
         assert!(
-            (theta / reference - 1.0).abs() < tolerance,
-            "θ {theta} vs reference {reference}"
+            sideways < 0.01 * toward,
+            "tendon {tendon} leaves its plane: {tip:?}"
         );
     }
 }
 
-/// Validation 2. A cantilever under its own weight converges toward Euler–Bernoulli from above (stiff)
-/// under refinement, within 10 % at the finest mesh.
+/// Validation 2. A horizontal cantilever of 87 mm under its own weight (sag about a tenth of
+/// its length) sags within 5 % of the rod reference at the default resolution, and
+/// refining the mesh axially and across the radius brings it closer (`endonav validate`'s
+/// case, on each mesh with its own polygon's A and I).
 #[test]
-fn cantilever_converges_to_euler_bernoulli() {
-    let length_mm = 87.0;
-    let mut config = WorldConfig::default();
-    config.box_pose.axis = [1.0, 0.0, 0.0];
-    config.box_pose.tendon0_dir = [0.0, 0.0, 1.0];
-    config.box_pose.free_length_mm = length_mm;
-    config.box_pose.insert_range_mm = [0.0, 0.0];
-    config.material.rayleigh_stiffness_s = 0.05; // settle quickly: only the statics matter
-    let slack = Controls {
-        tendon_mm: [-7.0; 4],
-        insert_mm: 0.0,
-    };
-    let mut ratios = Vec::new();
-    for (rings, segments, spacing) in [
-        (1, 12, 3.0),
-        (1, 12, 1.5),
-        (2, 6, 1.5),
-        (3, 6, 1.5),
-        (4, 6, 1.5),
-    ] {
+fn cantilever_sags_like_the_rod_reference() {
+    let mut errors = Vec::new();
+    for (rings, segments, spacing) in [(1, 12, 2.0), (1, 12, 1.0), (3, 6, 1.0)] {
         let geometry = RobotGeometry {
             back_mm: 10.0,
             rings,
@@ -84,34 +80,40 @@ fn cantilever_converges_to_euler_bernoulli() {
             ..RobotGeometry::default()
         };
         let mesh = geometry.build().unwrap();
-        let mut world = World::new(config.clone(), &mesh).unwrap();
-        hold(&mut world, slack, 150);
-        let sag = -world.tip_mm()[2] * 1e-3;
-        let (a, i) = polygon_section(rings * segments, mesh.radius_m);
-        let q = config.material.density_kg_m3 * config.gravity_m_s2 * a;
-        let eb = q * (length_mm * 1e-3f64).powi(4) / (8.0 * config.material.young_modulus_pa * i);
+        let section = polygon_section(rings * segments, mesh.radius_m);
+        let row = cantilever(&mesh, section).unwrap().remove(0);
         println!(
-            "cantilever rings {rings} segments {segments} spacing {spacing} mm ({} nodes): sag {:.3} mm, Euler-Bernoulli {:.3} mm, ratio {:.3}",
+            "cantilever rings {rings} segments {segments} spacing {spacing} mm ({} nodes): {}: {:.3} mm, rod {:.3} mm, ratio {:.3}",
             mesh.nodes.len(),
-            sag * 1e3,
-            eb * 1e3,
-            sag / eb
+            row.case,
+            row.measured,
+            row.reference,
+            row.measured / row.reference
         );
-        ratios.push(sag / eb);
+        errors.push(row.rel_error);
     }
+    assert!(errors[0] < 0.05, "default resolution: {:.3} off", errors[0]);
     assert!(
-        ratios.windows(2).all(|w| w[1] > w[0]),
-        "does not converge monotonically: {ratios:?}"
+        errors[2] < errors[0],
+        "refinement does not approach the rod: {errors:?}"
     );
-    let finest = *ratios.last().unwrap();
-    assert!(
-        (finest - 1.0).abs() < 0.10,
-        "finest mesh is {finest:.3} of Euler-Bernoulli"
-    );
-    println!(
-        "default cross-section error: {:.1} %",
-        (1.0 - ratios[1]) * 100.0
-    );
+}
+
+/// Validation 2b. The first two bending frequencies of the hanging robot (free length 120
+/// and 200 mm), from its linearised eigenproblem about the hanging pose, within 5 % of the
+/// rod reference's (gravity on, tendons slack, x/y pairs counted once).
+#[test]
+fn hanging_frequencies_match_the_rod_reference() {
+    let mesh = RobotGeometry::default().build().unwrap();
+    let rows = frequencies(&mesh, polygon_section(12, mesh.radius_m)).unwrap();
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    for row in rows {
+        println!(
+            "{}: {:.3}, rod {:.3}",
+            row.case, row.measured, row.reference
+        );
+        assert!(row.rel_error < 0.05, "{row:?}");
+    }
 }
 
 /// Validation 3. Equal pulls on opposite tendons do not bend; tendons k and k+2 give mirror images.

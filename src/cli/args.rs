@@ -10,6 +10,7 @@ use super::render::RenderArgs;
 use super::sim::SimArgs;
 use super::stomach_mesh::StomachMeshArgs;
 use super::train::TrainArgs;
+use super::validate::ValidateArgs;
 use crate::rl::Task;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -75,4 +76,7 @@ pub enum Command {
     /// Plot training curves (episodic return and success rate) of one or more runs, redraw
     /// an evaluation's plots, or compare evaluations' success versus tolerance.
     Plot(PlotArgs),
+    /// Check the simulator against the independent rod reference (tendon bending,
+    /// cantilever, hanging frequencies, energy drift), on the default robot or --mesh.
+    Validate(ValidateArgs),
 }
