@@ -54,21 +54,23 @@
 //! # Measured
 //!
 //! On a 2-core machine, release build. `endonav` is `cargo run --release --` or
-//! `target/release/endonav`.
+//! `target/release/endonav`. Rows marked † were measured at commit `ee758e8`, on the linear
+//! tet element the wedges replaced, and wait to be re-measured on the new model.
 //!
 //! | what | figure | how |
 //! |---|---|---|
-//! | Tendon bending vs rod reference θ = Δ/(r + I/(A r)) | Δ = 1: 0.918, Δ = 3: 0.914, Δ = 7: 0.905 | `cargo test --release --test validation tendon -- --nocapture` |
-//! | Cantilever vs Euler–Bernoulli under refinement | 0.703, 0.745, 0.828, 0.893, 0.918 (finest: 4087 nodes) | `... --test validation cantilever -- --nocapture` |
-//! | Swing of the released robot (free length 200 mm) | period 0.506 s, amplitude ×0.89 per period; converged reference 0.499 s, ×0.90; backward Euler ×0.45 | `... --test validation released -- --nocapture` |
-//! | 10 000 random steps, extremes included | no error, taut cables within 1 mm of their command, energy ≤ 0.19 J | `... --test validation random -- --nocapture` |
-//! | Trainer slices (the app's unit of work), free-cylinder, 1 thread | one environment step 3.1 ms, one minibatch update of 512 15 ms (medians over one update) | `cargo run --release -- bench --trainer` |
-//! | Headless training throughput, 2 threads | median 527 env steps/s including updates on a quiet machine (seed-7 run); 444 while builds shared the cores (π1's `SPS` column) | `endonav train ...` (see [`rl`], "The shipped policies"), `metrics.csv` |
-//! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread | stomach 1.13–1.36× the free-space median over 4096 steps (seeds 1, 2: 4.20–5.38 ms against 3.59–4.74 ms on a loaded host); steps with contact 8 %, their median 1.14–1.44×; `contacts_median` 0, max 3 | `cargo run --release -- bench --scene stomach --steps 4096` |
-//! | Reachable stomach wall | 10.2 % of the area (3323 of 35 144 triangles) from a 100 000-step sweep, 216 s on 2 threads | `cargo run --release -- reach` |
-//! | App frame rate, 1280×800 window under Xvfb, lavapipe | training 31–32 FPS, teleoperation 40–46, π3 in the stomach 30–31.5 (medians of two runs, quiet host) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
-//! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 | 150–190 control steps/s back to back, 30 steps/s real time, 13–14 FPS (teleoperation), 12.3 FPS while training; bundle 14.8 MB, 5.1 MB gzipped | `web/test.sh` |
-//! | Step time, default robot, random RL-scale commands | median 2.5 ms, p95 2.9 ms, 400 steps/s when the host is quiet (up to 3.3 ms / 300 steps/s under host load); 32 M instructions per step (callgrind) | `cargo run --release -- bench` |
+//! | Tendon bending vs the rod reference (`validate::rod`), others released, gravity off | tip angle ratio 0.996, 0.994, 0.992, 0.989, 0.983 at Δ = 0.5, 1.5, 2.5, 4, 7 mm (tendons 0–3) | `cargo test --release --test validation tendon -- --nocapture` |
+//! | 87 mm horizontal cantilever vs the rod reference | sag ratio 0.958 (default, 2 or 1 mm layers), 0.964 (3 rings) | `... --test validation cantilever -- --nocapture` |
+//! | Hanging bending frequencies vs the rod (linearised eigenproblem) | 120 mm: 3.847, 21.030 Hz (rod 3.808, 20.794); 200 mm: 1.799, 7.881 Hz (rod 1.846, 8.184) | `... --test validation hanging -- --nocapture` |
+//! | Swing of the released robot (free length 200 mm) | period 0.562 s, amplitude ×0.99 per period; 8 sub-steps at θ = 0.55: 0.556 s, ×0.91; backward Euler ×0.55 (the explicit stress stiffness offsets the damping; open) | `... --test validation released -- --nocapture` |
+//! | 10 000 random steps, extremes included | no error; kinetic + elastic energy ≤ 0.33 J | `... --test validation random -- --nocapture` |
+//! | Trainer slices (the app's unit of work), free-cylinder, 1 thread † | one environment step 3.1 ms, one minibatch update of 512 15 ms (medians over one update) | `cargo run --release -- bench --trainer` |
+//! | Headless training throughput, 2 threads † | median 527 env steps/s including updates on a quiet machine (seed-7 run); 444 while builds shared the cores (π1's `SPS` column) | `endonav train ...` (see [`rl`], "The shipped policies"), `metrics.csv` |
+//! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread † | stomach 1.13–1.36× the free-space median over 4096 steps (seeds 1, 2: 4.20–5.38 ms against 3.59–4.74 ms on a loaded host); steps with contact 8 %, their median 1.14–1.44×; `contacts_median` 0, max 3 | `cargo run --release -- bench --scene stomach --steps 4096` |
+//! | Reachable stomach wall † | 10.2 % of the area (3323 of 35 144 triangles) from a 100 000-step sweep, 216 s on 2 threads | `cargo run --release -- reach` |
+//! | App frame rate, 1280×800 window under Xvfb, lavapipe † | training 31–32 FPS, teleoperation 40–46, π3 in the stomach 30–31.5 (medians of two runs, quiet host) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
+//! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 † | 150–190 control steps/s back to back, 30 steps/s real time, 13–14 FPS (teleoperation), 12.3 FPS while training; bundle 14.8 MB, 5.1 MB gzipped | `web/test.sh` |
+//! | Step time, default robot, random RL-scale commands † | median 2.5 ms, p95 2.9 ms, 400 steps/s when the host is quiet (up to 3.3 ms / 300 steps/s under host load); 32 M instructions per step (callgrind) | `cargo run --release -- bench` |
 //!
 //! More measurements sit with what they measure: contact penetration and friction in
 //! [`sim`], the policies' evaluations and the Pendulum check in [`rl`], the app's and the
