@@ -61,7 +61,7 @@
 //! |---|---|---|
 //! | Tendon bending vs the rod reference (`validate::rod`), others released, gravity off | tip angle ratio 0.996, 0.994, 0.992, 0.989, 0.983 at Δ = 0.5, 1.5, 2.5, 4, 7 mm (tendons 0–3) | `cargo test --release --test validation tendon -- --nocapture` |
 //! | 87 mm horizontal cantilever vs the rod reference | sag ratio 0.958 (default, 2 or 1 mm layers), 0.964 (3 rings) | `... --test validation cantilever -- --nocapture` |
-//! | Hanging bending frequencies vs the rod (linearised eigenproblem) | 120 mm: 3.847, 21.030 Hz (rod 3.808, 20.794); 200 mm: 1.799, 7.881 Hz (rod 1.846, 8.184) | `... --test validation hanging -- --nocapture` |
+//! | Hanging bending frequencies vs the rod (linearised eigenproblem) | 120 mm free: 3.847, 21.030 Hz (rod 3.795, 20.712); full insertion, 206 mm free as the mesh clamps it: 1.799, 7.881 Hz (rod 1.788, 7.798) | `... --test validation hanging -- --nocapture` or `endonav validate` |
 //! | Swing of the released robot (free length 200 mm) | period 0.562 s, amplitude ×0.99 per period; 8 sub-steps at θ = 0.55: 0.556 s, ×0.91; backward Euler ×0.55 (the explicit stress stiffness offsets the damping; open) | `... --test validation released -- --nocapture` |
 //! | 10 000 random steps, extremes included | no error; kinetic + elastic energy ≤ 0.33 J | `... --test validation random -- --nocapture` |
 //! | Trainer slices (the app's unit of work), free-cylinder, 1 thread † | one environment step 3.1 ms, one minibatch update of 512 15 ms (medians over one update) | `cargo run --release -- bench --trainer` |
