@@ -40,8 +40,9 @@ async fn run() -> Result<(), AppError> {
     set_text(
         "mesh",
         &format!(
-            "FEM mesh: {} nodes, {} tetrahedra, the desktop app's (the paper's: 1920 and 4728)",
+            "FEM mesh: {} nodes, {} elements ({} tetrahedra drawn), the desktop app's (the paper's: 1920 nodes, 4728 tetrahedra)",
             mesh.rest.len(),
+            mesh.cells.len(),
             mesh.elements.len()
         ),
     );
