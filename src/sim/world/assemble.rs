@@ -5,35 +5,48 @@
 //!   (1 − θ) share of the elastic, damping and cable forces.
 //! - [`residual`]: the momentum residual at `w.v_guess`: the fixed terms less the mass term,
 //!   the θ share of the elastic and damping forces at x̂ + β v with the rotations
-//!   `w.rot_new` (the start's), and the lagged friction.
+//!   the start's rotations, and the lagged friction.
 //! - [`assemble_matrix`]: the system matrix: inertia, the warped material stiffness
 //!   R K Rᵀ, the taut cables' geometric stiffness, the friction.
 //! - [`linearise_cables`]: the cables' Jacobians and linearised targets.
 
 use super::{Work, WorldState};
-use crate::sim::cell::{Cell, MAX_POINTS};
+use crate::sim::cell::Cell;
 use crate::sim::contact::FrictionDamping;
 use crate::sim::model::RobotModel;
 use crate::util::units::mm_to_m;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
 
-/// Rotation matrices of a cell's points from a world's rotation list.
-pub(super) fn cell_rotations(c: &Cell, rots: &[UnitQuaternion<f64>]) -> [Matrix3<f64>; MAX_POINTS] {
-    let mut out = [Matrix3::identity(); MAX_POINTS];
-    for (k, q) in rots[c.first_point..c.first_point + c.points.len()]
+/// The rotation matrices of the points of the cells touching the first `free` nodes, into
+/// `out` (indexed like the world's rotation list): converted once per sub-step, for the
+/// fixed terms, the residual and the matrix alike.
+pub(super) fn rotation_matrices(
+    m: &RobotModel,
+    rots: &[UnitQuaternion<f64>],
+    free: usize,
+    out: &mut Vec<Matrix3<f64>>,
+) {
+    out.resize(rots.len(), Matrix3::identity());
+    let active_points = m.cells[..m.active_cells(free)]
         .iter()
-        .enumerate()
-    {
-        out[k] = q.to_rotation_matrix().into_inner();
+        .map(|c| c.first_point + c.points.len())
+        .max()
+        .unwrap_or(0);
+    for (r, q) in out.iter_mut().zip(&rots[..active_points]) {
+        *r = q.to_rotation_matrix().into_inner();
     }
-    out
+}
+
+/// A cell's point rotations from a list made by [`rotation_matrices`].
+pub(super) fn cell_rotations<'a>(c: &Cell, rots: &'a [Matrix3<f64>]) -> &'a [Matrix3<f64>] {
+    &rots[c.first_point..c.first_point + c.points.len()]
 }
 
 /// Adds −Σ_cells K(y, c) over the active cells into `target` (see
 /// [`Cell::add_stress_forces`]), for the free nodes.
 fn subtract_stress_forces(
     m: &RobotModel,
-    rots: &[UnitQuaternion<f64>],
+    rots: &[Matrix3<f64>],
     scratch: &mut Vec<Vector3<f64>>,
     target: &mut [Vector3<f64>],
     free: usize,
@@ -44,7 +57,7 @@ fn subtract_stress_forces(
         let r = cell_rotations(cell, rots);
         scratch.clear();
         scratch.resize(cell.nodes.len(), Vector3::zeros());
-        cell.add_stress_forces(&r, |a| y(cell.nodes[a]), c, m.mu, m.lambda, scratch);
+        cell.add_stress_forces(r, |a| y(cell.nodes[a]), c, m.mu, m.lambda, scratch);
         for (&node, f) in cell.nodes.iter().zip(scratch.iter()) {
             if node < free {
                 target[node] -= f;
@@ -79,7 +92,7 @@ pub(super) fn fixed_terms(
         let (x, v) = (&st.x, &st.v);
         subtract_stress_forces(
             m,
-            &st.point_rot,
+            &w.start_rot,
             &mut w.cell_forces,
             &mut w.base,
             free,
@@ -97,7 +110,7 @@ pub(super) fn fixed_terms(
     }
 }
 
-/// The residual at `w.v_guess` with rotations `w.rot_new`, into `w.residual`.
+/// The residual at `w.v_guess` with the start's rotations `w.start_rot`, into `w.residual`.
 pub(super) fn residual(m: &RobotModel, w: &mut Work, friction: &[FrictionDamping], free: usize) {
     for i in 0..free {
         w.residual[i] = w.base[i] - m.mass[i] * m.mass_coef * w.v_guess[i];
@@ -107,7 +120,7 @@ pub(super) fn residual(m: &RobotModel, w: &mut Work, friction: &[FrictionDamping
     let (x_hat, v, beta, s) = (&w.x_hat, &w.v_guess, m.beta, m.stiff_coef);
     subtract_stress_forces(
         m,
-        &w.rot_new,
+        &w.start_rot,
         &mut w.cell_forces,
         &mut w.residual,
         free,
@@ -121,7 +134,7 @@ pub(super) fn residual(m: &RobotModel, w: &mut Work, friction: &[FrictionDamping
     }
 }
 
-/// The system matrix of the `free` nodes with the rotations `w.rot_new`, and the
+/// The system matrix of the `free` nodes with the start's rotations `w.start_rot`, and the
 /// cables' geometric stiffness at positions `x` with tensions `tension_n`; factorized by the
 /// caller.
 pub(super) fn assemble_matrix(
@@ -134,8 +147,14 @@ pub(super) fn assemble_matrix(
 ) {
     w.matrix.begin(&m.pattern, 3 * free, &m.mass, m.mass_coef);
     for (k, cell) in m.cells[..m.active_cells(free)].iter().enumerate() {
-        let r = cell_rotations(cell, &w.rot_new);
-        cell_blocks(m, w, cell, &r);
+        let r = cell_rotations(cell, &w.start_rot);
+        cell_blocks(
+            m,
+            (&mut w.cell_blocks, &mut w.cell_c),
+            cell,
+            r,
+            m.stiff_coef,
+        );
         scatter_cell(m, w, k, cell, m.stiff_coef * m.lambda);
     }
     assemble_cable_stiffness(m, x, tension_n, m.beta * m.beta, w);
@@ -145,21 +164,22 @@ pub(super) fn assemble_matrix(
     }
 }
 
-/// A cell's stiffness blocks (into `w.cell_blocks`) and volumetric coupling (into
-/// `w.cell_c`), scaled by β² + β β_K (elasticity and stiffness damping).
-fn cell_blocks(m: &RobotModel, w: &mut Work, cell: &Cell, r: &[Matrix3<f64>; MAX_POINTS]) {
+/// A cell's warped material stiffness blocks (into `blocks`, cleared first) and
+/// volumetric coupling (into `c`), scaled by `coef` (β² + β β_K in a sub-step:
+/// elasticity and stiffness damping).
+pub(super) fn cell_blocks(
+    m: &RobotModel,
+    (blocks, c): (&mut Vec<Matrix3<f64>>, &mut Vec<Vector3<f64>>),
+    cell: &Cell,
+    r: &[Matrix3<f64>],
+    coef: f64,
+) {
     let n = cell.nodes.len();
-    w.cell_c.clear();
-    w.cell_c.resize(n, Vector3::zeros());
-    w.cell_blocks.clear();
-    w.cell_blocks.resize(n * n, Matrix3::zeros());
-    cell.add_stiffness_blocks(
-        &r[..cell.points.len()],
-        m.mu,
-        m.stiff_coef,
-        &mut w.cell_blocks,
-        &mut w.cell_c,
-    );
+    c.clear();
+    c.resize(n, Vector3::zeros());
+    blocks.clear();
+    blocks.resize(n * n, Matrix3::zeros());
+    cell.add_stiffness_blocks(r, m.mu, coef, blocks, c);
 }
 
 /// Scatters a cell's blocks, with its volumetric coupling scaled by `lambda_coef` (λ times

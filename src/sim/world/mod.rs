@@ -35,6 +35,7 @@ mod constraints;
 mod modes;
 mod substep;
 
+use crate::sim::cell::MAX_POINTS;
 use crate::sim::config::WorldConfig;
 use crate::sim::contact::{Contact, ContactSummary, ContactUnsure, Obstacle, WallSample, mm};
 use crate::sim::error::SimError;
@@ -109,7 +110,9 @@ struct Work {
     cell_forces: Vec<Vector3<f64>>,
     cell_c: Vec<Vector3<f64>>,
     cell_blocks: Vec<Matrix3<f64>>,
-    /// The point rotations of the sub-step's linearisation, then its new polar rotations.
+    /// The start's point rotations as matrices, for the sub-step's linearisation.
+    start_rot: Vec<Matrix3<f64>>,
+    /// The new polar rotations, warm-started from the start's.
     rot_new: Vec<UnitQuaternion<f64>>,
     rhs: Mat<f64>,
     grads: [CableGradient; 4],
@@ -201,6 +204,7 @@ impl World {
             cell_forces: Vec::new(),
             cell_c: Vec::new(),
             cell_blocks: Vec::new(),
+            start_rot: vec![Matrix3::identity(); model.point_count],
             rot_new: vec![UnitQuaternion::identity(); model.point_count],
             rhs: Mat::zeros(m, 5),
             grads: Default::default(),
@@ -375,12 +379,11 @@ impl World {
             .cells
             .iter()
             .map(|c| {
-                let rots: Vec<Matrix3<f64>> = self.state.point_rot
-                    [c.first_point..c.first_point + c.points.len()]
-                    .iter()
-                    .map(|q| q.to_rotation_matrix().into_inner())
-                    .collect();
-                c.energy(x, &rots, m.mu, m.lambda)
+                let mut rots = [Matrix3::identity(); MAX_POINTS];
+                for (r, q) in rots.iter_mut().zip(&self.state.point_rot[c.first_point..]) {
+                    *r = q.to_rotation_matrix().into_inner();
+                }
+                c.energy(x, &rots[..c.points.len()], m.mu, m.lambda)
             })
             .sum();
         let gravity_j = -m

@@ -12,10 +12,12 @@
 //! two bending directions' near-equal pairs are counted once.
 
 use super::World;
-use super::assemble::{assemble_cable_stiffness, cell_rotations, scatter_cell};
+use super::assemble::{
+    assemble_cable_stiffness, cell_blocks, cell_rotations, rotation_matrices, scatter_cell,
+};
 use crate::sim::error::SimError;
 use faer::Mat;
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Vector3};
 
 /// Subspace iterations at most.
 const MAX_ITERATIONS: usize = 200;
@@ -66,15 +68,10 @@ impl World {
         let m = &*model;
         let (st, w) = (&self.state, &mut self.work);
         w.matrix.begin(&m.pattern, 3 * free, &m.mass, 0.0);
+        rotation_matrices(m, &st.point_rot, free, &mut w.start_rot);
         for (k, cell) in m.cells[..m.active_cells(free)].iter().enumerate() {
-            let r = cell_rotations(cell, &st.point_rot);
-            let r = &r[..cell.points.len()];
-            let n = cell.nodes.len();
-            w.cell_c.clear();
-            w.cell_c.resize(n, Vector3::zeros());
-            w.cell_blocks.clear();
-            w.cell_blocks.resize(n * n, Matrix3::zeros());
-            cell.add_stiffness_blocks(r, m.mu, 1.0, &mut w.cell_blocks, &mut w.cell_c);
+            let r = cell_rotations(cell, &w.start_rot);
+            cell_blocks(m, (&mut w.cell_blocks, &mut w.cell_c), cell, r, 1.0);
             cell.add_stress_stiffness_blocks(r, &st.x, m.mu, m.lambda, 1.0, &mut w.cell_blocks);
             scatter_cell(m, w, k, cell, m.lambda);
         }

@@ -9,7 +9,9 @@
 //! part of the stiffness acts explicitly (making it implicit is open work, see the crate
 //! docs).
 
-use super::assemble::{assemble_matrix, fixed_terms, linearise_cables, residual};
+use super::assemble::{
+    assemble_matrix, fixed_terms, linearise_cables, residual, rotation_matrices,
+};
 use super::constraints::{Solved, contact_candidates, solve_constraints};
 use super::{Work, World, WorldState};
 use crate::sim::contact::{Contact, FrictionDamping, Obstacle, clearance_at, lagged_friction, mm};
@@ -38,6 +40,7 @@ impl World {
 
         prescribe_motion(m, st, w, insert_mm, free, explicit);
         let friction = lagged_friction(&st.contacts, &st.v, free, &m.config.contact);
+        rotation_matrices(m, &st.point_rot, free, &mut w.start_rot);
         fixed_terms(m, st, w, &self.external, free, explicit);
         w.rot_new.clone_from(&st.point_rot);
         residual(m, w, &friction, free);
