@@ -131,8 +131,8 @@ fn parallel_stepping_is_deterministic() {
 #[test]
 fn a_simulation_error_truncates_with_its_reason() {
     let mut config = WorldConfig::default();
-    config.material.young_modulus_pa = 5.0;
-    config.gravity_m_s2 = 981.0;
+    config.material.young_modulus_pa = 1e5;
+    config.gravity_m_s2 = 1000.0;
     let world = World::new(config, &RobotGeometry::default().build().unwrap()).unwrap();
     let mut e = NavEnv::new(world, TargetRegion::free_cylinder(), EnvConfig::default());
     e.reset(0);

@@ -61,8 +61,8 @@ fn worlds_are_send_and_share_a_model() {
 #[test]
 fn divergence_is_an_error_not_a_panic() {
     let mut config = WorldConfig::default();
-    config.material.young_modulus_pa = 5.0; // absurdly soft: the robot collapses under 100 g
-    config.gravity_m_s2 = 981.0;
+    config.material.young_modulus_pa = 1e5; // the softest allowed, under 100 g: the robot collapses
+    config.gravity_m_s2 = 1000.0;
     let mesh = RobotGeometry::default().build().unwrap();
     let mut world = World::new(config, &mesh).unwrap();
     let mut error = None;
@@ -95,6 +95,12 @@ fn bad_configuration_is_rejected() {
     config.material.poisson_ratio = 0.5;
     assert!(
         matches!(World::new(config, &mesh), Err(SimError::Config(m)) if m.contains("poisson_ratio"))
+    );
+    // The paper's literal E = 1000 read in pascals: refused, naming the softest allowed.
+    let mut config = WorldConfig::default();
+    config.material.young_modulus_pa = 1000.0;
+    assert!(
+        matches!(World::new(config, &mesh), Err(SimError::Config(m)) if m.contains("young_modulus_pa") && m.contains("100000 Pa"))
     );
     let mut config = WorldConfig::default();
     config.box_pose.free_length_mm = 2000.0;

@@ -73,6 +73,13 @@ impl Default for BoxPose {
     }
 }
 
+/// The softest Young's modulus a world accepts (Pa): the integrator's energy behaviour is
+/// checked from 100 kPa to 10 MPa (`endonav validate`). At 100 kPa the hanging robot
+/// stretches by about 2 % at the clamp (ρ g L / E with L = 0.2 m); the paper's literal
+/// "1000" read in pascals would stretch it by more than 200 %, beyond what a small-strain
+/// material law means.
+pub const SOFTEST_YOUNG_MODULUS_PA: f64 = 1e5;
+
 /// Everything that defines a simulated robot besides its mesh.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -206,7 +213,12 @@ impl WorldConfig {
                 1e-6,
                 10.0,
             ),
-            ("material.young_modulus_pa", m.young_modulus_pa, 1.0, 1e12),
+            (
+                "material.young_modulus_pa",
+                m.young_modulus_pa,
+                SOFTEST_YOUNG_MODULUS_PA,
+                1e12,
+            ),
             ("material.poisson_ratio", m.poisson_ratio, 0.0, 0.4999),
             ("material.density_kg_m3", m.density_kg_m3, 1.0, 1e5),
             (
@@ -239,6 +251,14 @@ impl WorldConfig {
                 1e4,
             ),
         ];
+        if m.young_modulus_pa < SOFTEST_YOUNG_MODULUS_PA {
+            return Err(SimError::Config(format!(
+                "material.young_modulus_pa = {} Pa is softer than {SOFTEST_YOUNG_MODULUS_PA} Pa, \
+                 the softest material the integrator is checked for (the paper's literal \
+                 1000 would stretch the hanging robot by more than 100 %)",
+                m.young_modulus_pa
+            )));
+        }
         for (name, v, lo, hi) in checks {
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return Err(SimError::Config(format!(

@@ -180,7 +180,7 @@ pub mod surface;
 pub mod tendon;
 pub mod world;
 
-pub use config::{BoxPose, ContactConfig, Material, WorldConfig};
+pub use config::{BoxPose, ContactConfig, Material, SOFTEST_YOUNG_MODULUS_PA, WorldConfig};
 pub use error::{Divergence, SimError};
 pub use generate::RobotGeometry;
 pub use mesh::{MeshError, Section, TetMesh};
