@@ -113,6 +113,7 @@ fn validate_reports_each_figure_beside_its_reference() {
         "cantilever",
         "frequencies",
         "energy_drift",
+        "swing_decay",
     ] {
         let rows = v[group]
             .as_array()

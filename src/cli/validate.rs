@@ -8,10 +8,14 @@
 //!   sagging under gravity: the tip's sag against the rod's (5 %).
 //! - `frequencies`: the two lowest bending frequencies of the hanging robot at the shortest
 //!   and longest free length, from the linearised eigenproblem (5 %).
-//! - `energy_drift`: damping 0, released from tendon 0 at 4 mm, 10 s at the control period:
+//! - `energy_drift`: damping 0, released from tendon 0 at 4 mm, 10 s at the control period,
+//!   for Young's moduli of 0.1, 1 and 10 MPa:
 //!   the largest |E(t) − E(0)| with E measured from the static hanging pose, against E(0)
 //!   (`rel_error` is that fraction), at θ = 0.5 (1 %) and at the configured θ, where the
 //!   figure is the largest growth of E over one first-mode period (1 %).
+//! - `swing_decay`: the same release at full insertion with the default damping: the
+//!   amplitude ratio per period against the rod's first bending mode with the same damping
+//!   (`rel_error` is the absolute difference, 0.05), and the period (5 %).
 //!
 //! The rod's area, second moment and tendon offset come from the mesh: A and I from the
 //! exact integrals over the tets of the tendon section (I about the axis normal to tendon
@@ -23,7 +27,7 @@ use super::sim::load_mesh;
 use crate::sim::mesh::Section;
 use crate::sim::{Controls, Material, TetMesh, World, WorldConfig};
 use crate::util::units::{m_to_mm, mm_to_m};
-use crate::validate::rod::{ClampedRod, RodSection, TendonSpan};
+use crate::validate::rod::{ClampedRod, DampedStiffness, ModeKind, RodSection, TendonSpan};
 use std::path::PathBuf;
 
 /// Options of `endonav validate`.
@@ -80,6 +84,8 @@ pub struct Report {
     pub frequencies: Vec<Comparison>,
     /// Energy drift without damping.
     pub energy_drift: Vec<Comparison>,
+    /// The released swing's decay and period with the default damping.
+    pub swing_decay: Vec<Comparison>,
 }
 
 impl Report {
@@ -89,6 +95,7 @@ impl Report {
             .chain(&self.cantilever)
             .chain(&self.frequencies)
             .chain(&self.energy_drift)
+            .chain(&self.swing_decay)
     }
 }
 
@@ -272,53 +279,153 @@ pub fn frequencies(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison
     Ok(rows)
 }
 
-/// Energy drift without damping after a release from tendon 0 at 4 mm.
+/// The released swing with the default damping: bent by tendon 0 at 4 mm at full
+/// insertion, let go at once, the tip's lateral swing decays per period as the rod's first
+/// bending mode does with the same damping (β_K on the material stiffness, as the FEM
+/// damps; α on the mass). Rows: the amplitude ratio per period (`rel_error` is the absolute
+/// difference of the ratios, tolerance 0.05) and the period (5 %).
+pub fn swing_decay(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison>, CliError> {
+    let config = WorldConfig {
+        // Released at once: the motor lets go of the cable in one step.
+        tendon_rate_mm_per_step: 20.0,
+        ..WorldConfig::default()
+    };
+    let mut world = World::new(config.clone(), mesh).map_err(|e| CliError::input(e.to_string()))?;
+    let insert_mm = config.box_pose.insert_range_mm[1];
+    for k in 1..=90 {
+        let t = (k as f64 / 45.0).min(1.0);
+        let bend = Controls {
+            tendon_mm: [4.0 * t, -7.0, -7.0, -7.0],
+            insert_mm: insert_mm * t,
+        };
+        hold(&mut world, bend, 1)?;
+    }
+    let dir = world.model().tendon_dirs()[0];
+    let mut lateral = Vec::new();
+    for _ in 0..240 {
+        let slack = Controls {
+            tendon_mm: [-7.0; 4],
+            insert_mm,
+        };
+        hold(&mut world, slack, 1)?;
+        let tip = world.tip_mm();
+        lateral.push(tip[0] * dir[0] + tip[1] * dir[1] + tip[2] * dir[2]);
+    }
+    let (period_steps, ratio) = swing_of(&lateral)
+        .ok_or_else(|| CliError::run("the released robot does not swing".to_string()))?;
+    let period_s = period_steps * config.control_dt_s;
+    let free_m = clamped_length_m(&world);
+    let rod = rod_of(&config, section, 0.0, free_m)?.with_gravity(config.gravity_m_s2, 0.0);
+    let rod_err = run_err("rod");
+    let hanging = rod.solve_statics(0.0).map_err(|e| rod_err(e.to_string()))?;
+    let modes = rod.modes(&hanging).map_err(|e| rod_err(e.to_string()))?;
+    let first = modes
+        .iter()
+        .find(|m| m.kind == ModeKind::Bending)
+        .ok_or_else(|| rod_err("no bending mode".to_string()))?;
+    let reference = first
+        .decay_per_period(&config.material, DampedStiffness::Material)
+        .ok_or_else(|| rod_err("the first mode is overdamped".to_string()))?;
+    let free_mm = m_to_mm(free_m);
+    let mut decay = Comparison::new(
+        format!("released, {free_mm:.0} mm free: amplitude ratio per period"),
+        ratio,
+        reference,
+        0.05,
+    );
+    decay.rel_error = (ratio - reference).abs();
+    let period = Comparison::new(
+        format!("released, {free_mm:.0} mm free: period (s)"),
+        period_s,
+        1.0 / first.frequency_hz,
+        0.05,
+    );
+    Ok(vec![decay, period])
+}
+
+/// The period (in samples) and the amplitude ratio over one period of a decaying swing
+/// `lateral`, about the mean of its second half; `None` with fewer than six crossings.
+fn swing_of(lateral: &[f64]) -> Option<(f64, f64)> {
+    let half = lateral.len() / 2;
+    let mean = lateral[half..].iter().sum::<f64>() / (lateral.len() - half) as f64;
+    let crossings: Vec<f64> = (1..lateral.len())
+        .filter(|&k| (lateral[k - 1] - mean) * (lateral[k] - mean) < 0.0)
+        .map(|k| k as f64 - (lateral[k] - mean) / (lateral[k] - lateral[k - 1]))
+        .collect();
+    if crossings.len() < 6 {
+        return None;
+    }
+    // The largest excursion between two crossings.
+    let peak = |a: f64, b: f64| {
+        let (a, b) = (
+            a.ceil() as usize,
+            (b.floor() as usize).min(lateral.len() - 1),
+        );
+        lateral[a.min(b)..=b]
+            .iter()
+            .map(|v| (v - mean).abs())
+            .fold(0.0, f64::max)
+    };
+    let period = (crossings[5] - crossings[1]) / 2.0;
+    let ratio = peak(crossings[3], crossings[4]) / peak(crossings[1], crossings[2]);
+    Some((period, ratio))
+}
+
+/// Energy drift without damping after a release from tendon 0 at 4 mm, for Young's moduli
+/// of 100 kPa, 1 MPa and 10 MPa (the range the integrator is checked for).
 pub fn energy_drift(mesh: &TetMesh) -> Result<Vec<Comparison>, CliError> {
+    let mut rows = Vec::new();
+    for young_pa in [1e5, 1e6, 1e7] {
+        rows.extend(energy_drift_at(mesh, young_pa)?);
+    }
+    Ok(rows)
+}
+
+/// [`energy_drift`] at one Young's modulus (Pa): at θ = 0.5, the largest |E(t) − E(0)|; at
+/// the configured θ, the largest growth of E over one first-mode period; each against E(0)
+/// with a tolerance of 1 %.
+pub fn energy_drift_at(mesh: &TetMesh, young_pa: f64) -> Result<Vec<Comparison>, CliError> {
     let configured = WorldConfig::default().theta;
     let mut rows = Vec::new();
     for theta in [0.5, configured] {
-        let (e0, drift, growth, diverged) = release_energy(mesh, theta)?;
+        let (e0, drift, growth, diverged) = release_energy(mesh, theta, young_pa)?;
         // A run that diverged fails its figure, with the time it lasted.
         let lasted = diverged.map_or(String::new(), |t| format!(", diverged after {t:.2} s"));
-        if theta == 0.5 {
-            let mut row = Comparison::new(
-                format!("θ = 0.5: largest |E(t) − E(0)| over 10 s (J){lasted}"),
-                drift,
-                e0,
-                0.01,
-            );
-            row.rel_error = if diverged.is_some() {
-                f64::MAX
-            } else {
-                drift / e0
-            };
-            rows.push(row);
+        let e_mpa = young_pa / 1e6; // Pa → MPa
+        let (what, measured, rel) = if theta == 0.5 {
+            ("largest |E(t) − E(0)| over 10 s", drift, drift / e0)
         } else {
-            let mut row = Comparison::new(
-                format!("θ = {theta}: largest growth of E over one period in 10 s (J){lasted}"),
+            (
+                "largest growth of E over one period in 10 s",
                 growth,
-                e0,
-                0.01,
-            );
-            row.rel_error = if diverged.is_some() {
-                f64::MAX
-            } else {
-                growth.max(0.0) / e0
-            };
-            rows.push(row);
-        }
+                growth.max(0.0) / e0,
+            )
+        };
+        let mut row = Comparison::new(
+            format!("E = {e_mpa} MPa, θ = {theta}: {what} (J){lasted}"),
+            measured,
+            e0,
+            0.01,
+        );
+        row.rel_error = if diverged.is_some() { f64::MAX } else { rel };
+        rows.push(row);
     }
     Ok(rows)
 }
 
 /// E(0), the largest |E(t) − E(0)|, the largest growth of E over one first-mode period
 /// and, if the run diverged, when (s), for a release from tendon 0 at 4 mm with damping 0
-/// at `theta`; E from the static hanging pose.
-fn release_energy(mesh: &TetMesh, theta: f64) -> Result<(f64, f64, f64, Option<f64>), CliError> {
+/// at `theta` with Young's modulus `young_pa`; E from the static hanging pose.
+fn release_energy(
+    mesh: &TetMesh,
+    theta: f64,
+    young_pa: f64,
+) -> Result<(f64, f64, f64, Option<f64>), CliError> {
     let build =
         |config: WorldConfig| World::new(config, mesh).map_err(|e| CliError::input(e.to_string()));
     let settle = WorldConfig {
         material: Material {
+            young_modulus_pa: young_pa,
             rayleigh_stiffness_s: 0.05,
             ..Material::default()
         },
@@ -347,6 +454,7 @@ fn release_energy(mesh: &TetMesh, theta: f64) -> Result<(f64, f64, f64, Option<f
     let free = WorldConfig {
         theta,
         material: Material {
+            young_modulus_pa: young_pa,
             rayleigh_mass_per_s: 0.0,
             rayleigh_stiffness_s: 0.0,
             ..Material::default()
@@ -386,6 +494,7 @@ pub fn run(args: &ValidateArgs) -> Result<(String, bool), CliError> {
         cantilever: cantilever(&mesh, section)?,
         frequencies: frequencies(&mesh, section)?,
         energy_drift: energy_drift(&mesh)?,
+        swing_decay: swing_decay(&mesh, section)?,
     };
     let passes = report.all().all(Comparison::passes);
     if args.json {
@@ -404,6 +513,7 @@ pub fn run(args: &ValidateArgs) -> Result<(String, bool), CliError> {
         ("cantilever", &report.cantilever),
         ("frequencies", &report.frequencies),
         ("energy_drift", &report.energy_drift),
+        ("swing_decay", &report.swing_decay),
     ] {
         out.push_str(&format!("{group}\n"));
         for r in rows {

@@ -3,10 +3,20 @@
 //! Time integration is the θ-method (default θ = 0.65), linearly implicit like SOFA's Euler
 //! solver: forces are weighted θ at the end of the step, linearised once with the element
 //! rotations frozen at the start, and 1 - θ at the start. Backward Euler (θ = 1) damps the
-//! hanging robot's swing numerically by about half its amplitude per period at 1/30 s; at
-//! θ = 0.65 the decay matches a time-converged reference (see `tests/validation.rs`), so the
-//! damping that remains is the material's. BDF2 was tried and diverged: with frozen
-//! rotations the stress-dependent stiffness is effectively explicit.
+//! hanging robot's swing numerically by about half its amplitude per period at 1/30 s.
+//! With the rotations frozen, the stress (geometric) part of the stiffness, and with it the
+//! coupling of gravity and the tendons' load with rotation, acts explicitly and feeds energy
+//! into a swing. Measured by `endonav validate` against the rod reference: the released
+//! robot (206 mm free) swings at the rod's period (0.5625 s against 0.5592 s) but keeps
+//! ×0.983 of its amplitude per period where the rod with the same damping keeps ×0.904;
+//! undamped, θ = 0.5 diverges within a second, and θ = 0.65 diverges at E = 100 kPa and gains
+//! energy at 10 MPa (it holds at the default 1 MPa). Making the stress stiffness implicit is
+//! open. What was tried: BDF2 diverged; a chord iteration (rotations updated at each iterate,
+//! the same factorized matrix, the constraints re-solved) converges in two solves with the
+//! cables slack but does not contract under a taut tendon (0.3 N, above the 120 mm
+//! cantilever's Euler load of about 0.16 N: the follower cable holds the compressed body,
+//! a coupling the frozen-rotation matrix lacks), so it needs the stress and cable follower
+//! stiffness in a refactorized matrix.
 //!
 //! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
 //! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
