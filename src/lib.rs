@@ -81,6 +81,17 @@
 //!
 //! These are the next steps.
 //!
+//! - **The stress stiffness is explicit.** Rotations are frozen within a sub-step (see
+//!   [`sim::World`]), so the released swing decays ×0.983 per period against the rod's ×0.904,
+//!   and undamped runs diverge at θ = 0.5 and at 0.1 / 10 MPa (`endonav validate`). Tried:
+//!   BDF2 (diverged); a chord iteration (rotations updated at each iterate, the same
+//!   factorization, the constraints re-solved), which converges in two solves with the cables
+//!   slack but does not contract under a taut tendon: the 0.3 N load is above the 120 mm
+//!   cantilever's Euler load (about 0.16 N), and only the follower cable holds the compressed
+//!   body, a coupling the frozen-rotation matrix lacks. Next: Newton with the cells' stress
+//!   stiffness and the cables' follower stiffness at the iterate's tension, refactorized;
+//!   then θ near 0.55, since an implicit step at θ = 0.65 damps the 1.8 Hz swing by about
+//!   ×0.84 per period by itself.
 //! - **The app on a CPU rasteriser is at the 30 FPS line.** On lavapipe at 1280×800 it holds
 //!   30–32 FPS while training and in the stomach, 39–46 FPS otherwise, on a quiet host; a busy
 //!   host takes it under 30. A GPU has no such problem.

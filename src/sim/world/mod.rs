@@ -11,12 +11,7 @@
 //! ×0.983 of its amplitude per period where the rod with the same damping keeps ×0.904;
 //! undamped, θ = 0.5 diverges within a second, and θ = 0.65 diverges at E = 100 kPa and gains
 //! energy at 10 MPa (it holds at the default 1 MPa). Making the stress stiffness implicit is
-//! open. What was tried: BDF2 diverged; a chord iteration (rotations updated at each iterate,
-//! the same factorized matrix, the constraints re-solved) converges in two solves with the
-//! cables slack but does not contract under a taut tendon (0.3 N, above the 120 mm
-//! cantilever's Euler load of about 0.16 N: the follower cable holds the compressed body,
-//! a coupling the frozen-rotation matrix lacks), so it needs the stress and cable follower
-//! stiffness in a refactorized matrix.
+//! open; what was tried is in the crate docs' known limits.
 //!
 //! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
 //! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
