@@ -301,12 +301,12 @@ pub fn swing_decay(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison
         hold(&mut world, bend, 1)?;
     }
     let dir = world.model().tendon_dirs()[0];
+    let slack = Controls {
+        tendon_mm: [-7.0; 4],
+        insert_mm,
+    };
     let mut lateral = Vec::new();
     for _ in 0..240 {
-        let slack = Controls {
-            tendon_mm: [-7.0; 4],
-            insert_mm,
-        };
         hold(&mut world, slack, 1)?;
         let tip = world.tip_mm();
         lateral.push(tip[0] * dir[0] + tip[1] * dir[1] + tip[2] * dir[2]);

@@ -255,7 +255,7 @@ impl WorldConfig {
             return Err(SimError::Config(format!(
                 "material.young_modulus_pa = {} Pa is softer than {SOFTEST_YOUNG_MODULUS_PA} Pa, \
                  the softest material the integrator is checked for (the paper's literal \
-                 1000 would stretch the hanging robot by more than 100 %)",
+                 1000 would stretch the hanging robot by more than 200 %)",
                 m.young_modulus_pa
             )));
         }
