@@ -88,10 +88,24 @@
 //!   factorization, the constraints re-solved), which converges in two solves with the cables
 //!   slack but does not contract under a taut tendon: the 0.3 N load is above the 120 mm
 //!   cantilever's Euler load (about 0.16 N), and only the follower cable holds the compressed
-//!   body, a coupling the frozen-rotation matrix lacks. Next: Newton with the cells' stress
-//!   stiffness and the cables' follower stiffness at the iterate's tension, refactorized;
-//!   then θ near 0.55, since an implicit step at θ = 0.65 damps the 1.8 Hz swing by about
-//!   ×0.84 per period by itself.
+//!   body, a coupling the frozen-rotation matrix lacks. Then full Newton (the iterate's polar
+//!   rotations, the cells' stress stiffness and the cables' follower stiffness at the
+//!   iterate's tension, refactorized, the cables wholly implicit): converges quadratically
+//!   with the cables slack and holds θ = 0.65 undamped at 0.1, 1 and 10 MPa, but the exact
+//!   tangent of a tendon-compressed body is indefinite (its projection converges only
+//!   linearly), random commands make the taut set switch between iterates until an element
+//!   inverts, θ = 0.5 still loses 37 % of the energy in the release step, and at θ = 0.65 the
+//!   swing decays ×0.64 per period (the θ-method alone damps the 1.8 Hz mode ×0.71). Next: a
+//!   globalised Newton (a line search on the step's incremental potential, the taut set held
+//!   within a step) with an energy-consistent (discrete-gradient) force average, then θ near
+//!   0.5.
+//! - **Random commands kick stiff modes.** Under the random and extreme commands of
+//!   `tests/validation.rs`, kinetic + elastic energy peaks at about 1.4 J for a step or two,
+//!   where the tendons' work can store about 0.04–0.09 J. The energy is real (the stored
+//!   rotations are polar), spread over the distal cells, and goes without turning kinetic: a
+//!   stiff mode kicked and damped within a step or two. Cables wholly implicit do not remove
+//!   it (1.1 and 2.8 J with seeds 42 and 7). The test bounds the energy sampled every 100
+//!   steps by 0.5 J.
 //! - **The app on a CPU rasteriser is at the 30 FPS line.** On lavapipe at 1280×800 it holds
 //!   30–32 FPS while training and in the stomach, 39–46 FPS otherwise, on a quiet host; a busy
 //!   host takes it under 30. A GPU has no such problem.

@@ -153,11 +153,13 @@ fn init_from_copies_the_policy_and_its_statistics() {
     let mut fresh = pendulum_trainer(tiny_config(1), 3);
     fresh.init_from(&trained).unwrap();
     let copy = fresh.policy(meta());
-    // The fresh trainer has seen its own first observations since, so compare weights by
-    // acting with the trained statistics.
-    let mut same_stats = copy.clone();
-    same_stats.meta.obs_norm = trained.meta.obs_norm.clone();
-    assert_eq!(probe_actions(&same_stats), probe_actions(&trained));
+    // The statistics are the trained ones, not the fresh trainer's own (which differ: it
+    // has seen other first observations).
+    let own = pendulum_trainer(tiny_config(1), 3).policy(meta());
+    let stats = |p: &Policy| format!("{:?}", p.meta.obs_norm);
+    assert_ne!(stats(&own), stats(&trained));
+    assert_eq!(stats(&copy), stats(&trained));
+    assert_eq!(probe_actions(&copy), probe_actions(&trained));
     // And it trains on from there.
     fresh.run_update(&|| false).unwrap();
     assert_ne!(probe_actions(&fresh.policy(meta())), probe_actions(&copy));

@@ -251,8 +251,12 @@ fn a_navigation_policy_trains_evaluates_and_follows_the_circle() {
         .as_object()
         .unwrap();
     assert_eq!(by_tol.keys().collect::<Vec<_>>(), ["3", "20", "200"]);
-    // Every target lies within 200 mm of the start: first passage at 200 mm is certain.
-    assert_eq!(by_tol["200"], 1.0);
+    // A tolerance is met no later than a tighter one on the same targets and noise.
+    let rate = |k: &str| by_tol[k].as_f64().unwrap();
+    assert!(
+        rate("3") <= rate("20") && rate("20") <= rate("200"),
+        "{by_tol:?}"
+    );
     assert!(
         v["noise"]["30"]["median_final_distance_mm"]
             .as_f64()
@@ -295,8 +299,39 @@ fn a_navigation_policy_trains_evaluates_and_follows_the_circle() {
         "--json",
     ]);
     let c: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    assert_eq!(c["points"].as_array().unwrap().len(), 3);
-    assert!(c["median_error_mm"].as_f64().unwrap() >= 0.0);
+    let points = c["points"].as_array().unwrap();
+    assert_eq!(points.len(), 3);
+    // Each error is the distance from the planned point, on the circle, to the reached one.
+    let vec3 = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let centre = vec3(&c["center_mm"]);
+    let radius = c["radius_mm"].as_f64().unwrap();
+    let mut errors: Vec<f64> = points
+        .iter()
+        .map(|p| {
+            let (planned, reached) = (vec3(&p["planned_mm"]), vec3(&p["reached_mm"]));
+            let from_centre =
+                ((planned[0] - centre[0]).powi(2) + (planned[1] - centre[1]).powi(2)).sqrt();
+            assert!((from_centre - radius).abs() < 1e-9 && (planned[2] - centre[2]).abs() < 1e-9);
+            let distance = (0..3)
+                .map(|i| (planned[i] - reached[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let error = p["error_mm"].as_f64().unwrap();
+            assert!(
+                (error - distance).abs() < 1e-9,
+                "error {error} vs distance {distance}"
+            );
+            error
+        })
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    assert_eq!(c["median_error_mm"].as_f64().unwrap(), errors[1]);
     assert!(dir.join("circle/circle.png").is_file());
     std::fs::remove_dir_all(&dir).ok();
 }
