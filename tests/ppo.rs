@@ -44,6 +44,7 @@ fn meta() -> PolicyMeta {
         env: serde_json::Value::Null,
         ppo: PpoConfig::default(),
         obs_norm: ObsNormalizer::new(0),
+        reward_stats: None,
         trained_steps: 0,
         trained_episodes: 0,
         seed: 0,
@@ -159,6 +160,9 @@ fn init_from_copies_the_policy_and_its_statistics() {
     let stats = |p: &Policy| format!("{:?}", p.meta.obs_norm);
     assert_ne!(stats(&own), stats(&trained));
     assert_eq!(stats(&copy), stats(&trained));
+    // The reward scaling comes along too, so the inherited critic's scale holds.
+    assert_ne!(own.meta.reward_stats, trained.meta.reward_stats);
+    assert_eq!(copy.meta.reward_stats, trained.meta.reward_stats);
     assert_eq!(probe_actions(&copy), probe_actions(&trained));
     // And it trains on from there.
     fresh.run_update(&|| false).unwrap();
@@ -213,4 +217,45 @@ fn ppo_learns_pendulum() {
         "deterministic return {}",
         total / 10.0
     );
+}
+
+#[test]
+fn the_learning_rate_anneals_from_the_full_rate_and_never_reaches_zero() {
+    let config = tiny_config(1);
+    let rollout = (config.num_envs * config.num_steps) as u64;
+    let envs = vec![PendulumEnv::default(); config.num_envs];
+    let budget = Budget {
+        steps: Some(3 * rollout),
+        episodes: None,
+    };
+    let mut t = Trainer::new(envs, config.clone(), 4, budget).unwrap();
+    let rates: Vec<f64> = (0..3)
+        .map(|_| t.run_update(&|| false).unwrap().learning_rate)
+        .collect();
+    // CleanRL: update k of n runs at lr (1 − (k − 1) / n).
+    let lr = config.learning_rate;
+    for (got, want) in rates.iter().zip([lr, lr * 2.0 / 3.0, lr / 3.0]) {
+        assert!((got - want).abs() <= 1e-12 * lr, "{rates:?}");
+    }
+    assert!(t.is_done());
+}
+
+#[test]
+fn a_dropped_rollout_leaves_the_state_as_the_last_update_left_it() {
+    let mut t = pendulum_trainer(tiny_config(1), 5);
+    t.run_update(&|| false).unwrap();
+    let before = t.state();
+    // Stop half-way through the next rollout (each poll is one vector step).
+    let polls = std::cell::Cell::new(0);
+    let stopped = t.run_update(&|| {
+        polls.set(polls.get() + 1);
+        polls.get() > 40
+    });
+    assert!(stopped.is_none());
+    let after = t.state();
+    let without_clock =
+        |s: endonav::rl::TrainerState| endonav::rl::TrainerState { wall_s: 0.0, ..s };
+    assert_eq!(without_clock(after), without_clock(before));
+    // And training goes on from there.
+    assert!(t.run_update(&|| false).is_some());
 }

@@ -106,6 +106,30 @@ fn a_run_folder_resumes_and_plots() {
     let out = ok(&["train", "--resume", s(&run), "--steps", "512"]);
     assert!(out.contains("done after 4 updates"), "{out}");
     assert_eq!(metric_updates(&run), vec![1, 2, 3, 4]);
+    // run.json says how the run was started and resumed, and from which build.
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("run.json")).unwrap()).unwrap();
+    let command = |p: &serde_json::Value| -> Vec<String> {
+        p["command"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(command(&info["started"])[1..3], ["train", "--env"]);
+    let resumed = info["resumed"].as_array().unwrap();
+    assert_eq!(resumed.len(), 1);
+    assert_eq!(
+        command(&resumed[0])[1..],
+        ["train", "--resume", s(&run), "--steps", "512"]
+    );
+    let commit = info["started"]["commit"].as_str().unwrap();
+    assert!(
+        commit == "unknown"
+            || (commit.len() == 40 && commit.chars().all(|c| c.is_ascii_hexdigit())),
+        "{commit}"
+    );
     let png = dir.join("curves.png");
     ok(&[
         "plot",
@@ -146,12 +170,9 @@ fn a_run_folder_resumes_and_plots() {
 fn ctrl_c_writes_a_checkpoint_that_resumes() {
     let dir = scratch("sigint");
     let config = dir.join("tiny.toml");
-    std::fs::write(
-        &config,
-        TINY.replace("checkpoint_every = 1", "checkpoint_every = 1000"),
-    )
-    .unwrap();
+    std::fs::write(&config, TINY).unwrap();
     let run = dir.join("run");
+    // The flag overrides the settings' checkpoint_every = 1.
     let child = Command::new(env!("CARGO_BIN_EXE_endonav"))
         .args([
             "train",
@@ -159,6 +180,8 @@ fn ctrl_c_writes_a_checkpoint_that_resumes() {
             "pendulum",
             "--config",
             s(&config),
+            "--checkpoint-every",
+            "1000",
             "--out",
             s(&run),
             "--steps",
@@ -187,6 +210,17 @@ fn ctrl_c_writes_a_checkpoint_that_resumes() {
     assert!(text.contains("interrupted"), "{text}");
     let done = metric_updates(&run).len();
     assert!(run.join("checkpoint/state.json").is_file() && run.join("policy/model.bpk").is_file());
+    // The rollout in flight left nothing behind: the statistics count the first observations
+    // (one per environment) and one per step taken in the updates done, 2 × 64 each.
+    let state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("checkpoint/state.json")).unwrap())
+            .unwrap();
+    assert_eq!(state["global_step"], done as u64 * 128);
+    let count = state["obs_norm"]["count"].as_f64().unwrap();
+    assert!(
+        (count - (2.0 + done as f64 * 128.0)).abs() < 1e-3,
+        "count {count}"
+    );
     let out = ok(&[
         "train",
         "--resume",

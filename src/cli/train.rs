@@ -2,17 +2,23 @@
 //! `metrics.csv` row per update, atomic checkpoints every few updates and on Ctrl+C, and a
 //! final policy folder.
 //!
-//! A run folder holds `run.json` (task, tolerance, seed), `metrics.csv`, `checkpoint/`
+//! A run folder holds `run.json` (task, tolerance, seed, and the command, commit, platform
+//! and CPU features of the start and of each resume), `metrics.csv`, `checkpoint/`
 //! (weights, optimiser, trainer state), `policy/` (the latest policy) and `training.png`.
 //! `--resume DIR` continues from the checkpoint: episodes that were running when it was
-//! written restart, so a resumed run is not bit-identical to an uninterrupted one.
+//! written restart, so a resumed run is not bit-identical to an uninterrupted one. Ctrl+C
+//! drops the rollout in flight with everything it changed (counters, observation and
+//! reward statistics, episode seeds), so the checkpoint is the last update's state.
 
 use super::CliError;
 use super::charts;
 use crate::rl::metrics::{MetricsLog, read_csv, truncate_csv, write_csv};
-use crate::rl::run_folder::{Checkpoint, RunInfo, load_checkpoint, save_all, write_run_info};
+use crate::rl::run_folder::{
+    Checkpoint, RunInfo, load_checkpoint, record_resume, save_all, write_run_info,
+};
 use crate::rl::tasks::{Task, nav_env, parse_tolerance, pendulum_envs};
 use crate::rl::{Budget, Environment, EpisodeRecord, Policy, PpoConfig, Trainer};
+use crate::util::Provenance;
 use crate::util::units::s_to_ms;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -40,15 +46,23 @@ pub struct TrainArgs {
     /// Success tolerance in mm (default 3 for free-cylinder, 20 for free-sphere, 5 for stomach).
     #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
     pub tolerance_mm: Option<f64>,
-    /// Start from this trained policy (the paper's retrain strategy).
+    /// Start from this trained policy (the paper's retrain strategy), with its observation
+    /// and reward-scaling statistics.
     #[arg(long = "init-from")]
     pub init_from: Option<PathBuf>,
+    /// With --init-from: scale rewards afresh instead of by the policy's statistics.
+    #[arg(long = "reset-reward-scale")]
+    pub reset_reward_scale: bool,
     /// Continue the interrupted run in this folder.
     #[arg(long)]
     pub resume: Option<PathBuf>,
     /// TOML file overriding PPO settings.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Write a checkpoint every N updates (and on Ctrl+C); overrides the settings'
+    /// `checkpoint_every` (10), also on --resume.
+    #[arg(long = "checkpoint-every")]
+    pub checkpoint_every: Option<usize>,
     /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
     /// the cavity (default: the shipped assets/stomach/stomach.obj).
     #[arg(long)]
@@ -67,7 +81,15 @@ fn interrupt_flag() -> Arc<AtomicBool> {
 
 /// Runs `endonav train`.
 pub fn run(args: &TrainArgs) -> Result<String, CliError> {
-    let config = match &args.config {
+    if args.reset_reward_scale && args.init_from.is_none() {
+        return Err(CliError::input(
+            "--reset-reward-scale goes with --init-from",
+        ));
+    }
+    if args.checkpoint_every == Some(0) {
+        return Err(CliError::input("--checkpoint-every must be at least 1"));
+    }
+    let mut config = match &args.config {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .map_err(|e| CliError::input(format!("config {}: {e}", p.display())))?;
@@ -76,6 +98,9 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         }
         None => PpoConfig::default(),
     };
+    if let Some(n) = args.checkpoint_every {
+        config.checkpoint_every = n;
+    }
     let budget = Budget {
         steps: args.steps,
         episodes: args.episodes,
@@ -84,7 +109,7 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         return Err(CliError::input("--steps and --episodes must be at least 1"));
     }
     if let Some(dir) = &args.resume {
-        return resume(dir, budget);
+        return resume(dir, budget, args.checkpoint_every);
     }
     let task = args
         .env
@@ -134,6 +159,8 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         seed: args.seed,
         init_from: args.init_from.clone(),
         stomach: args.stomach.clone(),
+        started: Some(Provenance::current()),
+        resumed: Vec::new(),
     };
     write_run_info(&out, &info)?;
     write_csv(&out.join("metrics.csv"), &[])?;
@@ -143,6 +170,9 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
             let mut trainer = Trainer::new(envs, config, args.seed, budget)?;
             if let Some(p) = &init {
                 trainer.init_from(p)?;
+                if args.reset_reward_scale {
+                    trainer.reset_reward_scale();
+                }
             }
             drive(trainer, &out, &info)
         }
@@ -151,27 +181,35 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
             let mut trainer = Trainer::new(envs, config, args.seed, budget)?;
             if let Some(p) = &init {
                 trainer.init_from(p)?;
+                if args.reset_reward_scale {
+                    trainer.reset_reward_scale();
+                }
             }
             drive(trainer, &out, &info)
         }
     }
 }
 
-fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
+fn resume(dir: &Path, budget: Budget, checkpoint_every: Option<usize>) -> Result<String, CliError> {
     let Checkpoint {
         task,
         tolerance_mm,
         stomach,
-        state,
+        mut state,
         model,
         optim,
     } = load_checkpoint(dir, budget)?;
+    if let Some(n) = checkpoint_every {
+        state.config.checkpoint_every = n;
+    }
     let info = RunInfo {
         task,
         tolerance_mm,
         seed: state.seed,
         init_from: None,
         stomach,
+        started: None,
+        resumed: Vec::new(),
     };
     // Rows written after the checkpoint belong to updates that are redone.
     truncate_csv(&dir.join("metrics.csv"), state.updates)?;
@@ -179,6 +217,7 @@ fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
     match info.task {
         Task::Pendulum => {
             let trainer = Trainer::resume(pendulum_envs(n), state, model, optim)?;
+            record_resume(dir)?;
             drive(trainer, dir, &info)
         }
         task => {
@@ -188,6 +227,7 @@ fn resume(dir: &Path, budget: Budget) -> Result<String, CliError> {
                 info.stomach.as_deref(),
             )?;
             let trainer = Trainer::resume(vec![env; n], state, model, optim)?;
+            record_resume(dir)?;
             drive(trainer, dir, &info)
         }
     }

@@ -51,8 +51,13 @@
 //!
 //! - **Settings.** All in `PpoConfig` (`src/rl/ppo_config.rs`), overridable by
 //!   `--config FILE.toml` (any subset; unknown names are errors). Learning rate 3e-4 (linearly
-//!   annealed), 8 environments × 256 steps per rollout, 10 epochs, γ 0.99, λ 0.95, clip 0.2,
-//!   grad-norm 0.5, entropy 0.
+//!   annealed as CleanRL does: set before each rollout from the budget spent, so the first
+//!   update runs at the full rate and none at 0), 8 environments × 256 steps per rollout, 10
+//!   epochs, γ 0.99, λ 0.95, clip 0.2, grad-norm 0.5, entropy 0.
+//! - **Entropy 0 departs from the paper,** whose loss has an entropy term without a stated
+//!   coefficient. 0 is the default of Stable-Baselines3 (the authors' stack) and of CleanRL's
+//!   continuous PPO: exploration comes from the learned log-std, and a bonus on it only
+//!   widens the Gaussian. `ent_coef` sets one.
 //! - **"Batch 512"** is read as the minibatch size, as Stable-Baselines3 (the authors' stack)
 //!   names it: each 2048-step rollout is split into 4 minibatches of 512.
 //! - **Exploration.** A learned log-std. The navigation policies start it at −0.5
@@ -85,13 +90,18 @@
 //! `success_rate`, `final_distance_mm`, `sim_errors`), `checkpoint/` (written atomically every
 //! 10 updates and on Ctrl+C), `policy/` and `training.png`. `--resume DIR` continues a run
 //! (episodes in flight restart, so it is not bit-identical to an uninterrupted run);
-//! `--init-from POLICY` starts from a trained policy (the paper's retrain strategy). A policy
-//! is a folder: `model.bpk` (burn's record of actor and critic) and `policy.json` (task,
-//! observation layout, normalisation statistics, tolerance, MDP and region, PPO settings).
+//! `--init-from POLICY` starts from a trained policy (the paper's retrain strategy) with its
+//! observation and reward-scaling statistics and a fresh optimiser (`--reset-reward-scale`
+//! scales rewards afresh; policies saved before the reward statistics were kept start
+//! afresh anyway); `--checkpoint-every N` sets the checkpoint interval. A policy is a
+//! folder: `model.bpk` (burn's record of actor and critic) and `policy.json` (task,
+//! observation layout, normalisation and reward-scaling statistics, tolerance, MDP and
+//! region, PPO settings).
 //!
 //! ```text
 //! endonav train --env free-cylinder|free-sphere --out DIR [--seed S] [--steps N | --episodes N]
-//!               [--tolerance-mm T] [--init-from POLICY] [--resume DIR] [--config FILE.toml]
+//!               [--tolerance-mm T] [--init-from POLICY [--reset-reward-scale]] [--resume DIR]
+//!               [--config FILE.toml] [--checkpoint-every N]
 //! endonav eval --policy P [--env E] [--targets N] [--seed S] [--noise 0,15,30,45,60]
 //!              [--tolerances 1,2,3,5,10,20] [--out DIR] [--json]
 //! endonav circle --policy P [--radius-mm 50] [--points 20] [--out DIR] [--json]

@@ -43,6 +43,11 @@ pub struct PolicyMeta {
     pub ppo: PpoConfig,
     /// Observation-normalisation statistics (part of the policy).
     pub obs_norm: ObsNormalizer,
+    /// The statistics of the discounted return its rewards were scaled by, so that a run
+    /// started from it (`--init-from`) scales them as its critic learnt (absent in
+    /// policies saved before they were kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reward_stats: Option<ObsNormalizer>,
     /// Environment steps trained.
     pub trained_steps: u64,
     /// Episodes trained.

@@ -23,7 +23,8 @@ pub struct PpoConfig {
     pub update_epochs: usize,
     /// Adam learning rate (the paper's 3e-4).
     pub learning_rate: f64,
-    /// Anneal the learning rate linearly to zero over the run.
+    /// Anneal the learning rate linearly over the run: the update whose rollout starts with a
+    /// fraction f of the budget spent runs at `learning_rate` × (1 − f).
     pub anneal_lr: bool,
     /// Discount factor.
     pub gamma: f64,
@@ -33,7 +34,7 @@ pub struct PpoConfig {
     pub clip_coef: f64,
     /// Clip the value update around the old value by the same ε.
     pub clip_vloss: bool,
-    /// Entropy bonus coefficient.
+    /// Entropy bonus coefficient (0, as Stable-Baselines3's default; see the crate docs).
     pub ent_coef: f64,
     /// Value loss coefficient.
     pub vf_coef: f64,

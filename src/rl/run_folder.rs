@@ -1,5 +1,6 @@
-//! Run folders, shared by `endonav train` and the app: `run.json` (task, tolerance, seed),
-//! `metrics.csv`, `checkpoint/` (weights, optimiser, trainer state) and `policy/`. Every
+//! Run folders, shared by `endonav train` and the app: `run.json` (task, tolerance, seed,
+//! and the provenance of the start and of each resume: command, commit, platform, CPU
+//! features), `metrics.csv`, `checkpoint/` (weights, optimiser, trainer state) and `policy/`. Every
 //! file is written atomically. This module has no native-only dependency, so the app's
 //! save and load compile for the web as well (where there is no file system to use them).
 
@@ -8,6 +9,7 @@ use super::metrics::{UpdateMetrics, write_csv};
 use super::policy_file::{POLICY_FORMAT, load_model, save_model};
 use super::tasks::Task;
 use super::{Budget, Environment, PolicyMeta, PpoConfig, Trainer, TrainerState};
+use crate::util::Provenance;
 use crate::util::fs::{create_dir, existing_or_old, write_atomically, write_dir_atomically};
 use burn::optim::AdamConfig;
 use std::path::{Path, PathBuf};
@@ -26,6 +28,12 @@ pub struct RunInfo {
     /// The stomach wall of a stomach run (None: the shipped one).
     #[serde(default)]
     pub stomach: Option<PathBuf>,
+    /// How the run was started (absent in runs from before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub started: Option<Provenance>,
+    /// How it was resumed, each time.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed: Vec<Provenance>,
 }
 
 /// A run folder's checkpoint, ready for [`Trainer::resume`].
@@ -107,10 +115,26 @@ pub fn save_run<E: Environment>(
         seed,
         init_from: None,
         stomach: None,
+        started: Some(Provenance::current()),
+        resumed: Vec::new(),
     };
     write_run_info(dir, &info)?;
     write_csv(&dir.join("metrics.csv"), metrics)?;
     save_all(trainer, dir, &info, &trainer.describe_env())
+}
+
+/// Adds this process's provenance to `run.json`'s resumes.
+pub fn record_resume(dir: &Path) -> Result<(), RlError> {
+    let bad = |reason: String| RlError::RunFolder {
+        dir: dir.to_path_buf(),
+        reason,
+    };
+    let text = std::fs::read_to_string(dir.join("run.json"))
+        .map_err(|e| bad(format!("no run.json ({e})")))?;
+    let mut info: RunInfo =
+        serde_json::from_str(&text).map_err(|e| bad(format!("run.json: {e}")))?;
+    info.resumed.push(Provenance::current());
+    write_run_info(dir, &info)
 }
 
 /// Writes `run.json` atomically.
@@ -143,6 +167,7 @@ pub fn policy_meta(
         env,
         ppo: PpoConfig::default(),
         obs_norm: crate::rl::normalize::ObsNormalizer::new(0),
+        reward_stats: None,
         trained_steps: 0,
         trained_episodes: 0,
         seed,

@@ -153,7 +153,18 @@ pub struct Trainer<E: Environment> {
     update_started: Instant,
     update_start_step: u64,
     update_start_episodes: u64,
+    /// The statistics and reset seeds as the rollout in flight found them, so that
+    /// dropping it leaves nothing behind.
+    rollout_start: RolloutStart,
     costs: SliceCosts,
+}
+
+/// What collecting a rollout changes besides the counters and the buffers.
+#[derive(Clone, Debug)]
+struct RolloutStart {
+    obs_norm: ObsNormalizer,
+    reward_scale: RewardScaler,
+    env_episodes: Vec<u64>,
 }
 
 impl TrainerState {
@@ -244,12 +255,12 @@ impl<E: Environment> Trainer<E> {
             model: Some(model),
             device,
             optim,
-            obs_norm: state.obs_norm,
-            reward_scale: state.reward_scale,
+            obs_norm: state.obs_norm.clone(),
+            reward_scale: state.reward_scale.clone(),
             current_obs: Vec::new(),
             episode_return: vec![0.0; n],
             episode_length: vec![0; n],
-            env_episodes: state.env_episodes,
+            env_episodes: state.env_episodes.clone(),
             rollout: Rollout::default(),
             phase: Phase::Collect(None),
             updates: state.updates,
@@ -262,18 +273,31 @@ impl<E: Environment> Trainer<E> {
             update_started: Instant::now(),
             update_start_step: state.global_step,
             update_start_episodes: state.episodes,
+            rollout_start: RolloutStart {
+                obs_norm: state.obs_norm,
+                reward_scale: state.reward_scale,
+                env_episodes: state.env_episodes,
+            },
             costs: SliceCosts::default(),
         };
-        trainer.current_obs = (0..n).map(|i| trainer.reset_env(i)).collect();
-        let first: Vec<Vec<f64>> = trainer.current_obs.iter().map(|o| widen(o)).collect();
-        if trainer.config.norm_obs {
-            trainer.obs_norm.update(&first);
-        }
+        trainer.restart_episodes();
         trainer
     }
 
-    /// Replaces actor and critic with a trained policy's, and its observation statistics
-    /// (the paper's retrain strategy, `--init-from`).
+    /// Starts every environment's next episode and counts the first observations in the
+    /// statistics: at the start and after a dropped rollout, as a resumed run does.
+    pub(super) fn restart_episodes(&mut self) {
+        let n = self.envs.len();
+        self.current_obs = (0..n).map(|i| self.reset_env(i)).collect();
+        let first: Vec<Vec<f64>> = self.current_obs.iter().map(|o| widen(o)).collect();
+        if self.config.norm_obs {
+            self.obs_norm.update(&first);
+        }
+    }
+
+    /// Replaces actor and critic with a trained policy's, and its observation and
+    /// reward-scaling statistics (the paper's retrain strategy, `--init-from`); the
+    /// optimiser starts afresh.
     pub fn init_from(&mut self, policy: &Policy) -> Result<(), RlError> {
         if policy.meta.observation_dim != self.obs_dim || policy.meta.action_dim != self.act_dim {
             return Err(RlError::Policy(format!(
@@ -286,7 +310,16 @@ impl<E: Environment> Trainer<E> {
         self.model = Some(model);
         self.optim = fresh_optimizer();
         self.obs_norm = policy.meta.obs_norm.clone();
+        if let Some(stats) = &policy.meta.reward_stats {
+            self.reward_scale.stats = stats.clone();
+        }
         Ok(())
+    }
+
+    /// Starts the reward scaling afresh (after [`Trainer::init_from`], which carries the
+    /// policy's).
+    pub fn reset_reward_scale(&mut self) {
+        self.reward_scale = RewardScaler::new(self.config.num_envs, self.config.gamma);
     }
 
     /// Starts environment `i`'s next episode; returns its first observation.
@@ -337,14 +370,19 @@ impl<E: Environment> Trainer<E> {
 
     /// Share of the budget used, in [0, 1] (0 when there is no budget).
     pub fn progress(&self) -> f64 {
+        self.progress_at(self.global_step, self.episodes)
+    }
+
+    /// The fraction of the budget that `steps` and `episodes` stand for.
+    fn progress_at(&self, steps: u64, episodes: u64) -> f64 {
         let s = self
             .budget
             .steps
-            .map_or(0.0, |n| self.global_step as f64 / n.max(1) as f64);
+            .map_or(0.0, |n| steps as f64 / n.max(1) as f64);
         let e = self
             .budget
             .episodes
-            .map_or(0.0, |n| self.episodes as f64 / n.max(1) as f64);
+            .map_or(0.0, |n| episodes as f64 / n.max(1) as f64);
         s.max(e).min(1.0)
     }
 
@@ -396,6 +434,7 @@ impl<E: Environment> Trainer<E> {
         meta.action_dim = self.act_dim;
         meta.ppo = self.config.clone();
         meta.obs_norm = self.obs_norm.clone();
+        meta.reward_stats = Some(self.reward_scale.stats.clone());
         meta.trained_steps = self.global_step;
         meta.trained_episodes = self.episodes;
         meta.seed = self.seed;
@@ -474,6 +513,13 @@ impl<E: Environment> Trainer<E> {
             self.global_step = self.update_start_step;
             self.episodes = self.update_start_episodes;
             self.finished.clear();
+            let start = self.rollout_start.clone();
+            self.obs_norm = start.obs_norm;
+            self.reward_scale = start.reward_scale;
+            self.env_episodes = start.env_episodes;
+            // The episodes in flight started from seeds the restored counts give out
+            // again: the next rollout restarts them, as a resumed run would.
+            self.current_obs.clear();
         }
         self.rollout = Rollout::default();
         self.phase = Phase::Collect(None);

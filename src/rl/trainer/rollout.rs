@@ -8,7 +8,7 @@
 use super::buffers::{Pending, Rollout};
 use super::random::{mix_seed, standard_normal};
 use super::tensors::{tensor2, to_vec, widen};
-use super::{EpisodeRecord, Phase, Trainer};
+use super::{EpisodeRecord, Phase, RolloutStart, Trainer};
 use crate::rl::environment::{Environment, Step, step_parallel};
 use crate::rl::gae::{Transition, gae};
 use crate::rl::policy_file::normalized;
@@ -36,6 +36,14 @@ impl<E: Environment> Trainer<E> {
             self.update_started = Instant::now();
             self.update_start_step = self.global_step;
             self.update_start_episodes = self.episodes;
+            self.rollout_start = RolloutStart {
+                obs_norm: self.obs_norm.clone(),
+                reward_scale: self.reward_scale.clone(),
+                env_episodes: self.env_episodes.clone(),
+            };
+            if self.current_obs.is_empty() {
+                self.restart_episodes();
+            }
         }
         let mut pending = match std::mem::replace(&mut self.phase, Phase::Collect(None)) {
             Phase::Collect(Some(p)) => p,

@@ -58,9 +58,11 @@ impl<E: Environment> Trainer<E> {
         self.phase = Phase::Update(Box::new(state));
     }
 
-    /// The learning rate of the update about to start (annealed to 0 over the budget).
+    /// The learning rate of the update about to start, annealed linearly over the budget as
+    /// it stood when the rollout began (CleanRL's schedule: the first update at the full
+    /// rate, none at 0).
     fn update_learning_rate(&self) -> f64 {
-        let frac = 1.0 - self.progress();
+        let frac = 1.0 - self.progress_at(self.update_start_step, self.update_start_episodes);
         if self.config.anneal_lr {
             self.config.learning_rate * frac.max(0.0)
         } else {
