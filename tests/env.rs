@@ -146,3 +146,60 @@ fn a_simulation_error_truncates_with_its_reason() {
     }
     panic!("the absurd material did not diverge");
 }
+
+/// The evaluation's shortcut against the definition: one episode run to the smallest
+/// tolerance gives, for every larger tolerance T, the outcome of the episode that ends at
+/// T, run on its own with the same target and noise (the paper's success at T).
+#[test]
+fn one_episode_to_the_smallest_tolerance_is_every_tolerance_s_episode() {
+    use endonav::rl::Policy;
+    use endonav::rl::evaluate::drive_to_target;
+    use rand::SeedableRng;
+    let policy = Policy::load(std::path::Path::new("assets/policies/pi1-free-cylinder")).unwrap();
+    let ending_at = |tolerance_mm: f64| {
+        let config = EnvConfig {
+            tolerance_mm,
+            ..EnvConfig::default()
+        };
+        NavEnv::new(
+            default_world(WorldConfig::default()),
+            TargetRegion::free_cylinder(),
+            config,
+        )
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut outcomes_seen = [0; 2];
+    for k in 0..3 {
+        let mut run = ending_at(0.5);
+        let target = run.region().sample(&mut rng);
+        let noise_seed = 100 + k;
+        run.reset(0);
+        run.set_target(target);
+        let all = drive_to_target(&mut run, &policy, 30.0, noise_seed, 3.0);
+        for tolerance in [0.5, 1.0, 2.0, 3.0, 5.0] {
+            let mut own = ending_at(tolerance);
+            own.reset(0);
+            own.set_target(target);
+            let alone = drive_to_target(&mut own, &policy, 30.0, noise_seed, tolerance);
+            assert_eq!(
+                all.success_at(tolerance),
+                alone.success,
+                "target {k}, {tolerance} mm"
+            );
+            outcomes_seen[usize::from(alone.success)] += 1;
+            assert_eq!(
+                alone.distances_mm,
+                all.distances_mm[..alone.distances_mm.len()]
+            );
+            if tolerance == 3.0 {
+                // The reported fields are those of the episode ending at 3 mm.
+                assert_eq!(
+                    (all.steps, all.final_distance_mm, all.final_tip_mm),
+                    (alone.steps, alone.final_distance_mm, alone.final_tip_mm)
+                );
+            }
+        }
+    }
+    // Both outcomes occur, so the comparison covers successes and failures.
+    assert!(outcomes_seen.iter().all(|&n| n > 0), "{outcomes_seen:?}");
+}

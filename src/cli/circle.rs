@@ -53,7 +53,7 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
     let mut errors = Vec::new();
     for (k, p) in planned.iter().enumerate() {
         env.retarget(*p);
-        let o = drive_to_target(&mut env, &policy, 0.0, 0);
+        let o = drive_to_target(&mut env, &policy, 0.0, 0, tolerance_mm);
         if let Some(e) = &o.error {
             return Err(CliError::run(format!("point {k}: simulation error: {e}")));
         }

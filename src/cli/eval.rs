@@ -2,8 +2,11 @@
 //! noise level; success-versus-tolerance table (Fig. 6a) and final-distance densities
 //! (Fig. 6b) as CSV, PNG and JSON.
 //!
-//! Targets are drawn from the task's region with `--seed` (a stream the trainer never
-//! uses). Episodes run in parallel on all cores, one environment per thread; results do
+//! Each tolerance is its own set of episodes, ending when the tip comes within it, on the
+//! same targets and noise draws (`rl::evaluate` says why one run to the smallest gives
+//! them all); the final distances, steps and wall loads are those of the episodes ending
+//! at `--tolerance-mm` (the training tolerance). Targets are drawn from the task's region
+//! with `--seed` (a stream the trainer never uses). Episodes run in parallel on all cores, one environment per thread; results do
 //! not depend on the thread count.
 
 use super::CliError;
@@ -39,7 +42,8 @@ pub struct EvalArgs {
     /// Success tolerances in mm, comma-separated.
     #[arg(long, default_value = "1,2,3,5,10,20", allow_hyphen_values = true)]
     pub tolerances: String,
-    /// Tolerance that ends an episode, mm (default: the policy's training tolerance).
+    /// Tolerance whose episodes give the final distances, steps and wall loads, mm (default:
+    /// the policy's training tolerance); success is counted for each of --tolerances.
     #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
     pub tolerance_mm: Option<f64>,
     /// Folder for eval.json, CSV tables and PNG plots.
@@ -76,13 +80,14 @@ pub fn eval_targets(env: &NavEnv, n: usize, seed: u64) -> Vec<[f64; 3]> {
     (0..n).map(|_| env.region().sample(&mut rng)).collect()
 }
 
-/// Runs every (noise, target) episode on all cores.
+/// Runs every (noise, target) episode on all cores, each to `env`'s tolerance, reported at
+/// `report_mm` (see [`drive_to_target`]).
 fn run_all(
     env: &NavEnv,
     policy: &Policy,
     targets: &[[f64; 3]],
-    noise: &[(String, f64)],
-    seed: u64,
+    (noise, seed): (&[(String, f64)], u64),
+    report_mm: f64,
     quiet: bool,
 ) -> Vec<Vec<EpisodeOutcome>> {
     let jobs: Vec<(usize, usize)> = (0..noise.len())
@@ -110,7 +115,7 @@ fn run_all(
                             seed ^ ((k as u64) << 40) ^ (i as u64).wrapping_mul(0x9E37_79B9);
                         done.push((
                             j,
-                            drive_to_target(&mut env, &policy, noise[k].1, noise_seed),
+                            drive_to_target(&mut env, &policy, noise[k].1, noise_seed, report_mm),
                         ));
                         if !quiet && (j + 1).is_multiple_of(100) {
                             eprint!("\r{} of {} episodes", j + 1, jobs.len());
@@ -187,10 +192,23 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         .or(policy.meta.tolerance_mm)
         .or(task.default_tolerance_mm())
         .unwrap_or(3.0);
-    let env = nav_env(task, tolerance_mm, args.stomach.as_deref())?;
+    // Every tolerance is its own set of episodes; run to the smallest, they are all one run
+    // (see `rl::evaluate`).
+    let smallest = tolerances
+        .iter()
+        .map(|(_, t)| *t)
+        .fold(tolerance_mm, f64::min);
+    let env = nav_env(task, smallest, args.stomach.as_deref())?;
     let targets = eval_targets(&env, args.targets, args.seed);
     let start = std::time::Instant::now();
-    let outcomes = run_all(&env, &policy, &targets, &noise, args.seed, args.json);
+    let outcomes = run_all(
+        &env,
+        &policy,
+        &targets,
+        (&noise, args.seed),
+        tolerance_mm,
+        args.json,
+    );
     let wall_s = start.elapsed().as_secs_f64();
 
     let mut noise_json = serde_json::Map::new();
@@ -201,12 +219,16 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         let n = results.len() as f64;
         let mut by_tol = serde_json::Map::new();
         for (tol_text, tol) in &tolerances {
-            let rate = results.iter().filter(|r| r.min_distance_mm <= *tol).count() as f64 / n;
+            let rate = results.iter().filter(|r| r.success_at(*tol)).count() as f64 / n;
             by_tol.insert(tol_text.clone(), serde_json::json!(rate));
             table_rows.push(format!("{noise},{tol},{rate}"));
         }
         let finals: Vec<f64> = results.iter().map(|r| r.final_distance_mm).collect();
-        steps_total += results.iter().map(|r| u64::from(r.steps)).sum::<u64>();
+        // Steps simulated: the episodes run to the smallest tolerance.
+        steps_total += results
+            .iter()
+            .map(|r| r.distances_mm.len() as u64)
+            .sum::<u64>();
         let errors = results.iter().filter(|r| r.error.is_some()).count();
         let mut entry = serde_json::json!({
             "success_rate_by_tolerance": by_tol,
@@ -225,6 +247,7 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         "env": task.name(),
         "region": env.region(),
         "tolerance_mm": tolerance_mm,
+        "episodes_end_at": "each tolerance",
         "seed": args.seed,
         "targets": args.targets,
         "noise": noise_json,
@@ -352,7 +375,7 @@ fn summary(
     wall_s: f64,
 ) -> String {
     let mut s = format!(
-        "{} targets on {} (episodes end at {} mm), {} episode steps in {:.0} s ({:.0} steps/s)\nsuccess rate by tolerance (mm):\n{:>8}",
+        "{} targets on {} (episodes end at each tolerance; final distances at {} mm), {} episode steps in {:.0} s ({:.0} steps/s)\nsuccess rate by tolerance (mm):\n{:>8}",
         args.targets,
         report["env"].as_str().unwrap_or(""),
         report["tolerance_mm"],
@@ -368,8 +391,8 @@ fn summary(
     for ((noise_text, _), results) in noise.iter().zip(outcomes) {
         s.push_str(&format!("{:>7}%", noise_text));
         for (_, tol) in tolerances {
-            let rate = results.iter().filter(|r| r.min_distance_mm <= *tol).count() as f64
-                / results.len() as f64;
+            let rate =
+                results.iter().filter(|r| r.success_at(*tol)).count() as f64 / results.len() as f64;
             s.push_str(&format!("{:>7.3}", rate));
         }
         let finals: Vec<f64> = results.iter().map(|r| r.final_distance_mm).collect();

@@ -1,6 +1,14 @@
 //! Closed-loop evaluation of a policy on the navigation task: the deterministic policy
-//! (mean action) with the paper's disturbance noise, first-passage success and the final
-//! distance of each episode.
+//! (mean action) with the paper's disturbance noise, success and the final distance of each
+//! episode.
+//!
+//! Success at a tolerance T is the paper's: an episode that ends when the tip comes within
+//! T succeeds if that happens within the step limit. Each tolerance is its own set of
+//! episodes, but they need not be run apart: the policy, the noise draws and the simulator
+//! do not depend on where the episode will end, so the episode ending at T is the prefix,
+//! up to the first distance ≤ T, of the one ending at any smaller tolerance. One episode
+//! run to the smallest tolerance gives every larger one (`tests/env.rs` checks this
+//! against episodes run apart).
 //!
 //! Noise x (%) is the paper's maximum disturbance error: a uniform sample in
 //! [-x/100, x/100] added to each action component, then clipped to [-1, 1].
@@ -11,24 +19,34 @@ use crate::sim::contact::{ContactSummary, ContactUnsure};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// How one evaluation episode went.
+/// How one evaluation episode went: its distances step by step, and the rest as the
+/// episode ending at the report tolerance (see [`drive_to_target`]) would have it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EpisodeOutcome {
-    /// Smallest tip-target distance over the episode (mm): success at tolerance T is
-    /// `min_distance_mm <= T` (first passage).
-    pub min_distance_mm: f64,
-    /// Distance where the training tolerance or the step limit ended the episode (mm).
+    /// Tip–target distance after each step (mm), up to the end of the episode; a step that
+    /// failed in the simulator has none.
+    pub distances_mm: Vec<f64>,
+    /// Distance where the report tolerance or the step limit ended the episode (mm).
     pub final_distance_mm: f64,
     /// Steps taken.
     pub steps: u32,
-    /// Reached the training tolerance.
+    /// Reached the report tolerance.
     pub success: bool,
-    /// A simulation error ended the episode (a failure at every tolerance).
+    /// A simulation error ended the episode before it reached the report tolerance.
     pub error: Option<String>,
     /// Tip position at the end (mm).
     pub final_tip_mm: [f64; 3],
     /// What the robot did to the wall (all zero in free space).
     pub wall: WallLoad,
+}
+
+impl EpisodeOutcome {
+    /// Whether the episode ending at `tolerance_mm` succeeds: the tip came within it
+    /// before the step limit and before any simulation error. Exact for tolerances at or
+    /// above the one the episode was run to (see the module docs).
+    pub fn success_at(&self, tolerance_mm: f64) -> bool {
+        self.distances_mm.iter().any(|d| *d <= tolerance_mm)
+    }
 }
 
 /// The wall load of one episode: the paper's safety argument is a lower, more uniform
@@ -83,49 +101,50 @@ pub fn disturb(action: &mut [f32], noise_percent: f64, rng: &mut ChaCha8Rng) {
     }
 }
 
-/// Drives `env` from its current state toward its current target until the training
-/// tolerance ends the episode or the step limit does.
+/// Drives `env` from its current state toward its current target until its tolerance or
+/// the step limit ends the episode. The outcome's fields other than the distances are
+/// those of the episode ending at `report_mm` (at or above the environment's tolerance):
+/// taken at the first step within it, or at the end.
 pub fn drive_to_target(
     env: &mut NavEnv,
     policy: &Policy,
     noise_percent: f64,
     noise_seed: u64,
+    report_mm: f64,
 ) -> EpisodeOutcome {
     let mut rng = ChaCha8Rng::seed_from_u64(noise_seed);
     let mut obs = env.observation().to_vec();
-    let mut min_distance_mm = f64::INFINITY;
-    let mut steps = 0;
+    let mut distances_mm = Vec::new();
     let mut wall = WallLoad::default();
+    let mut reported: Option<EpisodeOutcome> = None;
     loop {
         let mut action = policy.act(&obs);
         disturb(&mut action, noise_percent, &mut rng);
         let mut a = [0.0f32; ACTION_DIM];
         a.iter_mut().zip(&action).for_each(|(d, s)| *d = *s);
         let r = env.step(&a);
-        steps += 1;
         wall.add(&env.world().report().contact);
-        if r.error.is_some() {
-            return EpisodeOutcome {
-                min_distance_mm: f64::INFINITY,
-                final_distance_mm: r.distance_mm,
-                steps,
-                success: false,
-                error: r.error,
-                final_tip_mm: env.world().tip_mm(),
-                wall: wall.averaged(steps),
-            };
+        let steps = distances_mm.len() as u32 + 1;
+        let ended = r.error.is_some() || r.terminated || r.truncated;
+        if r.error.is_none() {
+            distances_mm.push(r.distance_mm);
         }
-        min_distance_mm = min_distance_mm.min(r.distance_mm);
-        if r.terminated || r.truncated {
-            return EpisodeOutcome {
-                min_distance_mm,
+        let reached = r.error.is_none() && r.distance_mm <= report_mm;
+        if reported.is_none() && (reached || ended) {
+            reported = Some(EpisodeOutcome {
+                distances_mm: Vec::new(),
                 final_distance_mm: r.distance_mm,
                 steps,
-                success: r.success,
-                error: None,
+                success: reached,
+                error: r.error.clone(),
                 final_tip_mm: env.world().tip_mm(),
                 wall: wall.averaged(steps),
-            };
+            });
+        }
+        if ended {
+            let mut outcome = reported.expect("set at the latest when the episode ends");
+            outcome.distances_mm = distances_mm;
+            return outcome;
         }
         obs = r.observation.to_vec();
     }

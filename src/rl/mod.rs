@@ -111,9 +111,11 @@
 //! - **eval.** The deterministic policy (mean action) on N fresh targets, the same targets at
 //!   every noise level. Noise x is the paper's maximum disturbance: a uniform sample in
 //!   [−x/100, x/100] added to each action component, then clipped to [−1, 1]. Success at
-//!   tolerance T means the tip came within T mm at some step (first passage) of an episode that
-//!   ends at the training tolerance or after 128 steps; so success below the training tolerance
-//!   counts only the final step. The final distance (Fig. 6b) is taken where the episode ends.
+//!   tolerance T is the paper's: each tolerance is its own set of episodes, which end when
+//!   the tip comes within T or after 128 steps, on the same targets and noise draws (one run
+//!   to the smallest tolerance gives them all, see [`evaluate`]; `eval.json` says
+//!   `"episodes_end_at": "each tolerance"`). The final distance (Fig. 6b), the steps and the
+//!   wall loads are those of the episodes ending at the training tolerance (`--tolerance-mm`).
 //!   Simulation errors count as failures. `--out` writes `eval.json`,
 //!   `success_vs_tolerance.{csv,png}` (Fig. 6a) and `final_distance.csv` with
 //!   `final_distance_density.png` (Fig. 6b).
