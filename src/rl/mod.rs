@@ -76,8 +76,9 @@
 //! cargo run --release -- train --env pendulum --config assets/configs/pendulum.toml --out runs/pendulum --steps 200000
 //! ```
 //!
-//! It goes from −1250 (first update, a random policy) past −400 at 57 k steps and ends at
-//! −189 (mean of the last four updates) after 200 k steps, in 68 s on one core; the
+//! It goes from −1250 (first update, a random policy) past −400 at 49 k steps (an update's
+//! mean first above −200 at 61 k) and ends at −198 (mean of the last four updates) after
+//! 200 k steps, in 91 s on one core (commit `996e5bd`); the
 //! deterministic policy scores better than −400 too (`cargo test --release --test ppo`
 //! checks both on 100 k steps). Curve and metrics: `assets/pendulum/` (the curve is
 //! `assets/pendulum/training.png`).
@@ -150,7 +151,6 @@
 //! endonav train --env free-cylinder --config assets/configs/navigation.toml --out runs/pi1 --steps 1800000 --seed 1
 //! # Ctrl+C after update 255
 //! endonav train --resume runs/pi1 --steps 1200000
-//! endonav eval --policy runs/pi1/policy --targets 5000 --seed 2024 --out runs/pi1-eval
 //! ```
 //!
 //! One command with the final budget reproduces it with a seed π1 did not use, on a quiet
@@ -160,22 +160,27 @@
 //! runs/seed7/policy --targets 1000 --seed 99 --noise 0,15,30` gave 100.0 %, 100.0 % and
 //! 99.9 % within 3 mm.
 //!
-//! Evaluation on 5000 fresh targets (`assets/policies/pi1-free-cylinder/eval/eval.json`),
-//! Fig. 6a and 6b:
+//! Evaluation on 1000 fresh targets (`assets/policies/pi1-free-cylinder/eval/eval.json`),
+//! Fig. 6a and 6b, each tolerance its own episodes, measured at commit `996e5bd` on the
+//! wedge element (π1 was trained on the tet element of `ee758e8`):
+//!
+//! ```sh
+//! endonav eval --policy assets/policies/pi1-free-cylinder --targets 1000 --seed 2024 --out assets/policies/pi1-free-cylinder/eval
+//! ```
 //!
 //! | noise | ≤ 1 mm | ≤ 2 mm | ≤ 3 mm | ≤ 5 mm | ≤ 10 mm | ≤ 20 mm | median final distance | mean steps |
 //! |---|---|---|---|---|---|---|---|---|
-//! | 0 % | 0.0 % | 10.2 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.60 mm | 22.0 |
-//! | 15 % | 0.0 % | 11.0 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.60 mm | 23.2 |
-//! | 30 % | 0.6 % | 16.2 % | 99.9 % | 100.0 % | 100.0 % | 100.0 % | 2.56 mm | 25.4 |
-//! | 45 % | 2.1 % | 21.6 % | 99.7 % | 100.0 % | 100.0 % | 100.0 % | 2.49 mm | 28.2 |
-//! | 60 % | 2.3 % | 25.5 % | 98.9 % | 100.0 % | 100.0 % | 100.0 % | 2.45 mm | 32.1 |
+//! | 0 % | 68.3 % | 97.6 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.52 mm | 22.0 |
+//! | 15 % | 65.9 % | 96.5 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.52 mm | 23.6 |
+//! | 30 % | 51.5 % | 93.5 % | 98.9 % | 100.0 % | 100.0 % | 100.0 % | 2.48 mm | 27.0 |
+//! | 45 % | 38.9 % | 88.2 % | 97.6 % | 99.9 % | 100.0 % | 100.0 % | 2.49 mm | 31.6 |
+//! | 60 % | 27.5 % | 78.0 % | 94.8 % | 99.8 % | 100.0 % | 100.0 % | 2.47 mm | 37.2 |
 //!
-//! 5000 targets, seed 2024, episodes end at 3.0 mm; 654205 steps in 1347 s.
+//! 1000 targets, seed 2024, final distances and steps at 3.0 mm; 414 532 steps in 1321 s.
 //!
-//! The pass mark (≥ 90 % within 3 mm at noise 0, 15 and 30 %) holds with margin. Success
-//! below 3 mm counts only the last step, since episodes end at the training tolerance
-//! (`--tolerance-mm 1` evaluates with episodes that go on). Figures:
+//! The pass mark (≥ 90 % within 3 mm at noise 0, 15 and 30 %) holds. Although π1 was trained
+//! to stop at 3 mm, episodes that go on to 1 or 2 mm reach them often (the 0 % and 10 % of the
+//! earlier table counted only the step where the 3 mm episode ended). Figures:
 //! `assets/policies/pi1-free-cylinder/eval/success_vs_tolerance.png` (success versus
 //! tolerance) and `assets/policies/pi1-free-cylinder/eval/final_distance_density.png` (final
 //! distance densities).
@@ -207,7 +212,10 @@
 //! | 45 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 1.0 % | 100.0 % | 19.09 mm | 15.8 |
 //! | 60 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 0.9 % | 100.0 % | 19.08 mm | 16.6 |
 //!
-//! 1000 targets, seed 2024, episodes end at 20.0 mm; 75660 steps in 198 s.
+//! 1000 targets, seed 2024, episodes end at 20.0 mm; 75660 steps in 198 s. Measured at
+//! `ee758e8` with the evaluation of then, whose episodes all ended at 20 mm: the columns
+//! below 20 mm count only the step where that episode ended (re-running it with each
+//! tolerance its own episodes is open; the 20 mm column stands).
 //!
 //! π2 reaches every target within its 20 mm tolerance in about 14 steps and stops there (it
 //! was never rewarded for going closer). The Fig. 8 circle
