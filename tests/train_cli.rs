@@ -262,21 +262,24 @@ fn a_navigation_policy_trains_evaluates_and_follows_the_circle() {
 
     let policy = run.join("policy");
     let eval_dir = dir.join("eval");
-    let out = ok(&[
-        "eval",
-        "--policy",
-        s(&policy),
-        "--targets",
-        "6",
-        "--noise",
-        "0,30",
-        "--tolerances",
-        "3,20,200",
-        "--out",
-        s(&eval_dir),
-        "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    // Six targets at noise 0 and 30 %, with the given extra arguments, as JSON.
+    let eval = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "eval",
+            "--policy",
+            s(&policy),
+            "--targets",
+            "6",
+            "--noise",
+            "0,30",
+            "--tolerances",
+            "3,20,200",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        serde_json::from_str(ok(&args).trim()).unwrap()
+    };
+    let v = eval(&["--out", s(&eval_dir)]);
     assert_eq!(v["targets"], 6);
     assert_eq!(v["region"]["shape"], "cylinder_side");
     let keys: Vec<&String> = v["noise"].as_object().unwrap().keys().collect();
@@ -306,21 +309,9 @@ fn a_navigation_policy_trains_evaluates_and_follows_the_circle() {
     ] {
         assert!(eval_dir.join(f).is_file(), "missing {f}");
     }
-    // The same seed gives the same evaluation.
-    let again = ok(&[
-        "eval",
-        "--policy",
-        s(&policy),
-        "--targets",
-        "6",
-        "--noise",
-        "0,30",
-        "--tolerances",
-        "3,20,200",
-        "--json",
-    ]);
-    let w: serde_json::Value = serde_json::from_str(again.trim()).unwrap();
-    assert_eq!(v["noise"], w["noise"]);
+    // The same seed gives the same evaluation, on every core or on one.
+    assert_eq!(v["noise"], eval(&[])["noise"]);
+    assert_eq!(v["noise"], eval(&["--threads", "1"])["noise"]);
 
     let out = ok(&[
         "circle",

@@ -52,6 +52,9 @@ pub struct EvalArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Worker threads (0: every core); the results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
     /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
     /// the cavity (default: the shipped assets/stomach/stomach.obj).
     #[arg(long)]
@@ -88,13 +91,13 @@ fn run_all(
     targets: &[[f64; 3]],
     (noise, seed): (&[(String, f64)], u64),
     report_mm: f64,
-    quiet: bool,
+    (threads, quiet): (usize, bool),
 ) -> Vec<Vec<EpisodeOutcome>> {
     let jobs: Vec<(usize, usize)> = (0..noise.len())
         .flat_map(|k| (0..targets.len()).map(move |i| (k, i)))
         .collect();
     let next = AtomicUsize::new(0);
-    let threads = crate::rl::environment::thread_count(0).min(jobs.len().max(1));
+    let threads = crate::rl::environment::thread_count(threads).min(jobs.len().max(1));
     let mut results: Vec<Option<EpisodeOutcome>> = vec![None; jobs.len()];
     std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
@@ -207,7 +210,7 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         &targets,
         (&noise, args.seed),
         tolerance_mm,
-        args.json,
+        (args.threads, args.json),
     );
     let wall_s = start.elapsed().as_secs_f64();
 

@@ -167,3 +167,34 @@ pub fn circle_points(radius_mm: f64, n: usize) -> Vec<[f64; 3]> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's disturbance: each component moves by at most x/100, the result stays in
+    /// [-1, 1], and the draws fill the band (not a fixed offset).
+    #[test]
+    fn noise_stays_within_its_bound_and_the_action_range() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut lowest, mut highest) = (f64::INFINITY, f64::NEG_INFINITY);
+        for _ in 0..2000 {
+            let clean = [0.0f32, 0.5, -0.5, 0.95, -0.95];
+            let mut a = clean;
+            disturb(&mut a, 30.0, &mut rng);
+            for (d, c) in a.iter().zip(clean) {
+                assert!((-1.0..=1.0).contains(d));
+                let shift = f64::from(*d) - f64::from(c);
+                assert!(shift.abs() <= 0.3 + 1e-6, "{shift}");
+                if c == 0.0 {
+                    lowest = lowest.min(shift);
+                    highest = highest.max(shift);
+                }
+            }
+        }
+        assert!(lowest < -0.29 && highest > 0.29, "{lowest} {highest}");
+        let mut a = [0.25f32; 5];
+        disturb(&mut a, 0.0, &mut rng);
+        assert_eq!(a, [0.25; 5]);
+    }
+}

@@ -104,7 +104,7 @@
 //!               [--tolerance-mm T] [--init-from POLICY [--reset-reward-scale]] [--resume DIR]
 //!               [--config FILE.toml] [--checkpoint-every N]
 //! endonav eval --policy P [--env E] [--targets N] [--seed S] [--noise 0,15,30,45,60]
-//!              [--tolerances 1,2,3,5,10,20] [--out DIR] [--json]
+//!              [--tolerances 1,2,3,5,10,20] [--out DIR] [--json] [--threads N]
 //! endonav circle --policy P [--radius-mm 50] [--points 20] [--out DIR] [--json]
 //! endonav plot --metrics DIR/metrics.csv --out FILE.png
 //! ```
