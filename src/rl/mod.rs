@@ -202,23 +202,29 @@
 //! endonav circle --policy runs/pi2/policy --out runs/pi2-circle
 //! ```
 //!
-//! Evaluation on 1000 fresh targets in the ball (`assets/policies/pi2-free-sphere/eval/eval.json`):
+//! Evaluation on 1000 fresh targets in the ball (`assets/policies/pi2-free-sphere/eval/eval.json`),
+//! each tolerance its own episodes, measured at commit `b0f7af3` on the wedge element (π2 was
+//! trained on the tet element of `ee758e8`):
+//!
+//! ```sh
+//! endonav eval --policy assets/policies/pi2-free-sphere --targets 1000 --seed 2024 --out assets/policies/pi2-free-sphere/eval
+//! ```
 //!
 //! | noise | ≤ 1 mm | ≤ 2 mm | ≤ 3 mm | ≤ 5 mm | ≤ 10 mm | ≤ 20 mm | median final distance | mean steps |
 //! |---|---|---|---|---|---|---|---|---|
-//! | 0 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 1.0 % | 100.0 % | 19.08 mm | 13.9 |
-//! | 15 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 1.0 % | 100.0 % | 19.06 mm | 14.4 |
-//! | 30 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 0.8 % | 100.0 % | 19.06 mm | 15.0 |
-//! | 45 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 1.0 % | 100.0 % | 19.09 mm | 15.8 |
-//! | 60 % | 0.0 % | 0.0 % | 0.0 % | 0.1 % | 0.9 % | 100.0 % | 19.08 mm | 16.6 |
+//! | 0 % | 6.2 % | 24.7 % | 44.0 % | 64.7 % | 86.9 % | 100.0 % | 19.05 mm | 13.7 |
+//! | 15 % | 5.3 % | 22.8 % | 42.7 % | 63.6 % | 87.3 % | 100.0 % | 19.03 mm | 14.3 |
+//! | 30 % | 5.6 % | 23.5 % | 43.2 % | 64.2 % | 89.2 % | 100.0 % | 19.12 mm | 14.9 |
+//! | 45 % | 5.1 % | 23.5 % | 41.8 % | 64.0 % | 90.1 % | 100.0 % | 19.07 mm | 15.7 |
+//! | 60 % | 4.1 % | 21.2 % | 39.3 % | 63.4 % | 91.2 % | 100.0 % | 19.13 mm | 16.5 |
 //!
-//! 1000 targets, seed 2024, episodes end at 20.0 mm; 75660 steps in 198 s. Measured at
-//! `ee758e8` with the evaluation of then, whose episodes all ended at 20 mm: the columns
-//! below 20 mm count only the step where that episode ended (re-running it with each
-//! tolerance its own episodes is open; the 20 mm column stands).
+//! 1000 targets, seed 2024, final distances and steps at 20.0 mm; 615 247 steps in 2011 s
+//! (beside other builds for part of it).
 //!
-//! π2 reaches every target within its 20 mm tolerance in about 14 steps and stops there (it
-//! was never rewarded for going closer). The Fig. 8 circle
+//! π2 reaches every target within its 20 mm tolerance in about 14 steps. Episodes that go on
+//! get within 10 mm of 87–91 % of the targets and within 3 mm of about 40 %, though it was
+//! never rewarded for going closer (the earlier table, whose episodes all ended at 20 mm,
+//! said 1 % and 0 %). The Fig. 8 circle
 //! (`assets/policies/pi2-free-sphere/circle/circle.json`): median error 18.7 mm, max 20.0 mm,
 //! 20 of 20 points reached within 20 mm; the reached points lie inside the 50 mm circle, at
 //! about 35 mm from the axis, since the policy moves on as soon as it is within 20 mm.
