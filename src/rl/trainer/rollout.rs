@@ -298,3 +298,109 @@ impl Rollout {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Budget, Phase, Trainer};
+    use super::{tensor2, to_vec};
+    use crate::rl::environment::{Environment, Step, StepInfo};
+    use crate::rl::ppo_config::PpoConfig;
+    use burn::tensor::Device;
+
+    /// Episodes of three steps with reward 1: environment 0 ends them terminated, 1 at a
+    /// time limit, 2 in a simulation error. The observation is (step in episode, id), so a
+    /// final observation (3, id) differs from the next episode's first (0, id).
+    struct ThreeSteps {
+        id: usize,
+        t: u32,
+    }
+
+    impl Environment for ThreeSteps {
+        fn observation_dim(&self) -> usize {
+            2
+        }
+        fn action_dim(&self) -> usize {
+            1
+        }
+        fn reset(&mut self, _seed: u64) -> Vec<f32> {
+            self.t = 0;
+            vec![0.0, self.id as f32]
+        }
+        fn step(&mut self, _action: &[f32]) -> Step {
+            self.t += 1;
+            let end = self.t == 3;
+            Step {
+                observation: vec![self.t as f32, self.id as f32],
+                reward: 1.0,
+                terminated: end && self.id == 0,
+                truncated: end && self.id != 0,
+                info: StepInfo {
+                    distance_mm: None,
+                    success: false,
+                    error: (end && self.id == 2).then(|| "diverged".into()),
+                },
+            }
+        }
+    }
+
+    /// The trainer's advantages against GAE written out by hand (ppo.md): a terminated or
+    /// failed step has no future, a time-limit step's future is V of its real final
+    /// observation (not the reset one), and no advantage flows back across an episode end.
+    #[test]
+    fn truncation_and_termination_reach_gae_as_the_rules_say() {
+        let config = PpoConfig {
+            num_envs: 3,
+            num_steps: 5,
+            minibatch_size: 15,
+            update_epochs: 1,
+            norm_obs: false,
+            norm_reward: false,
+            threads: 1,
+            ..PpoConfig::default()
+        };
+        let (gamma, lambda) = (config.gamma, config.gae_lambda);
+        let envs = (0..3).map(|id| ThreeSteps { id, t: 0 }).collect();
+        let budget = Budget {
+            steps: Some(1000),
+            episodes: None,
+        };
+        let mut trainer = Trainer::new(envs, config, 1, budget).unwrap();
+        while matches!(trainer.phase, Phase::Collect(_)) {
+            trainer.collect(true);
+        }
+        let Phase::Update(state) = &trainer.phase else {
+            unreachable!("the rollout is full");
+        };
+        let critic = &trainer.inference.critic;
+        let value = |k: u32, id: usize| -> f64 {
+            let x = tensor2(vec![k as f32, id as f32], 1, 2, &Device::flex());
+            f64::from(to_vec(critic.forward(x))[0])
+        };
+        for id in 0..3 {
+            let mut next_advantage = 0.0;
+            for t in (0..5u32).rev() {
+                // Step t starts from (t mod 3) and reaches (t mod 3 + 1); the third ends it.
+                let (k, reached) = (t % 3, t % 3 + 1);
+                let ended = reached == 3;
+                let future = match (ended, id) {
+                    (true, 1) => value(3, 1),
+                    (true, _) => 0.0,
+                    (false, _) => value(reached, id),
+                };
+                let delta = 1.0 + gamma * future - value(k, id);
+                let advantage = delta
+                    + if ended {
+                        0.0
+                    } else {
+                        gamma * lambda * next_advantage
+                    };
+                let got = f64::from(state.advantages[t as usize * 3 + id]);
+                assert!(
+                    (got - advantage).abs() < 1e-4 * (1.0 + advantage.abs()),
+                    "env {id}, step {t}: {got} against {advantage}"
+                );
+                next_advantage = advantage;
+            }
+        }
+    }
+}
