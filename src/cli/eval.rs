@@ -6,8 +6,9 @@
 //! same targets and noise draws (`rl::evaluate` says why one run to the smallest gives
 //! them all); the final distances, steps and wall loads are those of the episodes ending
 //! at `--tolerance-mm` (the training tolerance). Targets are drawn from the task's region
-//! with `--seed` (a stream the trainer never uses). Episodes run in parallel on all cores, one environment per thread; results do
-//! not depend on the thread count.
+//! with `--seed` (a stream the trainer never uses). Episodes run in parallel on every core
+//! (or `--threads N`), one environment per thread; results do not depend on the thread
+//! count.
 
 use super::CliError;
 use super::charts;
@@ -83,7 +84,7 @@ pub fn eval_targets(env: &NavEnv, n: usize, seed: u64) -> Vec<[f64; 3]> {
     (0..n).map(|_| env.region().sample(&mut rng)).collect()
 }
 
-/// Runs every (noise, target) episode on all cores, each to `env`'s tolerance, reported at
+/// Runs every (noise, target) episode on `threads` threads (0: every core), each to `env`'s tolerance, reported at
 /// `report_mm` (see [`drive_to_target`]).
 fn run_all(
     env: &NavEnv,

@@ -167,27 +167,33 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
     match nav {
         None => {
             let envs = pendulum_envs(config.num_envs);
-            let mut trainer = Trainer::new(envs, config, args.seed, budget)?;
-            if let Some(p) = &init {
-                trainer.init_from(p)?;
-                if args.reset_reward_scale {
-                    trainer.reset_reward_scale();
-                }
-            }
+            let trainer = started_trainer(envs, config, args, budget, init.as_ref())?;
             drive(trainer, &out, &info)
         }
         Some(env) => {
             let envs = vec![env; config.num_envs];
-            let mut trainer = Trainer::new(envs, config, args.seed, budget)?;
-            if let Some(p) = &init {
-                trainer.init_from(p)?;
-                if args.reset_reward_scale {
-                    trainer.reset_reward_scale();
-                }
-            }
+            let trainer = started_trainer(envs, config, args, budget, init.as_ref())?;
             drive(trainer, &out, &info)
         }
     }
+}
+
+/// A new run's trainer, started from `init` (with `--reset-reward-scale` applied) if given.
+fn started_trainer<E: Environment>(
+    envs: Vec<E>,
+    config: PpoConfig,
+    args: &TrainArgs,
+    budget: Budget,
+    init: Option<&Policy>,
+) -> Result<Trainer<E>, CliError> {
+    let mut trainer = Trainer::new(envs, config, args.seed, budget)?;
+    if let Some(p) = init {
+        trainer.init_from(p)?;
+        if args.reset_reward_scale {
+            trainer.reset_reward_scale();
+        }
+    }
+    Ok(trainer)
 }
 
 fn resume(dir: &Path, budget: Budget, checkpoint_every: Option<usize>) -> Result<String, CliError> {

@@ -1,7 +1,7 @@
 //! Run folders, shared by `endonav train` and the app: `run.json` (task, tolerance, seed,
 //! and the provenance of the start and of each resume: command, commit, platform, CPU
-//! features), `metrics.csv`, `checkpoint/` (weights, optimiser, trainer state) and `policy/`. Every
-//! file is written atomically. This module has no native-only dependency, so the app's
+//! features), `metrics.csv`, `checkpoint/` (weights, optimiser, trainer state) and
+//! `policy/`. Every file is written atomically. This module has no native-only dependency, so the app's
 //! save and load compile for the web as well (where there is no file system to use them).
 
 use super::RlError;
@@ -59,9 +59,7 @@ pub fn load_checkpoint(dir: &Path, budget: Budget) -> Result<Checkpoint, RlError
         dir: dir.to_path_buf(),
         reason,
     };
-    let text = std::fs::read_to_string(dir.join("run.json"))
-        .map_err(|e| bad(format!("no run.json ({e})")))?;
-    let info: RunInfo = serde_json::from_str(&text).map_err(|e| bad(format!("run.json: {e}")))?;
+    let info = read_run_info(dir)?;
     let ckpt = existing_or_old(&dir.join("checkpoint"));
     let state_text = std::fs::read_to_string(ckpt.join("state.json"))
         .map_err(|e| bad(format!("no checkpoint ({e})")))?;
@@ -125,16 +123,20 @@ pub fn save_run<E: Environment>(
 
 /// Adds this process's provenance to `run.json`'s resumes.
 pub fn record_resume(dir: &Path) -> Result<(), RlError> {
+    let mut info = read_run_info(dir)?;
+    info.resumed.push(Provenance::current());
+    write_run_info(dir, &info)
+}
+
+/// Reads a run folder's `run.json`.
+fn read_run_info(dir: &Path) -> Result<RunInfo, RlError> {
     let bad = |reason: String| RlError::RunFolder {
         dir: dir.to_path_buf(),
         reason,
     };
     let text = std::fs::read_to_string(dir.join("run.json"))
         .map_err(|e| bad(format!("no run.json ({e})")))?;
-    let mut info: RunInfo =
-        serde_json::from_str(&text).map_err(|e| bad(format!("run.json: {e}")))?;
-    info.resumed.push(Provenance::current());
-    write_run_info(dir, &info)
+    serde_json::from_str(&text).map_err(|e| bad(format!("run.json: {e}")))
 }
 
 /// Writes `run.json` atomically.
