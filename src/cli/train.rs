@@ -63,6 +63,11 @@ pub struct TrainArgs {
     /// `checkpoint_every` (10), also on --resume.
     #[arg(long = "checkpoint-every")]
     pub checkpoint_every: Option<usize>,
+    /// Stop once the run has done N updates, with a checkpoint, leaving the budget (and so
+    /// the learning-rate schedule) as --steps or --episodes set it: the first N rows of
+    /// `metrics.csv` are then those of the whole run.
+    #[arg(long = "stop-after-updates")]
+    pub stop_after_updates: Option<u64>,
     /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
     /// the cavity (default: the shipped assets/stomach/stomach.obj).
     #[arg(long)]
@@ -89,6 +94,9 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
     if args.checkpoint_every == Some(0) {
         return Err(CliError::input("--checkpoint-every must be at least 1"));
     }
+    if args.stop_after_updates == Some(0) {
+        return Err(CliError::input("--stop-after-updates must be at least 1"));
+    }
     let mut config = match &args.config {
         Some(p) => {
             let text = std::fs::read_to_string(p)
@@ -109,7 +117,7 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         return Err(CliError::input("--steps and --episodes must be at least 1"));
     }
     if let Some(dir) = &args.resume {
-        return resume(dir, budget, args.checkpoint_every);
+        return resume(dir, budget, args);
     }
     let task = args
         .env
@@ -168,12 +176,12 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
         None => {
             let envs = pendulum_envs(config.num_envs);
             let trainer = started_trainer(envs, config, args, budget, init.as_ref())?;
-            drive(trainer, &out, &info)
+            drive(trainer, &out, &info, args.stop_after_updates)
         }
         Some(env) => {
             let envs = vec![env; config.num_envs];
             let trainer = started_trainer(envs, config, args, budget, init.as_ref())?;
-            drive(trainer, &out, &info)
+            drive(trainer, &out, &info, args.stop_after_updates)
         }
     }
 }
@@ -196,7 +204,7 @@ fn started_trainer<E: Environment>(
     Ok(trainer)
 }
 
-fn resume(dir: &Path, budget: Budget, checkpoint_every: Option<usize>) -> Result<String, CliError> {
+fn resume(dir: &Path, budget: Budget, args: &TrainArgs) -> Result<String, CliError> {
     let Checkpoint {
         task,
         tolerance_mm,
@@ -205,7 +213,7 @@ fn resume(dir: &Path, budget: Budget, checkpoint_every: Option<usize>) -> Result
         model,
         optim,
     } = load_checkpoint(dir, budget)?;
-    if let Some(n) = checkpoint_every {
+    if let Some(n) = args.checkpoint_every {
         state.config.checkpoint_every = n;
     }
     let info = RunInfo {
@@ -224,7 +232,7 @@ fn resume(dir: &Path, budget: Budget, checkpoint_every: Option<usize>) -> Result
         Task::Pendulum => {
             let trainer = Trainer::resume(pendulum_envs(n), state, model, optim)?;
             record_resume(dir)?;
-            drive(trainer, dir, &info)
+            drive(trainer, dir, &info, args.stop_after_updates)
         }
         task => {
             let env = nav_env(
@@ -234,7 +242,7 @@ fn resume(dir: &Path, budget: Budget, checkpoint_every: Option<usize>) -> Result
             )?;
             let trainer = Trainer::resume(vec![env; n], state, model, optim)?;
             record_resume(dir)?;
-            drive(trainer, dir, &info)
+            drive(trainer, dir, &info, args.stop_after_updates)
         }
     }
 }
@@ -286,11 +294,13 @@ fn plot_training(dir: &Path) -> Result<(), CliError> {
     charts::training_curves(&[("", &rows)], &dir.join("training.png"))
 }
 
-/// The training loop shared by fresh and resumed runs.
+/// The training loop shared by fresh and resumed runs, until the budget is spent, Ctrl+C, or
+/// the run has `stop_after` updates.
 fn drive<E: Environment>(
     mut trainer: Trainer<E>,
     dir: &Path,
     info: &RunInfo,
+    stop_after: Option<u64>,
 ) -> Result<String, CliError> {
     let env = trainer.describe_env();
     let stop = interrupt_flag();
@@ -303,7 +313,8 @@ fn drive<E: Environment>(
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let every = trainer.config().checkpoint_every as u64;
     let mut interrupted = false;
-    while !trainer.is_done() {
+    let stopped = |t: &Trainer<E>| stop_after.is_some_and(|n| t.updates() >= n);
+    while !trainer.is_done() && !stopped(&trainer) {
         let flag = stop.clone();
         let Some(m) = trainer.run_update(&move || flag.load(Ordering::SeqCst)) else {
             interrupted = true;
@@ -354,7 +365,13 @@ fn drive<E: Environment>(
     let costs = trainer.slice_costs();
     Ok(format!(
         "{} after {} updates, {} steps, {} episodes in {}: policy in {}, checkpoint in {}, {plot_note}; env step {:.2} ms, minibatch {:.1} ms",
-        if interrupted { "interrupted" } else { "done" },
+        if interrupted {
+            "interrupted"
+        } else if stopped(&trainer) && !trainer.is_done() {
+            "stopped (--stop-after-updates)"
+        } else {
+            "done"
+        },
         trainer.updates(),
         trainer.global_step(),
         trainer.episodes(),
