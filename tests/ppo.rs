@@ -1,6 +1,7 @@
 //! The PPO trainer as the app and the CLI rely on it: slicing does not change a run, the
 //! same seed gives the same run on any thread count, a saved policy acts exactly as the
-//! trained one, and the trainer learns Pendulum-v1 (random about -1200, required > -400).
+//! trained one, and the trainer learns Pendulum-v1 (random about -1200) past -200 within 50 k
+//! steps, as tuned Stable-Baselines3 PPO does.
 
 use endonav::rl::normalize::ObsNormalizer;
 use endonav::rl::policy_file::POLICY_FORMAT;
@@ -169,8 +170,11 @@ fn init_from_copies_the_policy_and_its_statistics() {
     assert_ne!(probe_actions(&fresh.policy(meta())), probe_actions(&copy));
 }
 
+/// Pendulum-v1 with the shipped settings, seed 0, for 12 updates (49 152 steps): tuned
+/// Stable-Baselines3 PPO passes −200 within 50 k steps, and so must the trainer's rollouts
+/// and then its deterministic policy (random is about −1200).
 #[test]
-fn ppo_learns_pendulum() {
+fn ppo_learns_pendulum_within_50k_steps() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/assets/configs/pendulum.toml"
@@ -178,30 +182,28 @@ fn ppo_learns_pendulum() {
     .unwrap();
     let config = PpoConfig::from_toml(&text).unwrap();
     let envs = vec![PendulumEnv::default(); config.num_envs];
-    let mut t = Trainer::new(
-        envs,
-        config,
-        1,
-        Budget {
-            steps: Some(100_000),
-            episodes: None,
-        },
-    )
-    .unwrap();
+    let budget = Budget {
+        steps: Some(12 * (config.num_envs * config.num_steps) as u64),
+        episodes: None,
+    };
+    let mut t = Trainer::new(envs, config, 0, budget).unwrap();
     let mut returns = Vec::new();
     while !t.is_done() {
         returns.push(t.run_update(&|| false).unwrap().episodic_return);
     }
-    let first = returns[0];
-    let last: f64 = returns[returns.len() - 4..].iter().sum::<f64>() / 4.0;
-    eprintln!("Pendulum-v1 return: first update {first:.0}, last four {last:.0}");
+    assert!(t.global_step() <= 50_000, "{} steps", t.global_step());
+    let (first, best) = (returns[0], returns.iter().copied().fold(f64::MIN, f64::max));
+    eprintln!("Pendulum-v1 return per update: {returns:.0?}");
     assert!(first < -900.0, "a fresh policy is near random: {first}");
-    assert!(last > -400.0, "PPO did not learn Pendulum: {returns:?}");
-    // Evaluation of the deterministic policy, as a user would run it.
+    assert!(
+        best > -200.0,
+        "no update's episodes reached −200: {returns:?}"
+    );
+    // The deterministic policy, as a user would run it, on episodes it never trained on.
     let policy = t.policy(meta());
     let mut env = PendulumEnv::default();
     let mut total = 0.0;
-    for episode in 0..10 {
+    for episode in 0..20 {
         let mut obs = env.reset(1000 + episode);
         loop {
             let s = env.step(&policy.act(&obs));
@@ -212,11 +214,9 @@ fn ppo_learns_pendulum() {
             }
         }
     }
-    assert!(
-        total / 10.0 > -400.0,
-        "deterministic return {}",
-        total / 10.0
-    );
+    let mean = total / 20.0;
+    eprintln!("deterministic return over 20 episodes: {mean:.0}");
+    assert!(mean > -200.0, "deterministic return {mean}");
 }
 
 #[test]

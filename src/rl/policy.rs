@@ -4,7 +4,16 @@
 //!
 //! Actor 128-64 with tanh hidden layers and a tanh on the action mean (the paper's "tanh in
 //! the final layer"), Gaussian exploration with a learned, state-independent log-std (the
-//! paper's fixed variance is the special case of not training it). Critic 256-256.
+//! paper's fixed variance is the special case of not training it). Critic 256-256. The
+//! first actor layer, the critic's width and the tanh are settings (`PpoConfig`), so that
+//! the Pendulum check can use Stable-Baselines3's 64-64 networks with an unbounded mean.
+//!
+//! With generalized state-dependent exploration (gSDE, Raffin et al. 2022, as
+//! Stable-Baselines3 implements it with `full_std` and features not learned) the noise is
+//! linear in the actor's last hidden layer h(s): a = μ(s) + h(s)·W with W ~ N(0, σ²) per
+//! entry, W held for a few steps. Each component is then Gaussian with variance
+//! Σ_j h_j(s)² σ_jk² (+ 10⁻⁶, as SB3), and σ is the learned `[64, act_dim]` matrix, stored
+//! flattened in the same `log_std` parameter.
 
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::nn::Linear;
@@ -14,10 +23,59 @@ use nalgebra::DMatrix;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::ppo_config::PpoConfig;
+
 const SQRT_2: f64 = std::f64::consts::SQRT_2;
 
 /// ln(2π).
 const LN_2PI: f32 = 1.837_877_1;
+
+/// Width of the actor's last hidden layer, the features gSDE's noise is linear in.
+pub const ACTOR_LATENT: usize = 64;
+
+/// Added to gSDE's variance, as Stable-Baselines3 does, so it never reaches 0.
+pub const SDE_EPSILON: f64 = 1e-6;
+
+/// The sizes and form of an actor-critic: what its weights file must match.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModelShape {
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length.
+    pub act_dim: usize,
+    /// Width of the actor's first hidden layer (the second is `ACTOR_LATENT`).
+    pub actor_hidden: usize,
+    /// Width of both of the critic's hidden layers.
+    pub critic_hidden: usize,
+    /// gSDE exploration (a `[ACTOR_LATENT, act_dim]` σ) instead of one σ per component.
+    pub use_sde: bool,
+    /// A tanh on the action mean (not a weight, but part of what the weights mean).
+    pub tanh_mean: bool,
+}
+
+impl ModelShape {
+    /// The shape the PPO settings `config` give a task of these sizes.
+    pub fn new(obs_dim: usize, act_dim: usize, config: &PpoConfig) -> Self {
+        Self {
+            obs_dim,
+            act_dim,
+            actor_hidden: config.actor_hidden,
+            critic_hidden: config.critic_hidden,
+            use_sde: config.use_sde,
+            tanh_mean: config.tanh_mean,
+        }
+    }
+
+    /// Entries of the actor's `log_std`: one per action component, or the
+    /// `[ACTOR_LATENT, act_dim]` matrix of σ with gSDE.
+    pub fn log_std_len(&self) -> usize {
+        if self.use_sde {
+            ACTOR_LATENT * self.act_dim
+        } else {
+            self.act_dim
+        }
+    }
+}
 
 /// The CPU device with autodiff, seeded (burn's flex seed is process-global).
 pub fn training_device(seed: u64) -> Device {
@@ -76,26 +134,25 @@ pub struct Actor {
     l1: Linear,
     l2: Linear,
     mean: Linear,
-    /// Log standard deviation per action component.
+    /// Log standard deviation: per action component, or with gSDE the `[ACTOR_LATENT,
+    /// act_dim]` matrix row by row (see [`ModelShape::log_std_len`]).
     pub log_std: Param<Tensor<1>>,
+    /// A tanh on the mean (the paper's); off, the mean is the last layer's output.
+    #[module(skip)]
+    tanh_mean: bool,
 }
 
 impl Actor {
-    /// A fresh actor for `obs_dim` inputs and `act_dim` actions, log-std `log_std0`,
-    /// weights drawn from `rng`.
-    pub fn new(
-        obs_dim: usize,
-        act_dim: usize,
-        log_std0: f32,
-        rng: &mut ChaCha8Rng,
-        device: &Device,
-    ) -> Self {
+    /// A fresh actor of `shape`, every log-std `log_std0`, weights drawn from `rng`.
+    pub fn new(shape: ModelShape, log_std0: f32, rng: &mut ChaCha8Rng, device: &Device) -> Self {
+        let hidden = shape.actor_hidden;
         Self {
-            l1: orthogonal_linear(obs_dim, 128, SQRT_2, rng, device),
-            l2: orthogonal_linear(128, 64, SQRT_2, rng, device),
+            l1: orthogonal_linear(shape.obs_dim, hidden, SQRT_2, rng, device),
+            l2: orthogonal_linear(hidden, ACTOR_LATENT, SQRT_2, rng, device),
             // A small output gain starts the mean near zero: early actions are exploration.
-            mean: orthogonal_linear(64, act_dim, 0.01, rng, device),
-            log_std: Param::from_tensor(Tensor::full([act_dim], log_std0, device)),
+            mean: orthogonal_linear(ACTOR_LATENT, shape.act_dim, 0.01, rng, device),
+            log_std: Param::from_tensor(Tensor::full([shape.log_std_len()], log_std0, device)),
+            tanh_mean: shape.tanh_mean,
         }
     }
 
@@ -104,9 +161,18 @@ impl Actor {
     /// # Shapes
     /// `obs` [batch, obs_dim] -> [batch, act_dim]
     pub fn forward(&self, obs: Tensor<2>) -> Tensor<2> {
-        let x = self.l1.forward(obs).tanh(); // [batch, 128]
-        let x = self.l2.forward(x).tanh(); // [batch, 64]
-        self.mean.forward(x).tanh()
+        self.forward_with_latent(obs).0
+    }
+
+    /// Mean action and the last hidden layer (gSDE's features).
+    ///
+    /// # Shapes
+    /// `obs` [batch, obs_dim] -> ([batch, act_dim], [batch, ACTOR_LATENT])
+    pub fn forward_with_latent(&self, obs: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        let x = self.l1.forward(obs).tanh(); // [batch, actor_hidden]
+        let latent = self.l2.forward(x).tanh(); // [batch, ACTOR_LATENT]
+        let mean = self.mean.forward(latent.clone());
+        (if self.tanh_mean { mean.tanh() } else { mean }, latent)
     }
 }
 
@@ -119,12 +185,13 @@ pub struct Critic {
 }
 
 impl Critic {
-    /// A fresh critic for `obs_dim` inputs, weights drawn from `rng`.
-    pub fn new(obs_dim: usize, rng: &mut ChaCha8Rng, device: &Device) -> Self {
+    /// A fresh critic for `obs_dim` inputs with `hidden`-wide layers, weights drawn from
+    /// `rng`.
+    pub fn new(obs_dim: usize, hidden: usize, rng: &mut ChaCha8Rng, device: &Device) -> Self {
         Self {
-            l1: orthogonal_linear(obs_dim, 256, SQRT_2, rng, device),
-            l2: orthogonal_linear(256, 256, SQRT_2, rng, device),
-            out: orthogonal_linear(256, 1, 1.0, rng, device),
+            l1: orthogonal_linear(obs_dim, hidden, SQRT_2, rng, device),
+            l2: orthogonal_linear(hidden, hidden, SQRT_2, rng, device),
+            out: orthogonal_linear(hidden, 1, 1.0, rng, device),
         }
     }
 
@@ -146,12 +213,31 @@ pub struct ActorCritic {
     pub critic: Critic,
 }
 
+impl ActorCritic {
+    /// A fresh actor (log-stds `log_std0`) and critic of `shape`, weights drawn from `rng`
+    /// in that order.
+    pub fn new(shape: ModelShape, log_std0: f32, rng: &mut ChaCha8Rng, device: &Device) -> Self {
+        let actor = Actor::new(shape, log_std0, rng, device);
+        let critic = Critic::new(shape.obs_dim, shape.critic_hidden, rng, device);
+        Self { actor, critic }
+    }
+}
+
 /// Log-density of `act` under N(mean, exp(log_std)²), summed over action components.
 ///
 /// # Shapes
 /// `mean`, `act`: `[batch, act_dim]`; `log_std`: `[act_dim]` -> `[batch]`
 pub fn gaussian_log_prob(mean: Tensor<2>, log_std: Tensor<1>, act: Tensor<2>) -> Tensor<1> {
-    let log_std: Tensor<2> = log_std.unsqueeze(); // [1, act_dim], broadcasts over the batch
+    // [1, act_dim] broadcasts over the batch.
+    gaussian_log_prob_rows(mean, log_std.unsqueeze(), act)
+}
+
+/// Log-density of `act` under N(mean, exp(log_std)²) with a log-std per row (gSDE), or
+/// one row that broadcasts, summed over action components.
+///
+/// # Shapes
+/// `mean`, `act`: `[batch, act_dim]`; `log_std`: `[batch or 1, act_dim]` -> `[batch]`
+pub fn gaussian_log_prob_rows(mean: Tensor<2>, log_std: Tensor<2>, act: Tensor<2>) -> Tensor<1> {
     let z = (act - mean) / log_std.clone().exp();
     (z.square().mul_scalar(-0.5) - log_std - 0.5 * LN_2PI)
         .sum_dim(1)
@@ -161,6 +247,34 @@ pub fn gaussian_log_prob(mean: Tensor<2>, log_std: Tensor<1>, act: Tensor<2>) ->
 /// Entropy of the Gaussian with per-component `log_std` (a `[1]` tensor).
 pub fn gaussian_entropy(log_std: Tensor<1>) -> Tensor<1> {
     (log_std + 0.5 * (1.0 + LN_2PI)).sum()
+}
+
+/// Mean over the batch of the entropies of Gaussians with a log-std per row (a `[1]`
+/// tensor).
+pub fn gaussian_entropy_rows(log_std: Tensor<2>) -> Tensor<1> {
+    (log_std + 0.5 * (1.0 + LN_2PI))
+        .sum_dim(1)
+        .squeeze_dim::<1>(1)
+        .mean()
+}
+
+/// gSDE's log standard deviation of each action component for each row of features:
+/// ½ ln(Σ_j latent_j² σ_jk² + ε), with σ = exp(`log_std`) as an `[ACTOR_LATENT, act_dim]`
+/// matrix. The features should come detached (SB3's `learn_features = False`).
+///
+/// # Shapes
+/// `latent`: `[batch, ACTOR_LATENT]`; `log_std`: `[ACTOR_LATENT * act_dim]` -> `[batch, act_dim]`
+pub fn sde_log_std(latent: Tensor<2>, log_std: Tensor<1>, act_dim: usize) -> Tensor<2> {
+    let sigma_sq = log_std
+        .reshape([ACTOR_LATENT, act_dim])
+        .mul_scalar(2.0)
+        .exp();
+    latent
+        .square()
+        .matmul(sigma_sq)
+        .add_scalar(SDE_EPSILON)
+        .log()
+        .mul_scalar(0.5)
 }
 
 /// PPO-Clip policy loss: -mean(min(r A, clip(r, 1-ε, 1+ε) A)) with r = exp(logp - logp_old).
@@ -284,6 +398,43 @@ mod tests {
     }
 
     #[test]
+    fn sde_variance_is_the_features_squared_times_sigma_squared() {
+        let d = Device::flex();
+        let act = 2;
+        let latent: Vec<f32> = (0..2 * ACTOR_LATENT)
+            .map(|i| ((i as f32) * 0.37).sin())
+            .collect();
+        let log_std: Vec<f32> = (0..ACTOR_LATENT * act)
+            .map(|i| -1.0 + 0.01 * i as f32)
+            .collect();
+        let rows = sde_log_std(
+            t2(latent.clone(), 2, ACTOR_LATENT, &d),
+            t1(log_std.clone(), &d),
+            act,
+        );
+        let got = rows.into_data().try_into_vec::<f32>().unwrap();
+        for b in 0..2 {
+            for k in 0..act {
+                // The variance of Σ_j h_j W_jk with independent W_jk ~ N(0, σ_jk²).
+                let var: f64 = (0..ACTOR_LATENT)
+                    .map(|j| {
+                        let h = f64::from(latent[b * ACTOR_LATENT + j]);
+                        let s = f64::from(log_std[j * act + k]).exp();
+                        h * h * s * s
+                    })
+                    .sum::<f64>()
+                    + SDE_EPSILON;
+                let expected = 0.5 * var.ln();
+                assert!(
+                    (f64::from(got[b * act + k]) - expected).abs() < 1e-5,
+                    "row {b} component {k}: {} vs {expected}",
+                    got[b * act + k]
+                );
+            }
+        }
+    }
+
+    #[test]
     fn clipped_surrogate_matches_the_hand_formula() {
         let d = Device::flex();
         let logp = vec![0.0f32, 0.5, -0.5, 0.1];
@@ -333,20 +484,8 @@ mod tests {
     fn global_gradient_norm_is_clipped() {
         use burn::tensor::Distribution;
         let d = training_device(3);
-        let model = ActorCritic {
-            actor: Actor::new(
-                OBSERVATION_DIM,
-                ACTION_DIM,
-                0.0,
-                &mut rand::SeedableRng::seed_from_u64(2),
-                &d,
-            ),
-            critic: Critic::new(
-                OBSERVATION_DIM,
-                &mut rand::SeedableRng::seed_from_u64(3),
-                &d,
-            ),
-        };
+        let shape = ModelShape::new(OBSERVATION_DIM, ACTION_DIM, &PpoConfig::default());
+        let model = ActorCritic::new(shape, 0.0, &mut rand::SeedableRng::seed_from_u64(2), &d);
         let obs: Tensor<2> =
             Tensor::random([16, OBSERVATION_DIM], Distribution::Normal(0.0, 1.0), &d);
         let loss = model.critic.forward(obs).mul_scalar(100.0).square().mean();

@@ -7,7 +7,7 @@
 //! place, so an interrupted save never leaves a half-written policy where one was.
 
 use super::normalize::ObsNormalizer;
-use super::policy::{ActorCritic, Critic};
+use super::policy::{ActorCritic, ModelShape};
 use super::ppo_config::PpoConfig;
 use super::{RlError, Task};
 use crate::util::fs::write_dir_atomically;
@@ -54,6 +54,13 @@ pub struct PolicyMeta {
     pub trained_episodes: u64,
     /// Seed of the training run.
     pub seed: u64,
+}
+
+impl PolicyMeta {
+    /// The shape of the model this policy's weights fill.
+    pub fn model_shape(&self) -> ModelShape {
+        ModelShape::new(self.observation_dim, self.action_dim, &self.ppo)
+    }
 }
 
 /// A policy ready to act: weights on the CPU device plus metadata.
@@ -116,13 +123,8 @@ impl Policy {
             .map_err(|e| in_policy(format!("cannot read {}: {e}", meta_path.display())))?;
         let meta = parse_meta(&text).map_err(|e| in_policy(e.to_string()))?;
         let device = Device::flex();
-        let model = load_model(
-            &dir.join("model.bpk"),
-            meta.observation_dim,
-            meta.action_dim,
-            &device,
-        )
-        .map_err(|e| in_policy(e.to_string()))?;
+        let model = load_model(&dir.join("model.bpk"), meta.model_shape(), &device)
+            .map_err(|e| in_policy(e.to_string()))?;
         Ok(Self {
             meta,
             model,
@@ -135,7 +137,7 @@ impl Policy {
     pub fn from_parts(policy_json: &str, model_bpk: Vec<u8>) -> Result<Self, RlError> {
         let meta = parse_meta(policy_json)?;
         let device = Device::flex();
-        let model = model_from_bytes(model_bpk, meta.observation_dim, meta.action_dim, &device)
+        let model = model_from_bytes(model_bpk, meta.model_shape(), &device)
             .map_err(|e| RlError::Weights(format!("model.bpk: {e}")))?;
         Ok(Self {
             meta,
@@ -214,34 +216,25 @@ pub fn save_model(model: &ActorCritic, path: &Path) -> Result<(), RlError> {
         .map_err(|e| RlError::Training(format!("cannot write {}: {e:?}", path.display())))
 }
 
-/// Loads actor and critic of the given sizes from a burnpack file, with a clear error.
-pub fn load_model(
-    path: &Path,
-    obs_dim: usize,
-    act_dim: usize,
-    device: &Device,
-) -> Result<ActorCritic, RlError> {
+/// Loads actor and critic of `shape` from a burnpack file, with a clear error.
+pub fn load_model(path: &Path, shape: ModelShape, device: &Device) -> Result<ActorCritic, RlError> {
     if !path.is_file() {
         return Err(RlError::Weights(format!("{} is missing", path.display())));
     }
     let bytes = std::fs::read(path)
         .map_err(|e| RlError::Weights(format!("cannot read {}: {e}", path.display())))?;
-    model_from_bytes(bytes, obs_dim, act_dim, device)
+    model_from_bytes(bytes, shape, device)
         .map_err(|e| RlError::Weights(format!("cannot load {}: {e}", path.display())))
 }
 
-/// Actor and critic of the given sizes from the bytes of a burnpack file.
+/// Actor and critic of `shape` from the bytes of a burnpack file.
 pub fn model_from_bytes(
     bytes: Vec<u8>,
-    obs_dim: usize,
-    act_dim: usize,
+    shape: ModelShape,
     device: &Device,
 ) -> Result<ActorCritic, RlError> {
     let mut rng = rand::SeedableRng::seed_from_u64(0); // overwritten by the file
-    let fresh = ActorCritic {
-        actor: super::policy::Actor::new(obs_dim, act_dim, 0.0, &mut rng, device),
-        critic: Critic::new(obs_dim, &mut rng, device),
-    };
+    let fresh = ActorCritic::new(shape, 0.0, &mut rng, device);
     // burn validates shapes and names; a foreign or corrupt file is an error, but guard
     // against a panic inside the reader as well.
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {

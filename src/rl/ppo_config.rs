@@ -52,6 +52,19 @@ pub struct PpoConfig {
     pub log_std_init: f64,
     /// Learn the log-std (false keeps the paper's fixed exploration variance).
     pub learn_log_std: bool,
+    /// Generalized state-dependent exploration (gSDE, SB3's `use_sde`): noise linear in the
+    /// actor's last hidden layer, with a learned `[64, act_dim]` σ (see `rl::policy`).
+    pub use_sde: bool,
+    /// With gSDE, draw fresh noise weights every this many steps (0: once per rollout, SB3's
+    /// −1).
+    pub sde_sample_freq: usize,
+    /// Width of the actor's first hidden layer (its second, the features gSDE uses, is 64).
+    pub actor_hidden: usize,
+    /// Width of each of the critic's two hidden layers.
+    pub critic_hidden: usize,
+    /// A tanh on the action mean (the paper's "tanh in the final layer"); off, the mean is
+    /// unbounded and the environment clips the action, as in Stable-Baselines3.
+    pub tanh_mean: bool,
     /// Threads that step environments (0: all cores).
     pub threads: usize,
     /// Write a checkpoint every this many updates.
@@ -80,6 +93,11 @@ impl Default for PpoConfig {
             norm_reward: true,
             log_std_init: 0.0,
             learn_log_std: true,
+            use_sde: false,
+            sde_sample_freq: 0,
+            actor_hidden: 128,
+            critic_hidden: 256,
+            tanh_mean: true,
             threads: 0,
             checkpoint_every: 10,
         }
@@ -108,6 +126,8 @@ impl PpoConfig {
             ("minibatch_size", self.minibatch_size),
             ("update_epochs", self.update_epochs),
             ("checkpoint_every", self.checkpoint_every),
+            ("actor_hidden", self.actor_hidden),
+            ("critic_hidden", self.critic_hidden),
         ];
         for (name, v) in positive {
             if v == 0 {

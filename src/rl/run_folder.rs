@@ -6,6 +6,7 @@
 
 use super::RlError;
 use super::metrics::{UpdateMetrics, write_csv};
+use super::policy::ModelShape;
 use super::policy_file::{POLICY_FORMAT, load_model, save_model};
 use super::tasks::Task;
 use super::{Budget, Environment, PolicyMeta, PpoConfig, Trainer, TrainerState};
@@ -69,13 +70,13 @@ pub fn load_checkpoint(dir: &Path, budget: Budget) -> Result<Checkpoint, RlError
         state.budget = budget;
     }
     let device = burn::tensor::Device::flex();
-    let model = load_model(
-        &ckpt.join("model.bpk"),
+    let shape = ModelShape::new(
         info.task.observation_dim(),
         info.task.action_dim(),
-        &device,
-    )
-    .map_err(|e| bad(e.to_string()))?;
+        &state.config,
+    );
+    let model =
+        load_model(&ckpt.join("model.bpk"), shape, &device).map_err(|e| bad(e.to_string()))?;
     let optim_path = ckpt.join("optimizer.bpk");
     let optim = std::panic::catch_unwind(|| {
         AdamConfig::new()
@@ -129,7 +130,7 @@ pub fn record_resume(dir: &Path) -> Result<(), RlError> {
 }
 
 /// Reads a run folder's `run.json`.
-fn read_run_info(dir: &Path) -> Result<RunInfo, RlError> {
+pub fn read_run_info(dir: &Path) -> Result<RunInfo, RlError> {
     let bad = |reason: String| RlError::RunFolder {
         dir: dir.to_path_buf(),
         reason,

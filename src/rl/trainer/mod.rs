@@ -27,7 +27,7 @@ use super::RlError;
 use super::environment::{Environment, thread_count};
 use super::metrics::UpdateMetrics;
 use super::normalize::{ObsNormalizer, RewardScaler};
-use super::policy::{Actor, ActorCritic, Critic, training_device};
+use super::policy::{ActorCritic, ModelShape, training_device};
 use super::policy_file::{Policy, PolicyMeta};
 use super::ppo_config::PpoConfig;
 use burn::module::Module;
@@ -305,6 +305,15 @@ impl<E: Environment> Trainer<E> {
                 policy.meta.observation_dim, policy.meta.action_dim, self.obs_dim, self.act_dim
             )));
         }
+        let (theirs, ours) = (
+            policy.meta.model_shape(),
+            ModelShape::new(self.obs_dim, self.act_dim, &self.config),
+        );
+        if theirs != ours {
+            return Err(RlError::Policy(format!(
+                "the policy's network is {theirs:?}; these settings make {ours:?} (set actor_hidden, critic_hidden, use_sde and tanh_mean to match)"
+            )));
+        }
         let model = trainable(policy.model.clone(), &self.device);
         self.inference = model.valid();
         self.model = Some(model);
@@ -535,16 +544,8 @@ fn fresh_model(
     device: &Device,
 ) -> ActorCritic {
     let mut init = ChaCha8Rng::seed_from_u64(mix_seed(seed, 0x1417, 0));
-    ActorCritic {
-        actor: Actor::new(
-            obs_dim,
-            act_dim,
-            config.log_std_init as f32,
-            &mut init,
-            device,
-        ),
-        critic: Critic::new(obs_dim, &mut init, device),
-    }
+    let shape = ModelShape::new(obs_dim, act_dim, config);
+    ActorCritic::new(shape, config.log_std_init as f32, &mut init, device)
 }
 
 /// Adam as PPO uses it (ε = 1e-5, as CleanRL and SB3).

@@ -11,6 +11,7 @@ use super::tensors::{tensor2, to_vec, widen};
 use super::{EpisodeRecord, Phase, RolloutStart, Trainer};
 use crate::rl::environment::{Environment, Step, step_parallel};
 use crate::rl::gae::{Transition, gae};
+use crate::rl::policy::{ACTOR_LATENT, SDE_EPSILON};
 use crate::rl::policy_file::normalized;
 use burn::tensor::Device;
 use rand::SeedableRng;
@@ -89,12 +90,20 @@ impl<E: Environment> Trainer<E> {
         let obs = self.normalized_obs();
         let flat: Vec<f32> = obs.iter().flatten().copied().collect();
         let x = tensor2(flat, n, self.obs_dim, &Device::flex());
-        let mean = to_vec(self.inference.actor.forward(x.clone()));
+        let (mean, latent) = self.inference.actor.forward_with_latent(x.clone());
+        let mean = to_vec(mean);
         let values = to_vec(self.inference.critic.forward(x));
         let log_std = to_vec(self.inference.actor.log_std.val());
-        let (actions, logp) = (0..n)
-            .map(|i| self.sample_action(i, &mean, &log_std))
-            .unzip();
+        let (actions, logp) = if self.config.use_sde {
+            let latent = to_vec(latent);
+            (0..n)
+                .map(|i| self.sample_sde_action(i, &mean, &latent, &log_std))
+                .unzip()
+        } else {
+            (0..n)
+                .map(|i| self.sample_action(i, &mean, &log_std))
+                .unzip()
+        };
         Pending {
             obs,
             actions,
@@ -122,6 +131,50 @@ impl<E: Environment> Trainer<E> {
             lp += -0.5 * z * z - s - 0.5 * (std::f64::consts::TAU).ln();
         }
         (a, lp as f32)
+    }
+
+    /// Environment `i`'s gSDE action μ + h·W and its log-probability under the Gaussian of
+    /// variance Σ_j h_j² σ_jk² + ε (`rl::policy`). W is drawn afresh every
+    /// `sde_sample_freq` steps of the rollout (or once per rollout), from a stream of (update,
+    /// block of steps, environment), so it needs no state of its own.
+    fn sample_sde_action(
+        &self,
+        i: usize,
+        mean: &[f32],
+        latent: &[f32],
+        log_std: &[f32],
+    ) -> (Vec<f32>, f32) {
+        let (n, a) = (ACTOR_LATENT, self.act_dim);
+        let block = match self.config.sde_sample_freq {
+            0 => 0,
+            freq => (self.rollout.steps / freq) as u64,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(
+            self.seed ^ 0x5DE5,
+            self.updates * 1_000_003 + block,
+            i as u64,
+        ));
+        let h = &latent[i * n..(i + 1) * n];
+        let mut noise = vec![0.0f64; a];
+        let mut variance = vec![SDE_EPSILON; a];
+        for (j, &hj) in h.iter().enumerate() {
+            let hj = f64::from(hj);
+            for k in 0..a {
+                let sigma = f64::from(log_std[j * a + k]).exp();
+                noise[k] += hj * sigma * standard_normal(&mut rng);
+                variance[k] += hj * hj * sigma * sigma;
+            }
+        }
+        let mut lp = 0.0f64;
+        let act = (0..a)
+            .map(|k| {
+                lp += -0.5 * noise[k] * noise[k] / variance[k]
+                    - 0.5 * variance[k].ln()
+                    - 0.5 * (std::f64::consts::TAU).ln();
+                (f64::from(mean[i * a + k]) + noise[k]) as f32
+            })
+            .collect();
+        (act, lp as f32)
     }
 
     /// Every environment's current observation as the networks see it.
@@ -402,5 +455,78 @@ mod tests {
                 next_advantage = advantage;
             }
         }
+    }
+
+    /// gSDE's actions against the distribution their log-probability assumes: over many
+    /// draws of W the noise a − μ has mean 0 and variance Σ_j h_j² σ_jk² + ε (the update's
+    /// `sde_log_std`, a separate tensor implementation), the rollout's log-probability is
+    /// that Gaussian's density, and each W is held for `sde_sample_freq` steps.
+    #[test]
+    fn gsde_noise_has_the_variance_its_log_probability_assumes() {
+        use crate::rl::policy::sde_log_std;
+        let config = PpoConfig {
+            num_envs: 1,
+            num_steps: 4,
+            minibatch_size: 4,
+            norm_obs: false,
+            use_sde: true,
+            sde_sample_freq: 2,
+            log_std_init: -0.5,
+            threads: 1,
+            ..PpoConfig::default()
+        };
+        let budget = Budget {
+            steps: Some(1000),
+            episodes: None,
+        };
+        let mut trainer =
+            Trainer::new(vec![ThreeSteps { id: 1, t: 0 }], config, 7, budget).unwrap();
+        let obs = vec![0.5f32, 1.0];
+        trainer.current_obs = vec![obs.clone()];
+        let x = tensor2(obs, 1, 2, &Device::flex());
+        let actor = &trainer.inference.actor;
+        let (mean, latent) = actor.forward_with_latent(x);
+        let mean = f64::from(to_vec(mean)[0]);
+        let log_std = f64::from(to_vec(sde_log_std(latent, actor.log_std.val(), 1))[0]);
+        let variance = (2.0 * log_std).exp();
+        let n = 4000;
+        let mut noise = Vec::with_capacity(n);
+        for update in 0..n as u64 {
+            trainer.updates = update;
+            let p = trainer.policy_outputs();
+            let e = f64::from(p.actions[0][0]) - mean;
+            let density = -0.5 * e * e / variance - log_std - 0.5 * std::f64::consts::TAU.ln();
+            assert!(
+                (f64::from(p.logp[0]) - density).abs() < 1e-4 * (1.0 + density.abs()),
+                "log-probability {} where the Gaussian gives {density}",
+                p.logp[0]
+            );
+            noise.push(e);
+        }
+        let m = noise.iter().sum::<f64>() / n as f64;
+        let var = noise.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / (n - 1) as f64;
+        // Three standard errors of the sample mean and of the sample variance.
+        assert!(
+            m.abs() < 3.0 * (variance / n as f64).sqrt(),
+            "mean noise {m}"
+        );
+        let se = variance * (2.0 / (n - 1) as f64).sqrt();
+        assert!(
+            (var - variance).abs() < 3.0 * se,
+            "variance {var} vs {variance}"
+        );
+        // Steps 0 and 1 share W, step 2 draws a new one.
+        trainer.updates = 0;
+        let at = |t: &mut Trainer<ThreeSteps>, step: usize| {
+            t.rollout.steps = step;
+            t.policy_outputs().actions[0][0]
+        };
+        let (a0, a1, a2) = (
+            at(&mut trainer, 0),
+            at(&mut trainer, 1),
+            at(&mut trainer, 2),
+        );
+        assert_eq!(a0, a1, "W is held for sde_sample_freq steps");
+        assert_ne!(a0, a2, "W is drawn afresh after sde_sample_freq steps");
     }
 }

@@ -10,7 +10,8 @@ use super::{Phase, Trainer};
 use crate::rl::environment::Environment;
 use crate::rl::metrics::UpdateMetrics;
 use crate::rl::policy::{
-    ActorCritic, clip_global_grad_norm, clipped_surrogate_loss, gaussian_entropy, gaussian_log_prob,
+    ActorCritic, clip_global_grad_norm, clipped_surrogate_loss, gaussian_entropy,
+    gaussian_entropy_rows, gaussian_log_prob, gaussian_log_prob_rows, sde_log_std,
 };
 use burn::optim::GradientsParams;
 use burn::tensor::Tensor;
@@ -170,14 +171,25 @@ impl<E: Environment> Trainer<E> {
 
     /// The clipped surrogate, the value loss and the entropy of `model` on `batch`.
     fn losses(&self, model: &ActorCritic, batch: Minibatch) -> Losses {
-        let mean = model.actor.forward(batch.obs.clone());
+        let (mean, latent) = model.actor.forward_with_latent(batch.obs.clone());
         let log_std = if self.config.learn_log_std {
             model.actor.log_std.val()
         } else {
             model.actor.log_std.val().detach()
         };
-        let logp = gaussian_log_prob(mean, log_std.clone(), batch.act);
-        let entropy = gaussian_entropy(log_std);
+        let (logp, entropy) = if self.config.use_sde {
+            // SB3 keeps the features out of the exploration's gradient.
+            let rows = sde_log_std(latent.detach(), log_std, self.act_dim);
+            (
+                gaussian_log_prob_rows(mean, rows.clone(), batch.act),
+                gaussian_entropy_rows(rows),
+            )
+        } else {
+            (
+                gaussian_log_prob(mean, log_std.clone(), batch.act),
+                gaussian_entropy(log_std),
+            )
+        };
         let clip = self.config.clip_coef as f32;
         let policy = clipped_surrogate_loss(logp.clone(), batch.old_logp.clone(), batch.adv, clip);
         let values = model.critic.forward(batch.obs);
