@@ -70,18 +70,35 @@
 //!   episode seeds) comes from ChaCha8 streams derived from (seed, update, environment).
 //!
 //! Sanity check on Pendulum-v1 (`src/rl/pendulum.rs`, Gymnasium's dynamics), with RL-Zoo's
-//! Pendulum settings in `assets/configs/pendulum.toml`:
+//! tuned Stable-Baselines3 settings in `assets/configs/pendulum.toml`: gSDE exploration
+//! (noise linear in the actor's last hidden layer, redrawn every 4 steps; `rl::policy`),
+//! SB3's 64-64 networks with an unbounded mean, no normalisation, a constant learning rate.
+//! The file says which two values translate SB3's conventions rather than copy them.
 //!
 //! ```sh
-//! cargo run --release -- train --env pendulum --config assets/configs/pendulum.toml --out runs/pendulum --steps 200000
+//! for s in 0 1 2 3 4; do
+//!   cargo run --release -- train --env pendulum --config assets/configs/pendulum.toml --out runs/pendulum-$s --steps 100000 --seed $s
+//! done
 //! ```
 //!
-//! It goes from −1250 (first update, a random policy) past −400 at 49 k steps (an update's
-//! mean first above −200 at 61 k) and ends at −198 (mean of the last four updates) after
-//! 200 k steps, in 91 s on one core (commit `996e5bd`); the
-//! deterministic policy scores better than −400 too (`cargo test --release --test ppo`
-//! checks both on 100 k steps). Curve and metrics: `assets/pendulum/` (the curve is
-//! `assets/pendulum/training.png`).
+//! Steps until an update's episodes first average −400 and −200 (commit `dc7b09f`, 4096
+//! steps per update, about 35 s a run on this 2-core VM):
+//!
+//! | seed | to −400 | to −200 | mean of the last 4 updates |
+//! |---|---|---|---|
+//! | 0 | 36 864 | 49 152 | −196 |
+//! | 1 | 36 864 | 61 440 | −190 |
+//! | 2 | 40 960 | 65 536 | −175 |
+//! | 3 | 40 960 | 61 440 | −197 |
+//! | 4 | 36 864 | 45 056 | −269 |
+//! | median | 36 864 | 61 440 | |
+//!
+//! Tuned SB3 PPO was measured at −400 in 34–38 k steps and −200 in 45–51 k on this machine
+//! class: the trainer matches it to −400 and is one to three updates slower to −200
+//! (without gSDE and SB3's networks it needed about 200 k). `cargo test --release --test ppo`
+//! pins seed 0: past −200 within 12 updates (49 152 steps), and its deterministic policy
+//! better than −200 on 20 fresh episodes. The shipped curve, metrics and `run.json` in
+//! `assets/pendulum/` are seed 0's run above.
 //!
 //! # Training and evaluation
 //!
