@@ -242,9 +242,14 @@
 //! get within 10 mm of 87–91 % of the targets and within 3 mm of about 40 %, though it was
 //! never rewarded for going closer (the earlier table, whose episodes all ended at 20 mm,
 //! said 1 % and 0 %). The Fig. 8 circle
-//! (`assets/policies/pi2-free-sphere/circle/circle.json`): median error 18.7 mm, max 20.0 mm,
-//! 20 of 20 points reached within 20 mm; the reached points lie inside the 50 mm circle, at
-//! about 35 mm from the axis, since the policy moves on as soon as it is within 20 mm.
+//! (`assets/policies/pi2-free-sphere/circle/circle.json`, commit `ac4dbf2`, wedge element):
+//! median error 18.9 mm, max 20.0 mm, 20 of 20 points reached within 20 mm; the reached
+//! points lie inside the 50 mm circle, at about 35 mm from the axis, since the policy moves
+//! on as soon as it is within 20 mm:
+//!
+//! ```sh
+//! endonav circle --policy assets/policies/pi2-free-sphere --out assets/policies/pi2-free-sphere/circle
+//! ```
 //! Retraining took 200 704 steps, 12 936 episodes and 14 min 26 s (beside π1's evaluation).
 //! Figure: `assets/policies/pi2-free-sphere/circle/circle.png` (π2 on the Fig. 8 circle).
 //!
