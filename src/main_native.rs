@@ -38,6 +38,7 @@ fn run(cli: Cli) -> Result<Option<String>, CliError> {
         Some(Command::Train(args)) => cli::train::run(&args),
         Some(Command::Eval(args)) => cli::eval::run(&args),
         Some(Command::Circle(args)) => cli::circle::run(&args),
+        Some(Command::Path(args)) => cli::path::run(&args),
         Some(Command::StomachMesh(args)) => cli::stomach_mesh::run(&args),
         Some(Command::Reach(args)) => cli::reach::run(&args),
         Some(Command::Plot(args)) => cli::plot::run(&args),

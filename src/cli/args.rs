@@ -4,6 +4,7 @@
 use super::bench::BenchArgs;
 use super::circle::CircleArgs;
 use super::eval::EvalArgs;
+use super::path::PathArgs;
 use super::plot::PlotArgs;
 use super::reach::ReachArgs;
 use super::render::RenderArgs;
@@ -66,6 +67,8 @@ pub enum Command {
     Eval(EvalArgs),
     /// The Fig. 8 task: follow points on a circle closed loop, without reset.
     Circle(CircleArgs),
+    /// Follow any path (a CSV of x,y,z points in mm) closed loop, as the circle is followed.
+    Path(PathArgs),
     /// Write the generated stomach surface (the shipped assets/stomach/stomach.obj).
     StomachMesh(StomachMeshArgs),
     /// Sweep the robot inside a stomach and cache the wall it can reach

@@ -1,4 +1,4 @@
-//! Headless commands (native only): `sim`, `bench`, `train`, `eval`, `circle`, `plot`,
+//! Headless commands (native only): `sim`, `bench`, `train`, `eval`, `circle`, `path`, `plot`,
 //! `reach`, `render`, `stomach-mesh` and `validate`, and the command line that selects them
 //! ([`args`]). Each command's file holds its options struct (the clap arguments) and its
 //! `run`, which returns the text to print or a [`CliError`]. Every error of the layers
@@ -11,7 +11,9 @@ pub mod charts;
 pub mod circle;
 pub mod error;
 pub mod eval;
+pub mod follow;
 pub mod parse;
+pub mod path;
 pub mod plot;
 pub mod reach;
 pub mod render;

@@ -119,10 +119,11 @@
 //! ```text
 //! endonav train --env free-cylinder|free-sphere --out DIR [--seed S] [--steps N | --episodes N]
 //!               [--tolerance-mm T] [--init-from POLICY [--reset-reward-scale]] [--resume DIR]
-//!               [--config FILE.toml] [--checkpoint-every N]
+//!               [--config FILE.toml] [--checkpoint-every N] [--stop-after-updates N]
 //! endonav eval --policy P [--env E] [--targets N] [--seed S] [--noise 0,15,30,45,60]
 //!              [--tolerances 1,2,3,5,10,20] [--out DIR] [--json] [--threads N]
 //! endonav circle --policy P [--radius-mm 50] [--points 20] [--out DIR] [--json]
+//! endonav path --points FILE.csv [--policy P] [--out DIR] [--json]
 //! endonav plot --metrics DIR/metrics.csv --out FILE.png
 //! ```
 //!
@@ -140,7 +141,15 @@
 //! - **circle.** Fig. 8: 20 points on the horizontal circle of radius 50 mm centred at
 //!   (0, 0, −150) mm, followed closed loop without reset; the policy moves to the next point on
 //!   success (its training tolerance) or after 128 steps. The error of a point is the distance
-//!   when it moves on.
+//!   when it moves on. `--json` gives `radius_mm`, `z_mm`, `median_error_mm`,
+//!   `max_error_mm` and every point; `--out` writes `circle.{json,csv,png}`.
+//! - **path.** Any path, followed as the circle is: the points of a CSV file (x,y,z in mm,
+//!   world frame, separated by commas, semicolons or spaces; a header line and `#` comments
+//!   are skipped), in order, by the shipped free-sphere policy unless `--policy` names
+//!   another. The same report and files (`path.{json,csv,png}`, the PNG a top view).
+//! - **--stop-after-updates N** stops a run after N updates with a checkpoint and leaves the
+//!   budget, and so the learning-rate schedule, as it is: the first N rows of `metrics.csv`
+//!   are those of the whole run (`tests/reproduce.rs` checks π1's first 2 this way).
 //!
 //! Smoke versions, as `.ci/run` runs them:
 //!
