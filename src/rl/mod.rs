@@ -168,27 +168,29 @@
 //!
 //! ## π1: free-cylinder
 //!
-//! `assets/policies/pi1-free-cylinder`, trained on `free-cylinder` with a 3 mm tolerance. It
-//! was started for 1.8 M steps and interrupted with Ctrl+C at 522 k steps to fit the session,
-//! then resumed with a 1.2 M budget (so the learning rate, annealed over the budget, dropped
-//! from 2.1e-4 to 1.7e-4 at the resume):
+//! `assets/policies/pi1-free-cylinder`, trained on `free-cylinder` with a 3 mm tolerance, on
+//! the wedge element, from the clean tree of commit `3a3eb8e` in one uninterrupted run:
 //!
 //! ```sh
-//! endonav train --env free-cylinder --config assets/configs/navigation.toml --out runs/pi1 --steps 1800000 --seed 1
-//! # Ctrl+C after update 255
-//! endonav train --resume runs/pi1 --steps 1200000
+//! endonav train --env free-cylinder --config assets/configs/navigation.toml --out runs/pi1 --steps 1200000 --seed 1
 //! ```
 //!
-//! One command with the final budget reproduces it with a seed π1 did not use, on a quiet
-//! machine: `endonav train --env free-cylinder --config assets/configs/navigation.toml --out
+//! Its `run.json` records that command, the commit and the CPU features. `cargo test
+//! --release --test reproduce` runs the recorded command for 2 updates
+//! (`--stop-after-updates 2`) and checks that they give the first 2 rows of the shipped
+//! `metrics.csv` bit for bit, timing columns aside. On a machine whose platform or CPU
+//! features differ from the recorded ones, it prints the differences instead of failing.
+//!
+//! An earlier seed on the tet element (`ee758e8`), run on a quiet machine, gave these
+//! figures. `endonav train --env free-cylinder --config assets/configs/navigation.toml --out
 //! runs/seed7 --steps 1200000 --seed 7` took **38 min 17 s** (median 527 steps/s, 27 234
-//! episodes; training success passed 90 % at 391 k steps, 12 min), and `endonav eval --policy
-//! runs/seed7/policy --targets 1000 --seed 99 --noise 0,15,30` gave 100.0 %, 100.0 % and
-//! 99.9 % within 3 mm.
+//! episodes; training success passed 90 % at 391 k steps, 12 min). Then `endonav eval
+//! --policy runs/seed7/policy --targets 1000 --seed 99 --noise 0,15,30` gave 100.0 %,
+//! 100.0 % and 99.9 % within 3 mm.
 //!
 //! Evaluation on 1000 fresh targets (`assets/policies/pi1-free-cylinder/eval/eval.json`),
-//! Fig. 6a and 6b, each tolerance its own episodes, measured at commit `996e5bd` on the
-//! wedge element (π1 was trained on the tet element of `ee758e8`):
+//! Fig. 6a and 6b, each tolerance its own episodes, measured at commit `ef9df24` (the eval
+//! code of `996e5bd`) on the wedge element:
 //!
 //! ```sh
 //! endonav eval --policy assets/policies/pi1-free-cylinder --targets 1000 --seed 2024 --out assets/policies/pi1-free-cylinder/eval
@@ -196,31 +198,36 @@
 //!
 //! | noise | ≤ 1 mm | ≤ 2 mm | ≤ 3 mm | ≤ 5 mm | ≤ 10 mm | ≤ 20 mm | median final distance | mean steps |
 //! |---|---|---|---|---|---|---|---|---|
-//! | 0 % | 68.3 % | 97.6 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.52 mm | 22.0 |
-//! | 15 % | 65.9 % | 96.5 % | 100.0 % | 100.0 % | 100.0 % | 100.0 % | 2.52 mm | 23.6 |
-//! | 30 % | 51.5 % | 93.5 % | 98.9 % | 100.0 % | 100.0 % | 100.0 % | 2.48 mm | 27.0 |
-//! | 45 % | 38.9 % | 88.2 % | 97.6 % | 99.9 % | 100.0 % | 100.0 % | 2.49 mm | 31.6 |
-//! | 60 % | 27.5 % | 78.0 % | 94.8 % | 99.8 % | 100.0 % | 100.0 % | 2.47 mm | 37.2 |
+//! | 0 % | 40.1 % | 80.3 % | 92.3 % | 99.3 % | 100.0 % | 100.0 % | 2.64 mm | 38.4 |
+//! | 15 % | 41.7 % | 83.3 % | 94.3 % | 99.2 % | 100.0 % | 100.0 % | 2.65 mm | 37.1 |
+//! | 30 % | 43.0 % | 83.1 % | 95.9 % | 99.6 % | 100.0 % | 100.0 % | 2.57 mm | 37.0 |
+//! | 45 % | 37.5 % | 85.7 % | 96.3 % | 99.7 % | 100.0 % | 100.0 % | 2.54 mm | 37.8 |
+//! | 60 % | 35.9 % | 85.9 % | 96.7 % | 99.9 % | 100.0 % | 100.0 % | 2.46 mm | 38.8 |
 //!
-//! 1000 targets, seed 2024, final distances and steps at 3.0 mm; 414 532 steps in 1321 s.
+//! 1000 targets, seed 2024, final distances and steps at 3.0 mm; 480 822 steps in 1289 s (373 steps/s).
 //!
-//! The pass mark (≥ 90 % within 3 mm at noise 0, 15 and 30 %) holds. Although π1 was trained
-//! to stop at 3 mm, episodes that go on to 1 or 2 mm reach them often (the 0 % and 10 % of the
-//! earlier table counted only the step where the 3 mm episode ended). Figures:
-//! `assets/policies/pi1-free-cylinder/eval/success_vs_tolerance.png` (success versus
-//! tolerance) and `assets/policies/pi1-free-cylinder/eval/final_distance_density.png` (final
-//! distance densities).
+//! The pass mark (≥ 90 % within 3 mm at noise 0, 15 and 30 %) holds, but this π1 is less
+//! precise than the one it replaces (100.0 % within 3 mm and 68.3 % within 1 mm at noise 0).
+//! That one was trained on the tet element and by older trainers, with a resume partway. Its
+//! near misses go on towards the target, and noise helps them get in (92.3 % at noise 0,
+//! 95.9 % at 30 %). Figures: `assets/policies/pi1-free-cylinder/eval/success_vs_tolerance.png`
+//! (success versus tolerance) and
+//! `assets/policies/pi1-free-cylinder/eval/final_distance_density.png` (final distance
+//! densities).
 //!
 //! Training (`assets/policies/pi1-free-cylinder/metrics.csv`): 1 200 128 environment steps,
-//! 25 891 episodes (the paper: 52 634), 586 updates, 47 min 49 s of wall time on this 2-core
-//! machine while other builds and tests ran beside it; median 444 env steps/s including the
-//! updates. The training success rate (stochastic policy) passed 90 % after 616 k steps
-//! (27 min). Curve: `assets/policies/pi1-free-cylinder/training.png`.
+//! 21 688 episodes (the paper: 52 634) and 586 updates. It took 1 h 25 min of wall time on
+//! this 2-core machine, beside builds, the Pendulum runs and tests: a median of 310 env steps/s
+//! including the updates. The training success rate (stochastic policy) passed 90 % after
+//! 311 k steps (29 min) and 95 % after 461 k steps, and ended at 98 %. Curve:
+//! `assets/policies/pi1-free-cylinder/training.png`.
 //!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!
 //! `assets/policies/pi2-free-sphere`: π1 retrained on `free-sphere` with the paper's 20 mm
-//! tolerance (the retrain strategy; the paper does not say how π2 started).
+//! tolerance (the retrain strategy; the paper does not say how π2 started). It started from
+//! the π1 shipped before `3a3eb8e`, trained on the tet element; the π1 shipped now is a
+//! fresh run.
 //!
 //! ```sh
 //! endonav train --env free-sphere --init-from assets/policies/pi1-free-cylinder --config assets/configs/navigation.toml --out runs/pi2 --steps 200000 --seed 2

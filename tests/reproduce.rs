@@ -1,0 +1,84 @@
+//! The shipped π1 can be reproduced from the committed code: the command its `run.json`
+//! records, run for its first 2 updates (`--stop-after-updates 2` leaves the budget and so
+//! the learning-rate schedule alone), writes the first 2 rows of its `metrics.csv` again,
+//! timing columns aside. That holds bit for bit on a machine with the CPU features and
+//! platform the run recorded; elsewhere the test prints what differs instead of failing.
+//! The README's training command is the recorded one.
+
+mod common;
+use common::{endonav, scratch};
+
+use endonav::rl::run_folder::read_run_info;
+use endonav::util::Provenance;
+use std::path::Path;
+
+const PI1: &str = "assets/policies/pi1-free-cylinder";
+
+/// The columns that time the run rather than say what it computed.
+const TIMING: [&str; 2] = ["wall_s", "SPS"];
+
+/// `metrics.csv`'s first `n` rows with the timing columns taken out, as text.
+fn rows_without_timing(path: &Path, n: usize) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines
+        .take(n)
+        .map(|l| {
+            l.split(',')
+                .zip(&header)
+                .filter(|(_, h)| !TIMING.contains(h))
+                .map(|(v, h)| format!("{h}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect()
+}
+
+#[test]
+fn the_shipped_pi1_reproduces_its_first_two_updates() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let shipped = root.join(PI1);
+    let info = read_run_info(&shipped).expect("π1 ships its run.json");
+    let started = info.started.expect("π1's run.json records its command");
+    let args: Vec<String> = started.command[1..].to_vec();
+
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let command = format!("endonav {}", args.join(" "));
+    assert!(
+        readme.contains(&command),
+        "the README does not give π1's recorded command `{command}`"
+    );
+
+    let out = scratch("reproduce-pi1");
+    let mut rerun = args.clone();
+    let at = rerun.iter().position(|a| a == "--out").unwrap() + 1;
+    rerun[at] = out.join("run").to_str().unwrap().into();
+    rerun.extend(["--stop-after-updates".into(), "2".into()]);
+    let rerun: Vec<&str> = rerun.iter().map(String::as_str).collect();
+    let (code, _, err) = endonav(&rerun);
+    assert_eq!(code, 0, "{rerun:?}: {err}");
+
+    let want = rows_without_timing(&shipped.join("metrics.csv"), 2);
+    let got = rows_without_timing(&out.join("run/metrics.csv"), 2);
+    assert_eq!(got.len(), 2, "the rerun wrote {} rows", got.len());
+    let machine = Provenance::current().differences(&started);
+    let hardware: Vec<&String> = machine
+        .iter()
+        .filter(|d| !d.starts_with("commit"))
+        .collect();
+    if got != want && !hardware.is_empty() {
+        eprintln!(
+            "π1's first 2 rows differ here; this machine is not the one it was trained on ({}):\n  shipped {want:?}\n  here    {got:?}",
+            machine.join("; ")
+        );
+        return;
+    }
+    assert_eq!(
+        got,
+        want,
+        "π1's first 2 updates do not reproduce ({}): the code they depend on changed since it was trained; retrain π1 with the README's command",
+        machine.join("; ")
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
