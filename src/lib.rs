@@ -65,13 +65,13 @@
 //! | Swing of the released robot, 206 mm free, tendon 0 at 4 mm let go at once | period 0.5625 s (rod 0.5592 s); amplitude ×0.983 per period against the rod's ×0.904 with the same damping (open: the explicit stress stiffness offsets the damping) | `endonav validate` (`swing_decay`) |
 //! | Undamped energy after that release, E from the hanging pose, 10 s | default θ = 0.65 at 1 MPa: never grows over a period; θ = 0.5 diverges within 0.6–0.83 s at 0.1, 1 and 10 MPa; θ = 0.65 diverges after 5.7 s at 0.1 MPa and grows at 10 MPa (open) | `endonav validate` (`energy_drift`) |
 //! | 10 000 random steps, extremes included | no error; kinetic + elastic energy ≤ 0.33 J | `... --test validation random -- --nocapture` |
-//! | Trainer slices (the app's unit of work), free-cylinder, 1 thread † | one environment step 3.1 ms, one minibatch update of 512 15 ms (medians over one update) | `cargo run --release -- bench --trainer` |
+//! | Trainer slices, free-cylinder, 1 thread (commit `cf43cfb`, wedge element) | one environment step 4.8–4.9 ms, one minibatch update of 512 16.8–17.7 ms (medians over one update; 3 runs, host busy) | `cargo run --release -- bench --trainer` |
 //! | Headless training throughput, 2 threads † | median 527 env steps/s including updates on a quiet machine (seed-7 run); 444 while builds shared the cores (π1's `SPS` column) | `endonav train ...` (see [`rl`], "The shipped policies"), `metrics.csv` |
 //! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread † | stomach 1.13–1.36× the free-space median over 4096 steps (seeds 1, 2: 4.20–5.38 ms against 3.59–4.74 ms on a loaded host); steps with contact 8 %, their median 1.14–1.44×; `contacts_median` 0, max 3 | `cargo run --release -- bench --scene stomach --steps 4096` |
 //! | Reachable stomach wall † | 10.2 % of the area (3323 of 35 144 triangles) from a 100 000-step sweep, 216 s on 2 threads | `cargo run --release -- reach` |
 //! | App frame rate, 1280×800 window under Xvfb, lavapipe † | training 31–32 FPS, teleoperation 40–46, π3 in the stomach 30–31.5 (medians of two runs, quiet host) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
 //! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 † | 150–190 control steps/s back to back, 30 steps/s real time, 13–14 FPS (teleoperation), 12.3 FPS while training; bundle 14.8 MB, 5.1 MB gzipped | `web/test.sh` |
-//! | Step time, default robot, random RL-scale commands † | median 2.5 ms, p95 2.9 ms, 400 steps/s when the host is quiet (up to 3.3 ms / 300 steps/s under host load); 32 M instructions per step (callgrind) | `cargo run --release -- bench` |
+//! | Step time, default robot (1599 nodes, 4392 tets), random RL-scale commands (commit `cf43cfb`, wedge element) | median 4.1–5.0 ms over 5 runs (their median 4.65 ms), p95 4.7–6.2 ms, 200–243 steps/s, on a host slower than when the tet measured 2.5 ms | `cargo run --release -- bench` |
 //!
 //! More measurements sit with what they measure: contact penetration and friction in
 //! [`sim`], the policies' evaluations and the Pendulum check in [`rl`], the app's and the
@@ -142,10 +142,12 @@
 //!   would be the way to a finer policy.
 //! - **π2 and the circle.** With a 20 mm tolerance, π2 moves on at about 19 mm from each
 //!   circle point, so the traced circle has a radius of about 35 mm, not 50 mm.
-//! - **Training time.** π1 takes 38 minutes on a quiet 2-core machine (48 with builds beside
-//!   it); the simulator's step (2.6 ms) is nearly all of it.
-//! - **Step time.** It meets the 300 steps/s bar, but only just on this shared machine, and
-//!   is far from the 1 ms aim.
+//! - **Training time.** π1 took 38 minutes on a quiet 2-core machine on the tet element,
+//!   and 1 h 25 min on the wedge element (commit `3a3eb8e`), on a slower, busy host with
+//!   builds beside it. The simulator's step is nearly all of it.
+//! - **Step time.** On the wedge element it is 4.1–5.0 ms (200–243 steps/s, commit
+//!   `cf43cfb`). That misses the 300 steps/s bar the tet element met, and is far from the
+//!   1 ms aim (issue "Speed").
 //!   - Factorizing each step is about 40 % of the time; assembly and element rotations are
 //!     most of the rest.
 //!   - A constant factorization in rotating frames was tried and diverged (see
