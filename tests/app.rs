@@ -342,3 +342,64 @@ fn pause_single_step_and_speed_follow_the_keys() {
     assert!(core.help);
     assert_eq!(core.view.mode, endonav::render::ViewMode::Tets);
 }
+
+/// Shift+click adds waypoints: the policy drives to each in the order they were added,
+/// each where a plain click on the same pixel would have put the target, and reports the
+/// route when the last is done.
+#[test]
+fn shift_clicked_waypoints_are_followed_in_order() {
+    let clock = TickClock::new(1);
+    let points = [
+        Vec3::new(0.0, 25.0, -150.0),
+        Vec3::new(20.0, 5.0, -150.0),
+        Vec3::new(-20.0, -10.0, -150.0),
+    ];
+    let mut reference = AppCore::new(Task::FreeSphere, None).unwrap();
+    let pixels: Vec<[f32; 2]> = points
+        .iter()
+        .map(|p| reference.camera.project(*p, VIEW[0], VIEW[1]).unwrap())
+        .collect();
+    let picked: Vec<[f64; 3]> = pixels
+        .iter()
+        .map(|&[x, y]| {
+            frame(
+                &mut reference,
+                &clock,
+                Default::default(),
+                vec![Command::Click { x, y }],
+            );
+            reference.scene.env.target_mm()
+        })
+        .collect();
+
+    let mut core = AppCore::new(Task::FreeSphere, None).unwrap();
+    let mut commands = vec![Command::SetMode(Mode::Policy)];
+    commands.extend(pixels.iter().map(|&[x, y]| Command::AddWaypoint { x, y }));
+    frame(&mut core, &clock, Default::default(), commands);
+    assert!(core.policy_running(), "{}", core.status);
+    let mut visited = vec![core.scene.env.target_mm()];
+    for _ in 0..3 * 130 {
+        if !core.policy_running() {
+            break;
+        }
+        frame(&mut core, &clock, Default::default(), Vec::new());
+        let t = core.scene.env.target_mm();
+        if visited.last() != Some(&t) {
+            visited.push(t);
+        }
+    }
+    assert!(
+        !core.policy_running(),
+        "the route did not end: {}",
+        core.status
+    );
+    assert_eq!(
+        visited, picked,
+        "the waypoints, in the order they were added"
+    );
+    assert!(
+        core.status.starts_with("waypoints: 3 points"),
+        "{}",
+        core.status
+    );
+}

@@ -11,6 +11,7 @@
 //! frames 60              run frames with no input
 //! click 640 360          click the 3D view at a pixel (from its top-left corner)
 //! click-point 0,25,-150  click where a world point (mm) appears
+//! waypoint-point 0,25,-150  Shift+click there: add a waypoint to the policy's route
 //! target 0,25,-150       set the target directly
 //! wait-policy 200        run frames until the policy reaches or gives up (at most 200)
 //! train 200              start training (from the loaded policy) and run 200 frames
@@ -52,8 +53,8 @@ pub enum Instr {
     Press(String),
     /// Frames without input.
     Frames(u32),
-    /// Click where a world point appears.
-    ClickPoint([f64; 3]),
+    /// Click where a world point appears (Shift+click: a waypoint, when true).
+    ClickPoint([f64; 3], bool),
     /// Frames until the policy run ends (at most).
     WaitPolicy(u32),
     /// Start training and run frames.
@@ -147,9 +148,9 @@ fn arity(head: &str) -> Option<usize> {
     Some(match head {
         "size" | "hold" | "click" => 2,
         "real-time" => 0,
-        "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "target"
-        | "wait-policy" | "train" | "train-scratch" | "seed" | "resolution" | "screenshot"
-        | "bench" => 1,
+        "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "waypoint-point"
+        | "target" | "wait-policy" | "train" | "train-scratch" | "seed" | "resolution"
+        | "screenshot" | "bench" => 1,
         _ => return None,
     })
 }
@@ -223,7 +224,8 @@ fn parse_line(line: &str) -> Result<Instr, AppError> {
                 y: px(rest.first().copied())?,
             })
         }
-        "click-point" => Instr::ClickPoint(point(need(head, arg)?)?),
+        "click-point" => Instr::ClickPoint(point(need(head, arg)?)?, false),
+        "waypoint-point" => Instr::ClickPoint(point(need(head, arg)?)?, true),
         "target" => Instr::Command(Command::SetTarget(point(need(head, arg)?)?)),
         "wait-policy" => Instr::WaitPolicy(count(arg, "wait-policy")?),
         "train" => Instr::Train {
@@ -316,7 +318,7 @@ impl Runner {
                 self.frames_left = match &instr {
                     Instr::Hold(_, n) | Instr::Frames(n) | Instr::WaitPolicy(n) => *n,
                     Instr::Train { frames, .. } => *frames,
-                    Instr::Command(_) | Instr::Press(_) | Instr::ClickPoint(_) => 1,
+                    Instr::Command(_) | Instr::Press(_) | Instr::ClickPoint(..) => 1,
                     Instr::Size(..)
                     | Instr::Seed(_)
                     | Instr::Screenshot(_)
@@ -365,10 +367,13 @@ impl Runner {
                     }
                 }
                 Instr::Command(c) => app.injected.commands.push(c.clone()),
-                Instr::ClickPoint(p) => {
+                Instr::ClickPoint(p, waypoint) => {
                     let [w, h] = app.view_px;
                     let at = Vec3::from_array(p.map(|v| v as f32));
                     match app.core.camera.project(at, w, h) {
+                        Some([x, y]) if *waypoint => {
+                            app.injected.commands.push(Command::AddWaypoint { x, y })
+                        }
                         Some([x, y]) => app.injected.commands.push(Command::Click { x, y }),
                         None => app.core.status = format!("{p:?} is behind the camera"),
                     }

@@ -70,7 +70,7 @@ pub fn pressed(key: Key) -> Option<Command> {
 }
 
 /// Every key and what it does, for the help overlay and the README.
-pub const HELP: [(&str, &str); 22] = [
+pub const HELP: [(&str, &str); 23] = [
     ("Q / A", "pull / release tendon 0 (+x)"),
     ("W / S", "pull / release tendon 1 (-y)"),
     ("E / D", "pull / release tendon 2 (-x)"),
@@ -84,6 +84,10 @@ pub const HELP: [(&str, &str); 22] = [
     (
         "click",
         "set the target (the policy drives to it in policy mode)",
+    ),
+    (
+        "Shift+click",
+        "add a waypoint: the policy follows them in order",
     ),
     ("drag / right-drag", "orbit / pan the camera"),
     ("wheel", "zoom"),

@@ -67,6 +67,7 @@
 //! | = / − | simulation speed ×2 / ×½ (×1/16 to ×4: four control steps a frame at most) |
 //! | 1 / 2 / 3 | mode: teleoperation / policy / training |
 //! | click, drag, right-drag, wheel | set the target, orbit, pan, zoom |
+//! | Shift+click | add a waypoint: the policy follows the waypoints in order |
 //! | Home (or 0), B | reset the camera, frame the whole robot |
 //! | V | view: surface / tets / cut |
 //! | N, C | a random target driven by the policy, the Fig. 8 circle |
@@ -80,7 +81,11 @@
 //! enters through are passed) and snaps it to the nearest point of the reachable wall; in free
 //! space it takes the cylinder side, or the point of the ray nearest the ball's centre. In
 //! policy mode the loaded policy then drives the tip there closed loop until it is within the
-//! tolerance or 128 steps pass. On start free-cylinder loads π1, free-sphere π2 and the
+//! tolerance or 128 steps pass. Shift+click picks a point the same way and adds it to a
+//! route of waypoints, which the policy follows in order as `endonav path` does (moving on
+//! at its tolerance or after 128 steps); a route can grow while it runs, and a running
+//! single target becomes its first point. The status line reports the route's median and
+//! largest error when it ends. On start free-cylinder loads π1, free-sphere π2 and the
 //! stomach π3, from `assets/policies/`. The circle button runs Fig. 8 the way `endonav circle`
 //! does (20 points, r = 50 mm; free-space scenes only).
 //!

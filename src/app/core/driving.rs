@@ -1,7 +1,8 @@
 //! The robot's control steps: how many a frame runs (the elapsed time at the chosen speed,
 //! or one while single-stepping), whose action each takes (the keys', or the policy's
 //! while it drives toward a target), and the policy's runs themselves: to a clicked or
-//! random target, and along the Fig. 8 circle, point after point.
+//! random target, and along a route point after point (the Fig. 8 circle, or waypoints
+//! added by Shift+click).
 
 use super::framing::pick;
 use super::{AppCore, FrameInput, HeldKeys, Mode, PolicyRun, TRAIL_LEN};
@@ -102,14 +103,16 @@ impl AppCore {
             run.steps = 0;
             self.scene.env.retarget(p);
             self.status = format!(
-                "Fig. 8 circle: point {} of {}",
+                "{}: point {} of {}",
+                run.route_name,
                 run.next_circle_point,
                 run.circle.len()
             );
         } else {
             let errors = &run.circle_errors;
             self.status = format!(
-                "Fig. 8 circle: {} points, median error {:.1} mm, max {:.1} mm",
+                "{}: {} points, median error {:.1} mm, max {:.1} mm",
+                run.route_name,
                 errors.len(),
                 crate::util::median(errors),
                 errors.iter().copied().fold(0.0, f64::max)
@@ -139,6 +142,7 @@ impl AppCore {
             if self.scene.policy.is_some() {
                 self.run = Some(PolicyRun {
                     steps: 0,
+                    route_name: "",
                     circle: Vec::new(),
                     next_circle_point: 0,
                     circle_errors: Vec::new(),
@@ -171,8 +175,52 @@ impl AppCore {
         self.mode = Mode::Policy;
         self.drive_to(points[0]);
         if let Some(run) = &mut self.run {
+            run.route_name = "Fig. 8 circle";
             run.circle = points;
             run.next_circle_point = 1;
+        }
+        Ok(())
+    }
+
+    /// Adds the point under pixel `(x, y)` (picked as a click is) to the policy's route of
+    /// waypoints: a route under way grows, a run to one target becomes a route that goes on
+    /// from it, and otherwise the policy sets off for this first point.
+    pub(super) fn add_waypoint(
+        &mut self,
+        x: f32,
+        y: f32,
+        viewport: [f32; 2],
+    ) -> Result<(), AppError> {
+        if self.scene.policy.is_none() {
+            return Err(AppError::Refused("waypoints need a policy".into()));
+        }
+        let Some(point) = self.pick_at(x, y, viewport)? else {
+            return Ok(());
+        };
+        self.mode = Mode::Policy;
+        let target = self.scene.env.target_mm();
+        match &mut self.run {
+            Some(run) if run.route_name == "Fig. 8 circle" => {
+                return Err(AppError::Refused(
+                    "the Fig. 8 circle is running: waypoints wait until it ends".into(),
+                ));
+            }
+            Some(run) if run.circle.is_empty() => {
+                run.circle = vec![target, point];
+                run.next_circle_point = 1;
+            }
+            Some(run) => run.circle.push(point),
+            None => {
+                self.drive_to(point);
+                if let Some(run) = &mut self.run {
+                    run.circle = vec![point];
+                    run.next_circle_point = 1;
+                }
+            }
+        }
+        if let Some(run) = &mut self.run {
+            run.route_name = "waypoints";
+            self.status = format!("waypoints: {} in the route", run.circle.len());
         }
         Ok(())
     }
@@ -181,15 +229,27 @@ impl AppCore {
     /// the reachable wall, in the stomach; the region's surface (cylinder side) or the
     /// depth of its centre (ball) in free space.
     pub(super) fn click(&mut self, x: f32, y: f32, viewport: [f32; 2]) -> Result<(), AppError> {
+        if let Some(target) = self.pick_at(x, y, viewport)? {
+            self.drive_to(target);
+        }
+        Ok(())
+    }
+
+    /// The target under pixel `(x, y)` as a click picks it (none in an empty viewport).
+    fn pick_at(
+        &mut self,
+        x: f32,
+        y: f32,
+        viewport: [f32; 2],
+    ) -> Result<Option<[f64; 3]>, AppError> {
         let [w, h] = viewport;
         if w < 1.0 || h < 1.0 {
-            return Ok(());
+            return Ok(None);
         }
         let ray = self.camera.ray(x, y, w, h);
         let target = pick(&self.scene.env, ray.origin, ray.dir)
             .ok_or_else(|| AppError::Refused("the click missed the target region".into()))?;
         self.last_pick_snap_mm = Some(target.1);
-        self.drive_to(target.0);
-        Ok(())
+        Ok(Some(target.0))
     }
 }

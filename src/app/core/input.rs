@@ -117,6 +117,14 @@ pub enum Command {
         /// Pixel row from the top.
         y: f32,
     },
+    /// A Shift+click in the 3D view at pixel `(x, y)`: add the point there to the policy's
+    /// route of waypoints, which it follows in order.
+    AddWaypoint {
+        /// Pixel column from the left.
+        x: f32,
+        /// Pixel row from the top.
+        y: f32,
+    },
     /// Set the target (mm) directly.
     SetTarget([f64; 3]),
     /// A random target from the scene's region, driven by the policy.

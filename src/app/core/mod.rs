@@ -34,6 +34,9 @@ use std::time::Duration;
 #[derive(Clone, Debug, PartialEq)]
 struct PolicyRun {
     steps: u32,
+    /// What the route is, for the status line ("Fig. 8 circle", "waypoints").
+    route_name: &'static str,
+    /// The route's points, in order (empty: one target).
     circle: Vec<[f64; 3]>,
     next_circle_point: usize,
     /// Tip-target distance (mm) when each circle point was left.
@@ -237,6 +240,7 @@ impl AppCore {
             Command::SetMode(m) => self.set_mode(*m)?,
             Command::SetScene(k) => self.set_scene(*k)?,
             Command::Click { x, y } => self.click(*x, *y, viewport)?,
+            Command::AddWaypoint { x, y } => self.add_waypoint(*x, *y, viewport)?,
             Command::SetTarget(p) => self.drive_to(*p),
             Command::RandomTarget => {
                 let target = self.random_target();

@@ -61,9 +61,11 @@ impl AppUi {
             && let Some(p) = response.interact_pointer_pos()
         {
             let local = (p - rect.min) * ppp;
-            self.pending.push(Command::Click {
-                x: local.x,
-                y: local.y,
+            let (x, y) = (local.x, local.y);
+            self.pending.push(if ui.input(|i| i.modifiers.shift) {
+                Command::AddWaypoint { x, y }
+            } else {
+                Command::Click { x, y }
             });
         }
         if !first_pass {
