@@ -14,16 +14,27 @@ use crate::util::{median, write_atomically};
 use serde_json::{Value, json};
 use std::path::Path;
 
+/// One point of the route and what the policy made of it (the report's `points` rows).
+#[derive(serde::Serialize)]
+pub struct PointOutcome {
+    /// Its place in the route.
+    pub point: usize,
+    /// The point (mm).
+    pub planned_mm: [f64; 3],
+    /// The tip when the policy moved on (mm).
+    pub reached_mm: [f64; 3],
+    /// The tip-point distance then (mm).
+    pub error_mm: f64,
+    /// Control steps spent on it.
+    pub steps: u32,
+    /// Reached within the tolerance.
+    pub success: bool,
+}
+
 /// What following the points gave.
 pub struct Followed {
-    /// The points, in order (mm).
-    pub planned: Vec<[f64; 3]>,
-    /// The tip when the policy moved on from each point (mm).
-    pub reached: Vec<[f64; 3]>,
-    /// The tip-target distance then (mm).
-    pub errors: Vec<f64>,
-    /// One JSON object per point.
-    pub rows: Vec<Value>,
+    /// Every point, in order.
+    pub points: Vec<PointOutcome>,
     /// The policy's training tolerance, at which it moves on (mm).
     pub tolerance_mm: f64,
 }
@@ -42,29 +53,24 @@ pub fn follow(policy: &Policy, planned: Vec<[f64; 3]>) -> Result<Followed, CliEr
     let tolerance_mm = policy.meta.tolerance_mm.unwrap_or(20.0);
     let mut env = nav_env(Task::FreeSphere, tolerance_mm, None)?;
     env.reset(0);
-    let (mut reached, mut errors, mut rows) = (Vec::new(), Vec::new(), Vec::new());
-    for (k, p) in planned.iter().enumerate() {
-        env.retarget(*p);
+    let mut points = Vec::with_capacity(planned.len());
+    for (k, p) in planned.into_iter().enumerate() {
+        env.retarget(p);
         let o = drive_to_target(&mut env, policy, 0.0, 0, tolerance_mm);
         if let Some(e) = &o.error {
             return Err(CliError::run(format!("point {k}: simulation error: {e}")));
         }
-        reached.push(o.final_tip_mm);
-        errors.push(o.final_distance_mm);
-        rows.push(json!({
-            "point": k,
-            "planned_mm": p,
-            "reached_mm": o.final_tip_mm,
-            "error_mm": o.final_distance_mm,
-            "steps": o.steps,
-            "success": o.success,
-        }));
+        points.push(PointOutcome {
+            point: k,
+            planned_mm: p,
+            reached_mm: o.final_tip_mm,
+            error_mm: o.final_distance_mm,
+            steps: o.steps,
+            success: o.success,
+        });
     }
     Ok(Followed {
-        planned,
-        reached,
-        errors,
-        rows,
+        points,
         tolerance_mm,
     })
 }
@@ -72,17 +78,22 @@ pub fn follow(policy: &Policy, planned: Vec<[f64; 3]>) -> Result<Followed, CliEr
 impl Followed {
     /// Median error (mm).
     pub fn median_error_mm(&self) -> f64 {
-        median(&self.errors)
+        median(&self.errors())
     }
 
     /// Largest error (mm).
     pub fn max_error_mm(&self) -> f64 {
-        self.errors.iter().copied().fold(0.0, f64::max)
+        self.errors().into_iter().fold(0.0, f64::max)
     }
 
     /// Points reached within the tolerance.
     pub fn successes(&self) -> usize {
-        self.rows.iter().filter(|r| r["success"] == true).count()
+        self.points.iter().filter(|p| p.success).count()
+    }
+
+    /// Every point's error (mm), in order.
+    fn errors(&self) -> Vec<f64> {
+        self.points.iter().map(|p| p.error_mm).collect()
     }
 
     /// The report: `head`'s fields (what was followed), then the errors and every point.
@@ -92,7 +103,7 @@ impl Followed {
         report["median_error_mm"] = json!(self.median_error_mm());
         report["max_error_mm"] = json!(self.max_error_mm());
         report["successes"] = json!(self.successes());
-        report["points"] = json!(self.rows);
+        report["points"] = json!(self.points);
         report
     }
 
@@ -131,17 +142,16 @@ impl Followed {
         let mut csv = String::from(
             "point,planned_x_mm,planned_y_mm,planned_z_mm,reached_x_mm,reached_y_mm,reached_z_mm,error_mm\n",
         );
-        for (k, (p, r)) in self.planned.iter().zip(&self.reached).enumerate() {
+        for o in &self.points {
+            let (p, r) = (o.planned_mm, o.reached_mm);
             csv.push_str(&format!(
-                "{k},{},{},{},{},{},{},{}\n",
-                p[0], p[1], p[2], r[0], r[1], r[2], self.errors[k]
+                "{},{},{},{},{},{},{},{}\n",
+                o.point, p[0], p[1], p[2], r[0], r[1], r[2], o.error_mm
             ));
         }
         write_atomically(&dir.join(format!("{name}.csv")), &csv)?;
-        charts::circle(
-            &self.planned,
-            &self.reached,
-            &dir.join(format!("{name}.png")),
-        )
+        let planned: Vec<[f64; 3]> = self.points.iter().map(|o| o.planned_mm).collect();
+        let reached: Vec<[f64; 3]> = self.points.iter().map(|o| o.reached_mm).collect();
+        charts::circle(&planned, &reached, &dir.join(format!("{name}.png")))
     }
 }

@@ -32,9 +32,7 @@ pub struct PathArgs {
 pub fn run(args: &PathArgs) -> Result<String, CliError> {
     let planned = read_points(&args.points)?;
     let dir = args.policy.clone().unwrap_or_else(|| {
-        let name = Task::FreeSphere
-            .shipped_policy()
-            .unwrap_or("pi2-free-sphere");
+        let name = Task::FreeSphere.shipped_policy().unwrap_or_default();
         crate::app::scenes::assets_dir().join("policies").join(name)
     });
     let policy = free_space_policy(&dir)?;
@@ -45,7 +43,7 @@ pub fn run(args: &PathArgs) -> Result<String, CliError> {
     }));
     let what = format!(
         "{} points of {}",
-        followed.planned.len(),
+        followed.points.len(),
         args.points.display()
     );
     followed.output(("path", &what), &report, args.out.as_deref(), args.json)

@@ -5,7 +5,7 @@
 //! added by Shift+click).
 
 use super::framing::pick;
-use super::{AppCore, FrameInput, HeldKeys, Mode, PolicyRun, TRAIL_LEN};
+use super::{AppCore, FrameInput, HeldKeys, Mode, PolicyRun, RouteKind, TRAIL_LEN};
 use crate::app::error::AppError;
 use crate::rl::{StepResult, Task};
 use web_time::Instant;
@@ -74,7 +74,7 @@ impl AppCore {
         self.last_step = Some(result);
     }
 
-    /// Ends a policy run on success or at the episode's step limit, or moves the circle on.
+    /// Ends a policy run on success or at the episode's step limit, or moves the route on.
     fn advance_run(&mut self, result: &StepResult) {
         let Some(run) = &mut self.run else { return };
         run.steps += 1;
@@ -82,7 +82,7 @@ impl AppCore {
         if !done {
             return;
         }
-        if run.circle.is_empty() {
+        if run.kind == RouteKind::Target {
             self.status = format!(
                 "{} in {} steps, {:.1} mm from the target",
                 if result.success {
@@ -96,23 +96,23 @@ impl AppCore {
             self.run = None;
             return;
         }
-        run.circle_errors.push(result.distance_mm);
-        if run.next_circle_point < run.circle.len() {
-            let p = run.circle[run.next_circle_point];
-            run.next_circle_point += 1;
+        run.errors.push(result.distance_mm);
+        if run.next_point < run.route.len() {
+            let p = run.route[run.next_point];
+            run.next_point += 1;
             run.steps = 0;
             self.scene.env.retarget(p);
             self.status = format!(
                 "{}: point {} of {}",
-                run.route_name,
-                run.next_circle_point,
-                run.circle.len()
+                run.kind.name(),
+                run.next_point,
+                run.route.len()
             );
         } else {
-            let errors = &run.circle_errors;
+            let errors = &run.errors;
             self.status = format!(
                 "{}: {} points, median error {:.1} mm, max {:.1} mm",
-                run.route_name,
+                run.kind.name(),
                 errors.len(),
                 crate::util::median(errors),
                 errors.iter().copied().fold(0.0, f64::max)
@@ -142,10 +142,10 @@ impl AppCore {
             if self.scene.policy.is_some() {
                 self.run = Some(PolicyRun {
                     steps: 0,
-                    route_name: "",
-                    circle: Vec::new(),
-                    next_circle_point: 0,
-                    circle_errors: Vec::new(),
+                    kind: RouteKind::Target,
+                    route: Vec::new(),
+                    next_point: 0,
+                    errors: Vec::new(),
                 });
             } else {
                 self.status = "no policy loaded: drive with the keys".into();
@@ -175,9 +175,9 @@ impl AppCore {
         self.mode = Mode::Policy;
         self.drive_to(points[0]);
         if let Some(run) = &mut self.run {
-            run.route_name = "Fig. 8 circle";
-            run.circle = points;
-            run.next_circle_point = 1;
+            run.kind = RouteKind::Circle;
+            run.route = points;
+            run.next_point = 1;
         }
         Ok(())
     }
@@ -200,27 +200,27 @@ impl AppCore {
         self.mode = Mode::Policy;
         let target = self.scene.env.target_mm();
         match &mut self.run {
-            Some(run) if run.route_name == "Fig. 8 circle" => {
+            Some(run) if run.kind == RouteKind::Circle => {
                 return Err(AppError::Refused(
                     "the Fig. 8 circle is running: waypoints wait until it ends".into(),
                 ));
             }
-            Some(run) if run.circle.is_empty() => {
-                run.circle = vec![target, point];
-                run.next_circle_point = 1;
+            Some(run) if run.kind == RouteKind::Target => {
+                run.route = vec![target, point];
+                run.next_point = 1;
             }
-            Some(run) => run.circle.push(point),
+            Some(run) => run.route.push(point),
             None => {
                 self.drive_to(point);
                 if let Some(run) = &mut self.run {
-                    run.circle = vec![point];
-                    run.next_circle_point = 1;
+                    run.route = vec![point];
+                    run.next_point = 1;
                 }
             }
         }
         if let Some(run) = &mut self.run {
-            run.route_name = "waypoints";
-            self.status = format!("waypoints: {} in the route", run.circle.len());
+            run.kind = RouteKind::Waypoints;
+            self.status = format!("waypoints: {} in the route", run.route.len());
         }
         Ok(())
     }

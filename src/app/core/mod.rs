@@ -30,17 +30,39 @@ use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// A policy driving the tip to one target, or along the circle.
+/// A policy driving the tip to one target, or along a route of points.
 #[derive(Clone, Debug, PartialEq)]
 struct PolicyRun {
     steps: u32,
-    /// What the route is, for the status line ("Fig. 8 circle", "waypoints").
-    route_name: &'static str,
-    /// The route's points, in order (empty: one target).
-    circle: Vec<[f64; 3]>,
-    next_circle_point: usize,
-    /// Tip-target distance (mm) when each circle point was left.
-    circle_errors: Vec<f64>,
+    /// What the route is.
+    kind: RouteKind,
+    /// The route's points, in order (empty for one target).
+    route: Vec<[f64; 3]>,
+    next_point: usize,
+    /// Tip-target distance (mm) when each route point was left.
+    errors: Vec<f64>,
+}
+
+/// What a policy run follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum RouteKind {
+    /// One target (a click, a random target).
+    Target,
+    /// The Fig. 8 circle.
+    Circle,
+    /// Waypoints added by Shift+click.
+    Waypoints,
+}
+
+impl RouteKind {
+    /// Its name in the status line.
+    fn name(self) -> &'static str {
+        match self {
+            Self::Target => "target",
+            Self::Circle => "Fig. 8 circle",
+            Self::Waypoints => "waypoints",
+        }
+    }
 }
 
 /// Training state shown in the app.
