@@ -25,6 +25,10 @@
 //! - [`render`]: draws plain scene data with wgpu and knows neither `sim` nor `rl`.
 //! - [`app`]: glues them into the interactive app (window, headless, autotest, browser).
 //! - [`cli`] and `main`: the headless commands and the `endonav` command line.
+//! - `pybind` (cargo feature `python`, built by maturin from `pyproject.toml`): the Python
+//!   extension `endonav._endonav` under the package in `src/python/endonav` (Gymnasium
+//!   environments, a vector environment on Rust threads, Stable-Baselines3 and Ray Tune
+//!   sweeps; their docs are the package's docstrings and the README's "Python").
 //!
 //! Where to read more: world frame, units, the robot, the stomach wall and contact in
 //! [`sim`]; the environments, PPO, training, evaluation and the shipped policies in [`rl`];
@@ -168,3 +172,6 @@ pub mod validate;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+
+#[cfg(all(feature = "python", not(target_arch = "wasm32")))]
+pub mod pybind;

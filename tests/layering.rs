@@ -1,7 +1,7 @@
 //! The layers and the files' import graph, read from the sources.
 //!
 //! Layers go one way: `util` ← `sim` ← `rl` ← `render` (plain data, knows neither sim nor
-//! rl) ← `app` ← `cli` / `main`. Beside them, `validate` (the independent references the
+//! rl) ← `app` ← `cli` / `main` ← `pybind` (the Python extension, above everything). Beside them, `validate` (the independent references the
 //! FEM is checked against) may use `util` and the simulator's configuration types
 //! (`sim::config`) and nothing else of the crate, so it shares no FEM code; only `cli` may
 //! use it. Every `crate::…`, `super::…` and `self::…` path in a file
@@ -14,18 +14,21 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const LAYERS: [&str; 7] = ["util", "sim", "validate", "rl", "render", "app", "cli"];
+const LAYERS: [&str; 8] = [
+    "util", "sim", "validate", "rl", "render", "app", "cli", "pybind",
+];
 
 /// The layers each layer must not reach.
 fn forbidden(layer: &str) -> &'static [&'static str] {
     match layer {
-        "util" => &["sim", "validate", "rl", "render", "app", "cli"],
-        "sim" => &["validate", "rl", "render", "app", "cli"],
+        "util" => &["sim", "validate", "rl", "render", "app", "cli", "pybind"],
+        "sim" => &["validate", "rl", "render", "app", "cli", "pybind"],
         // Its `sim` paths are limited to `sim::config` by `validate_uses_only_sim_config`.
-        "validate" => &["rl", "render", "app", "cli"],
-        "rl" => &["validate", "render", "app", "cli"],
-        "render" => &["sim", "validate", "rl", "app", "cli"],
-        "app" => &["validate", "cli"],
+        "validate" => &["rl", "render", "app", "cli", "pybind"],
+        "rl" => &["validate", "render", "app", "cli", "pybind"],
+        "render" => &["sim", "validate", "rl", "app", "cli", "pybind"],
+        "app" => &["validate", "cli", "pybind"],
+        "cli" | "top" => &["pybind"],
         _ => &[],
     }
 }
@@ -593,6 +596,15 @@ fn validate_uses_no_crate_but_nalgebra() {
 #[test]
 fn render_uses_no_learning_or_ui_shell_crate() {
     check_crates("render", &["burn", "egui", "winit", "eframe", "clap"]);
+}
+
+#[test]
+fn only_the_python_binding_uses_pyo3() {
+    for layer in [
+        "util", "sim", "validate", "rl", "render", "app", "cli", "top",
+    ] {
+        check_crates(layer, &["pyo3"]);
+    }
 }
 
 #[test]

@@ -3,12 +3,13 @@
 //! ([`args`]). Each command's file holds its options struct (the clap arguments) and its
 //! `run`, which returns the text to print or a [`CliError`]. Every error of the layers
 //! below reaches the user through that type, once, as one line naming the problem and an
-//! exit code: 2 for bad input, 1 for a failure while running.
+//! exit code: 2 for bad input, 1 for a failure while running ([`entry`]).
 
 pub mod args;
 pub mod bench;
 pub mod charts;
 pub mod circle;
+pub mod entry;
 pub mod error;
 pub mod eval;
 pub mod follow;

@@ -281,7 +281,8 @@ impl NavEnv {
         .map(|v| v as f32)
     }
 
-    fn distance_mm(&self) -> f64 {
+    /// The tip-target distance (mm).
+    pub fn distance_mm(&self) -> f64 {
         let tip = self.world.tip_mm();
         (0..3)
             .map(|k| (tip[k] - self.target_mm[k]).powi(2))

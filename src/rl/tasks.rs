@@ -164,3 +164,15 @@ pub fn parse_tolerance(s: &str) -> Result<f64, String> {
     }
     Ok(v)
 }
+
+/// `env` with its robot replaced by `mesh`: the same world settings, wall, target region
+/// and MDP (a Gmsh robot in any task).
+pub fn with_robot_mesh(env: &NavEnv, mesh: &crate::sim::TetMesh) -> Result<NavEnv, RlError> {
+    let mut world = crate::sim::World::new(env.world().model().config.clone(), mesh)?;
+    world.set_obstacle(env.world().obstacle().cloned())?;
+    Ok(NavEnv::new(
+        world,
+        env.region().clone(),
+        env.config().clone(),
+    ))
+}

@@ -2,7 +2,6 @@
 //! region ([`pick`]), and the cameras that frame a scene ([`default_camera`]) or the whole
 //! robot. Geometry only, in millimetres: no state of the app.
 
-use super::super::scenes::LoadedScene;
 use crate::render::Camera;
 use crate::rl::reach::WallTargets;
 use crate::rl::{NavEnv, TargetRegion};
@@ -90,13 +89,13 @@ fn pick_in_ball(
 }
 
 /// The scene's default camera: the distal sections and the target region.
-pub fn default_camera(scene: &LoadedScene) -> Camera {
+pub fn default_camera(env: &NavEnv) -> Camera {
     let (yaw, pitch) = (0.9, 0.25);
-    match scene.env.region() {
+    match env.region() {
         // The reachable wall and the robot's free part: the region the targets come from.
         TargetRegion::Wall(targets) => {
             let (lo, hi) = targets.bounds();
-            let (rlo, rhi) = bounds(scene.env.world().positions().iter().filter_map(|p| {
+            let (rlo, rhi) = bounds(env.world().positions().iter().filter_map(|p| {
                 let mm: [f64; 3] = m3_to_mm((*p).into());
                 (mm[2] < 0.0).then_some(mm)
             }));

@@ -154,7 +154,7 @@ impl AppCore {
     pub fn new(kind: Task, stomach: Option<&Path>) -> Result<Self, AppError> {
         let scene = scenes::load(kind, stomach)?;
         let template = scene.env.clone();
-        let camera = default_camera(&scene);
+        let camera = default_camera(&scene.env);
         let status = match &scene.policy {
             Some(_) => format!("{}: policy {}", kind.name(), scene.policy_source),
             None => format!("{}: {}", kind.name(), scene.policy_source),
@@ -253,7 +253,7 @@ impl AppCore {
             Command::ResetRobot => self.reset_robot(),
             Command::CycleView => self.view.mode = self.view.mode.next(),
             Command::SetView(m) => self.view.mode = *m,
-            Command::ResetCamera => self.camera = default_camera(&self.scene),
+            Command::ResetCamera => self.camera = default_camera(&self.scene.env),
             Command::FrameRobot => {
                 self.camera = framing::robot_camera(self.shown_env(), &self.camera);
             }

@@ -1,0 +1,66 @@
+//! `render_mode="rgb_array"`: an environment drawn offscreen as the app draws it (the
+//! scene's default camera, the target and its tolerance sphere) on the headless wgpu
+//! device, read back as RGB bytes.
+
+use crate::app::core::default_camera;
+use crate::app::scene::{SceneStatics, scene_of};
+use crate::render::canvas::COLOR_FORMAT;
+use crate::render::headless::HeadlessGpu;
+use crate::render::scene::TargetMarker;
+use crate::render::{Canvas, RenderError, Renderer, ViewOptions};
+use crate::rl::NavEnv;
+
+/// The device, the renderer and the last canvas (kept while the size stays).
+pub struct Frames {
+    gpu: HeadlessGpu,
+    renderer: Renderer,
+    statics: SceneStatics,
+    canvas: Option<Canvas>,
+}
+
+impl Frames {
+    /// Opens the headless device for the scene of `env`.
+    pub fn new(env: &NavEnv) -> Result<Self, RenderError> {
+        let gpu = HeadlessGpu::new()?;
+        let renderer = Renderer::new(&gpu.device, COLOR_FORMAT);
+        Ok(Self {
+            gpu,
+            renderer,
+            statics: SceneStatics::new(env.world(), Some(env.region())),
+            canvas: None,
+        })
+    }
+
+    /// Draws `env` at `width`×`height` pixels: RGB bytes, row by row from the top.
+    pub fn draw(&mut self, env: &NavEnv, width: u32, height: u32) -> Result<Vec<u8>, RenderError> {
+        if self.canvas.as_ref().map(|c| c.size) != Some([width, height]) {
+            self.canvas = Some(Canvas::new(&self.gpu.device, width, height));
+        }
+        let canvas = self.canvas.as_ref().expect("made above");
+        let mut scene = scene_of(env.world(), &self.statics);
+        let tolerance = env.config().tolerance_mm;
+        scene.target = Some(TargetMarker {
+            position_mm: env.target_mm().map(|v| v as f32),
+            tolerance_mm: tolerance as f32,
+            reached: env.distance_mm() <= tolerance,
+        });
+        let camera = default_camera(env);
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        self.renderer.draw(
+            device,
+            queue,
+            &mut encoder,
+            canvas,
+            &scene,
+            &camera,
+            &ViewOptions::default(),
+        );
+        queue.submit([encoder.finish()]);
+        let rgba = canvas.read_rgba(device, queue)?;
+        Ok(rgba
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect())
+    }
+}
