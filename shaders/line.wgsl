@@ -5,6 +5,7 @@ struct Globals {
     view_proj: mat4x4<f32>,
     eye: vec4<f32>,
     light: vec4<f32>,
+    lamp: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;

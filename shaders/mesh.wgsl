@@ -10,6 +10,9 @@ struct Globals {
     eye: vec4<f32>,
     // Direction towards the key light (unit), w: ambient share.
     light: vec4<f32>,
+    // x: 1 for the endoscope's lamp at the eye instead of the key light; y: the distance
+    // (mm) at which the lamp's light has fallen to half.
+    lamp: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -51,6 +54,9 @@ fn shade(in: VertexOut) -> vec3<f32> {
     if (dot(n, to_eye) < 0.0) {
         n = -n;
     }
+    if (globals.lamp.x > 0.5) {
+        return lamp_shade(in.color.rgb, n, to_eye, length(globals.eye.xyz - in.world));
+    }
     let l = normalize(globals.light.xyz);
     let ambient = globals.light.w;
     let diffuse = max(dot(n, l), 0.0) * 0.55 + max(dot(n, to_eye), 0.0) * 0.35;
@@ -63,6 +69,22 @@ fn shade(in: VertexOut) -> vec3<f32> {
     s = s * s;
     let specular = s * 0.25;
     return clamp(in.color.rgb * (ambient + diffuse) + vec3<f32>(specular), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+// The endoscope's picture: one lamp at the eye (the tip), falling off with the square of
+// the distance beyond `lamp.y`, a faint ambient, and the lamp's highlight.
+fn lamp_shade(color: vec3<f32>, n: vec3<f32>, to_eye: vec3<f32>, dist_mm: f32) -> vec3<f32> {
+    let r = dist_mm / globals.lamp.y;
+    let falloff = 1.0 / (1.0 + r * r);
+    let facing = max(dot(n, to_eye), 0.0);
+    var s = facing;
+    s = s * s;
+    s = s * s;
+    s = s * s;
+    s = s * s;
+    s = s * s;
+    let lit = color * (0.03 + 1.2 * facing * falloff) + vec3<f32>(0.3 * s * falloff);
+    return clamp(lit, vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
 // For a non-sRGB target (Rgba8Unorm, Bgra8Unorm): gamma-encode here.

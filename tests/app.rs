@@ -53,19 +53,25 @@ fn frame(
     core.frame(&input, clock);
 }
 
+/// The free-cylinder scene in teleoperation, after one frame.
+fn teleop_core(clock: &dyn Clock) -> AppCore {
+    let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
+    frame(
+        &mut core,
+        clock,
+        Default::default(),
+        vec![Command::SetMode(Mode::Teleop)],
+    );
+    core
+}
+
 #[test]
 fn holding_a_tendons_key_bends_the_tip_toward_that_tendon() {
     // The documented pull keys, in tendon order.
     let pull_keys = [egui::Key::Q, egui::Key::W, egui::Key::E, egui::Key::R];
     let clock = TickClock::new(1);
     for (k, key) in pull_keys.into_iter().enumerate() {
-        let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
-        frame(
-            &mut core,
-            &clock,
-            Default::default(),
-            vec![Command::SetMode(Mode::Teleop)],
-        );
+        let mut core = teleop_core(&clock);
         let start = core.scene.env.world().tip_mm();
         let dir = core.scene.env.world().model().tendon_dirs()[k];
         let held = keys::held(|pressed| pressed == key);
@@ -401,5 +407,101 @@ fn shift_clicked_waypoints_are_followed_in_order() {
         core.status.starts_with("waypoints: 3 points"),
         "{}",
         core.status
+    );
+}
+
+#[test]
+fn a_mouse_spring_pulls_the_tip_and_the_shown_force_is_the_springs() {
+    use endonav::app::core::grab::GRAB_STIFFNESS_N_PER_MM;
+    let clock = TickClock::new(1);
+    let mut core = teleop_core(&clock);
+    let rest_tip = Vec3::from_array(core.scene.env.world().tip_mm().map(|v| v as f32));
+    // Grab the robot 8 mm above its tip and drag 30 mm to the view's right.
+    let on_axis = rest_tip + Vec3::new(0.0, 0.0, 8.0);
+    let [x0, y0] = core.camera.project(on_axis, VIEW[0], VIEW[1]).unwrap();
+    let pull = core.camera.right();
+    let [x1, y1] = core
+        .camera
+        .project(on_axis + pull * 30.0, VIEW[0], VIEW[1])
+        .unwrap();
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![
+            Command::GrabStart { x: x0, y: y0 },
+            Command::GrabMove { x: x1, y: y1 },
+        ],
+    );
+    assert!(core.grab.is_some(), "nothing grabbed: {}", core.status);
+    for _ in 0..90 {
+        frame(&mut core, &clock, Default::default(), Vec::new());
+    }
+    let world = core.scene.env.world();
+    let tip = Vec3::from_array(world.tip_mm().map(|v| v as f32));
+    let moved = (tip - rest_tip).dot(pull);
+    assert!(moved > 5.0, "the tip moved {moved:.2} mm toward the pull");
+
+    // The force shown is the spring's: stiffness × the stretch from the grabbed point,
+    // which rides on the robot's surface (within 1 mm of a surface node's circle).
+    let shown = core.grab_force_n().unwrap();
+    let grab = core.grab.as_ref().unwrap();
+    let anchor = grab.anchor_mm(world);
+    let stretch = (0..3)
+        .map(|k| (grab.mouse_mm[k] - anchor[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let newtons = shown.iter().map(|c| c * c).sum::<f64>().sqrt();
+    assert!(
+        (newtons - GRAB_STIFFNESS_N_PER_MM * stretch).abs() < 1e-9,
+        "shown {newtons} N for a {stretch:.2} mm stretch"
+    );
+    let nearest_node_mm = world
+        .positions()
+        .iter()
+        .map(|p| {
+            let p = [p.x * 1e3, p.y * 1e3, p.z * 1e3];
+            (0..3)
+                .map(|k| (p[k] - anchor[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        nearest_node_mm < 4.0,
+        "the grabbed point is {nearest_node_mm:.2} mm off the mesh"
+    );
+    // What the simulator applied in the last step sums to the force shown (the robot has
+    // settled, so the state the two were taken at differs little).
+    let applied = world
+        .external_forces()
+        .iter()
+        .fold([0.0; 3], |s, (_, f)| [s[0] + f.x, s[1] + f.y, s[2] + f.z]);
+    let gap = (0..3)
+        .map(|k| (applied[k] - shown[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        gap < 0.02 * newtons,
+        "applied {applied:?} N, shown {shown:?} N"
+    );
+
+    // Letting go ends the push and the robot springs back.
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::GrabEnd],
+    );
+    for _ in 0..90 {
+        frame(&mut core, &clock, Default::default(), Vec::new());
+    }
+    let world = core.scene.env.world();
+    assert!(world.external_forces().is_empty());
+    let back = Vec3::from_array(world.tip_mm().map(|v| v as f32));
+    assert!(
+        (back - rest_tip).length() < 0.3 * moved,
+        "the tip stayed {:.2} mm away",
+        (back - rest_tip).length()
     );
 }

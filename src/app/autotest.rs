@@ -12,6 +12,9 @@
 //! click 640 360          click the 3D view at a pixel (from its top-left corner)
 //! click-point 0,25,-150  click where a world point (mm) appears
 //! waypoint-point 0,25,-150  Shift+click there: add a waypoint to the policy's route
+//! grab-point 0,0,-112    Ctrl+press where a world point appears: grab the robot there
+//! drag-point 20,0,-112   drag the mouse spring's end to where a world point appears
+//! release                let go of the robot
 //! target 0,25,-150       set the target directly
 //! wait-policy 200        run frames until the policy reaches or gives up (at most 200)
 //! train 200              start training (from the loaded policy) and run 200 frames
@@ -40,6 +43,19 @@ use crate::util::units::{per_s_from_ms, s_to_ms};
 use glam::Vec3;
 use serde_json::{Value, json};
 
+/// What an instruction does at a world point's pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointAction {
+    /// Click: set the target.
+    Click,
+    /// Shift+click: add a waypoint.
+    Waypoint,
+    /// Ctrl+press: grab the robot with the mouse spring.
+    Grab,
+    /// Drag the spring's end there.
+    Drag,
+}
+
 /// One instruction of a script.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Instr {
@@ -53,8 +69,8 @@ pub enum Instr {
     Press(String),
     /// Frames without input.
     Frames(u32),
-    /// Click where a world point appears (Shift+click: a waypoint, when true).
-    ClickPoint([f64; 3], bool),
+    /// Act on the pixel where a world point appears.
+    ClickPoint([f64; 3], PointAction),
     /// Frames until the policy run ends (at most).
     WaitPolicy(u32),
     /// Start training and run frames.
@@ -147,10 +163,10 @@ impl Script {
 fn arity(head: &str) -> Option<usize> {
     Some(match head {
         "size" | "hold" | "click" => 2,
-        "real-time" => 0,
+        "real-time" | "release" => 0,
         "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "waypoint-point"
-        | "target" | "wait-policy" | "train" | "train-scratch" | "seed" | "resolution"
-        | "screenshot" | "bench" => 1,
+        | "grab-point" | "drag-point" | "target" | "wait-policy" | "train" | "train-scratch"
+        | "seed" | "resolution" | "screenshot" | "bench" => 1,
         _ => return None,
     })
 }
@@ -224,8 +240,11 @@ fn parse_line(line: &str) -> Result<Instr, AppError> {
                 y: px(rest.first().copied())?,
             })
         }
-        "click-point" => Instr::ClickPoint(point(need(head, arg)?)?, false),
-        "waypoint-point" => Instr::ClickPoint(point(need(head, arg)?)?, true),
+        "click-point" => Instr::ClickPoint(point(need(head, arg)?)?, PointAction::Click),
+        "waypoint-point" => Instr::ClickPoint(point(need(head, arg)?)?, PointAction::Waypoint),
+        "grab-point" => Instr::ClickPoint(point(need(head, arg)?)?, PointAction::Grab),
+        "drag-point" => Instr::ClickPoint(point(need(head, arg)?)?, PointAction::Drag),
+        "release" => Instr::Command(Command::GrabEnd),
         "target" => Instr::Command(Command::SetTarget(point(need(head, arg)?)?)),
         "wait-policy" => Instr::WaitPolicy(count(arg, "wait-policy")?),
         "train" => Instr::Train {
@@ -367,14 +386,16 @@ impl Runner {
                     }
                 }
                 Instr::Command(c) => app.injected.commands.push(c.clone()),
-                Instr::ClickPoint(p, waypoint) => {
+                Instr::ClickPoint(p, action) => {
                     let [w, h] = app.view_px;
                     let at = Vec3::from_array(p.map(|v| v as f32));
                     match app.core.camera.project(at, w, h) {
-                        Some([x, y]) if *waypoint => {
-                            app.injected.commands.push(Command::AddWaypoint { x, y })
-                        }
-                        Some([x, y]) => app.injected.commands.push(Command::Click { x, y }),
+                        Some([x, y]) => app.injected.commands.push(match action {
+                            PointAction::Click => Command::Click { x, y },
+                            PointAction::Waypoint => Command::AddWaypoint { x, y },
+                            PointAction::Grab => Command::GrabStart { x, y },
+                            PointAction::Drag => Command::GrabMove { x, y },
+                        }),
                         None => app.core.status = format!("{p:?} is behind the camera"),
                     }
                 }
@@ -442,6 +463,7 @@ fn state_entry(line: usize, text: &str, frames: u64, app: &AppUi) -> Value {
         "insert_mm": round(world.insert_mm()),
         "sim_steps": world.steps(),
         "contacts": world.contacts().len(),
+        "spring_force_n": core.grab_force_n().map(|f| f.map(|v| (v * 1e4).round() / 1e4)),
         "policy_running": core.policy_running(),
         "training": training,
         "status": core.status,

@@ -149,11 +149,23 @@ impl HeadlessApp {
 
     /// The 3D view alone as RGBA8 rows (after the last frame).
     pub fn read_view(&self) -> Result<(u32, u32, Vec<u8>), AppError> {
+        self.read_canvas(super::viewport::ViewResources::canvas)
+    }
+
+    /// The tip camera's picture-in-picture as RGBA8 rows (after a frame that showed it).
+    pub fn read_tip_view(&self) -> Result<(u32, u32, Vec<u8>), AppError> {
+        self.read_canvas(super::viewport::ViewResources::tip_canvas)
+    }
+
+    fn read_canvas(
+        &self,
+        which: fn(&super::viewport::ViewResources) -> Option<&crate::render::Canvas>,
+    ) -> Result<(u32, u32, Vec<u8>), AppError> {
         let canvas = self
             .egui_renderer
             .callback_resources
             .get::<super::viewport::ViewResources>()
-            .and_then(|v| v.canvas())
+            .and_then(which)
             .ok_or(AppError::NoView)?;
         let rgba = canvas.read_rgba(&self.gpu.device, &self.gpu.queue)?;
         Ok((canvas.size[0], canvas.size[1], rgba))

@@ -56,6 +56,7 @@ pub fn pressed(key: Key) -> Option<Command> {
         Key::V => Command::CycleView,
         Key::Home | Key::Num0 => Command::ResetCamera,
         Key::B => Command::FrameRobot,
+        Key::I => Command::ToggleTipView,
         Key::F1 | Key::H => Command::ToggleHelp,
         Key::P | Key::F12 => Command::Screenshot,
         Key::Num1 => Command::SetMode(Mode::Teleop),
@@ -70,7 +71,7 @@ pub fn pressed(key: Key) -> Option<Command> {
 }
 
 /// Every key and what it does, for the help overlay and the README.
-pub const HELP: [(&str, &str); 23] = [
+pub const HELP: [(&str, &str); 25] = [
     ("Q / A", "pull / release tendon 0 (+x)"),
     ("W / S", "pull / release tendon 1 (-y)"),
     ("E / D", "pull / release tendon 2 (-x)"),
@@ -90,10 +91,12 @@ pub const HELP: [(&str, &str); 23] = [
         "add a waypoint: the policy follows them in order",
     ),
     ("drag / right-drag", "orbit / pan the camera"),
+    ("Ctrl+drag", "pull the robot with a spring (force in N)"),
     ("wheel", "zoom"),
     ("Home or 0", "reset the camera"),
     ("B", "frame the whole robot"),
     ("V", "view: surface / tets / cut"),
+    ("I", "the tip camera's picture (the endoscope's view)"),
     ("N", "random target, driven by the policy"),
     ("C", "the Fig. 8 circle with the policy"),
     ("T", "train, starting from the loaded policy"),

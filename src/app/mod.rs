@@ -68,11 +68,43 @@
 //! | 1 / 2 / 3 | mode: teleoperation / policy / training |
 //! | click, drag, right-drag, wheel | set the target, orbit, pan, zoom |
 //! | Shift+click | add a waypoint: the policy follows the waypoints in order |
+//! | Ctrl+drag | pull the robot with the mouse spring (force shown in N) |
 //! | Home (or 0), B | reset the camera, frame the whole robot |
 //! | V | view: surface / tets / cut |
+//! | I | the tip camera's picture-in-picture |
 //! | N, C | a random target driven by the policy, the Fig. 8 circle |
 //! | T, Y | train starting from the loaded policy, pause / resume training |
 //! | P or F12 | screenshot to `screenshots/` |
+//!
+//! ## The tip camera
+//!
+//! What a camera in the distal face sees (the paper reserves the front end for one): `I`
+//! or the panel's switch shows it as a square picture-in-picture in the view's
+//! bottom-left corner, with a field-of-view slider (horizontal, default 120°, a common
+//! endoscope's); `endonav render --camera tip [--fov-deg F]` makes it the whole picture.
+//! It sits 0.6 mm ahead of the face's centre looking along the front end, with world +x
+//! (made square to the axis; where tendon 0 pulls, as the robot does not twist) up, so
+//! the picture turns with the tip as a real endoscope's does. The only light is a lamp at
+//! the camera whose light falls to half at 60 mm (`render::gpu::LAMP_HALF_MM`); the wall
+//! is opaque, so in the stomach it shows the wall from inside, as an endoscopist sees it.
+//! The target point shows, its tolerance sphere does not (from inside it would tint
+//! everything), nor do the target region, the force arrows and the tendons.
+//! `tests/tip_camera.rs` checks, through the frame loop and the pixels, that a target 30
+//! mm along the tip's axis is at the picture's centre and one 30° off it where 120°
+//! puts it.
+//!
+//! ## Pulling the robot
+//!
+//! Ctrl+drag grabs the robot's surface point under the cursor, as MuJoCo's viewer does, and
+//! pulls it with a spring toward the mouse's point on the plane through it that faces the
+//! camera: 0.0015 N/mm (about the free robot's own tip stiffness, so the tip goes about half
+//! way; a stiffer spring, held over each 1/30 s step, makes the robot swing ever wider),
+//! at most 0.2 N. The force is shared by the nodes of the 8 mm slice of robot around the
+//! point (on one triangle's three nodes it would crush that element), drawn as a white
+//! line with its size in newtons beside the mouse and in the robot panel, and reaches the
+//! simulator through `World::set_external_forces` before every control step; a running
+//! policy keeps driving against it. Releasing the mouse ends it. Autotest scripts do the
+//! same with `grab-point`, `drag-point` and `release`.
 //!
 //! ## Click to set a target
 //!

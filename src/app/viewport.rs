@@ -4,23 +4,55 @@
 //! (`prepare`, recorded into egui's encoder before egui's pass) and copies it into egui's
 //! pass texel for texel (`paint`). egui's pass needs no depth buffer, which on a software
 //! rasteriser costs more than the whole 3D view. The same code runs in the window and
-//! headless; only the owner of the render pass differs.
+//! headless; only the owner of the render pass differs. There are two views, each with
+//! its own renderer and canvas: the main one and the tip camera's picture-in-picture
+//! (made the first time it is drawn).
 
 use crate::render::canvas::{COLOR_FORMAT, CanvasBlit};
 use crate::render::{Camera, Canvas, Renderer, SceneData, ViewOptions};
 
-/// The view's GPU objects, kept in egui's callback resources.
-pub struct ViewResources {
+/// One view's renderer, canvas and blit.
+struct ViewTarget {
     renderer: Renderer,
     canvas: Option<Canvas>,
     blit: CanvasBlit,
+}
+
+impl ViewTarget {
+    fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> Self {
+        Self {
+            renderer: Renderer::new(device, COLOR_FORMAT),
+            canvas: None,
+            blit: CanvasBlit::new(device, format),
+        }
+    }
+}
+
+/// Which view a callback draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ViewSlot {
+    /// The scene camera's view (or the tip camera's, when it is the main view).
+    Main,
+    /// The tip camera's picture-in-picture.
+    Tip,
+}
+
+/// The views' GPU objects, kept in egui's callback resources.
+pub struct ViewResources {
+    main: ViewTarget,
+    tip: Option<ViewTarget>,
     format: wgpu::TextureFormat,
 }
 
 impl ViewResources {
-    /// The last drawn canvas (the 3D view alone).
+    /// The last drawn canvas of the main view (the 3D view alone).
     pub fn canvas(&self) -> Option<&Canvas> {
-        self.canvas.as_ref()
+        self.main.canvas.as_ref()
+    }
+
+    /// The last drawn canvas of the tip camera's picture-in-picture.
+    pub fn tip_canvas(&self) -> Option<&Canvas> {
+        self.tip.as_ref().and_then(|t| t.canvas.as_ref())
     }
 }
 
@@ -36,9 +68,8 @@ pub fn install(
         .is_none_or(|r| r.format != format)
     {
         resources.insert(ViewResources {
-            renderer: Renderer::new(device, COLOR_FORMAT),
-            canvas: None,
-            blit: CanvasBlit::new(device, format),
+            main: ViewTarget::new(device, format),
+            tip: None,
             format,
         });
     }
@@ -54,6 +85,8 @@ pub struct ViewCallback {
     pub options: ViewOptions,
     /// Size of the view (physical pixels).
     pub size_px: [u32; 2],
+    /// Which view.
+    pub slot: ViewSlot,
 }
 
 impl egui_wgpu::CallbackTrait for ViewCallback {
@@ -65,8 +98,15 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
         encoder: &mut wgpu::CommandEncoder,
         resources: &mut egui_wgpu::CallbackResources,
     ) -> Vec<wgpu::CommandBuffer> {
-        let Some(view) = resources.get_mut::<ViewResources>() else {
+        let Some(views) = resources.get_mut::<ViewResources>() else {
             return Vec::new();
+        };
+        let format = views.format;
+        let view = match self.slot {
+            ViewSlot::Main => &mut views.main,
+            ViewSlot::Tip => views
+                .tip
+                .get_or_insert_with(|| ViewTarget::new(device, format)),
         };
         let size = self.size_px.map(|v| v.clamp(1, 8192));
         if view.canvas.as_ref().is_none_or(|c| c.size != size) {
@@ -94,7 +134,14 @@ impl egui_wgpu::CallbackTrait for ViewCallback {
         pass: &mut wgpu::RenderPass<'static>,
         resources: &egui_wgpu::CallbackResources,
     ) {
-        if let Some(view) = resources.get::<ViewResources>() {
+        let Some(views) = resources.get::<ViewResources>() else {
+            return;
+        };
+        let view = match self.slot {
+            ViewSlot::Main => Some(&views.main),
+            ViewSlot::Tip => views.tip.as_ref(),
+        };
+        if let Some(view) = view {
             view.blit.paint(pass);
         }
     }

@@ -41,6 +41,13 @@ pub struct RenderArgs {
     /// Draw the app's panels around the 3D view.
     #[arg(long)]
     pub ui: bool,
+    /// Camera of the 3D view: scene (the scene's default camera) or tip (the camera in
+    /// the distal face, lit by its lamp, as an endoscope sees).
+    #[arg(long, value_parser = ["scene", "tip"], default_value = "scene")]
+    pub camera: String,
+    /// The tip camera's horizontal field of view in degrees.
+    #[arg(long = "fov-deg", value_parser = parse_fov, default_value_t = 120.0)]
+    pub fov_deg: f32,
     /// Image width in pixels.
     #[arg(long = "width", value_name = "WIDTH", default_value_t = 1280)]
     pub width_px: u32,
@@ -50,6 +57,16 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// Parses a field of view: 1 to 179 degrees.
+fn parse_fov(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if (1.0..=179.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "'{s}' is not a field of view in degrees (1 to 179)"
+        )),
+    }
 }
 
 /// Runs the command and returns what to print.
@@ -100,6 +117,8 @@ pub fn run(args: &RenderArgs) -> Result<String, CliError> {
     }
     core.paused = true;
     core.view.mode = args.view;
+    core.tip.main = args.camera == "tip";
+    core.tip.fov_deg = args.fov_deg;
     draw(core, args)
 }
 
@@ -177,6 +196,7 @@ fn summary(core: &AppCore, args: &RenderArgs, adapter: &str, size: [u32; 2]) -> 
         "out": args.out.display().to_string(),
         "scene": args.scene.name(),
         "view": args.view.name(),
+        "camera": args.camera,
         "ui": args.ui,
         "size_px": size,
         "adapter": adapter,
@@ -185,6 +205,9 @@ fn summary(core: &AppCore, args: &RenderArgs, adapter: &str, size: [u32; 2]) -> 
         "tendons_mm": env.world().tendon_values_mm().map(round),
         "insert_mm": round(env.world().insert_mm()),
     });
+    if args.camera == "tip" {
+        out["fov_deg"] = serde_json::json!(args.fov_deg);
+    }
     if args.target_mm.is_some() {
         out["target_mm"] = serde_json::json!(env.target_mm().map(round));
         out["distance_mm"] = serde_json::json!(round(core.distance_mm()));

@@ -1,6 +1,8 @@
 //! An orbit camera in millimetres, z up (the robot hangs along -z): the view-projection
 //! matrix for drawing, the screen projection of a point, and the pick ray through a pixel.
-//! Pixels count from the top-left corner of the viewport.
+//! Pixels count from the top-left corner of the viewport. [`Camera::looking`] makes the
+//! same camera look from a point along a direction with its own up (the tip camera, which
+//! mostly looks straight down).
 
 use glam::{Mat4, Vec3, Vec4};
 
@@ -17,6 +19,8 @@ pub struct Camera {
     pub pitch: f32,
     /// Vertical field of view (rad).
     pub fov_y: f32,
+    /// The world direction that is up on screen (+z for the orbit cameras).
+    pub up: Vec3,
 }
 
 /// A ray in the world (mm), `dir` unit.
@@ -40,6 +44,23 @@ impl Camera {
             yaw,
             pitch,
             fov_y,
+            up: Vec3::Z,
+        }
+    }
+
+    /// A camera at `eye_mm` looking along `dir` (unit), with `up` (not along `dir`) up on
+    /// screen and a vertical field of view `fov_y` (rad). It focuses 50 mm ahead, so its
+    /// near plane is 0.5 mm from the eye.
+    pub fn looking(eye_mm: Vec3, dir: Vec3, up: Vec3, fov_y: f32) -> Self {
+        let distance_mm = 50.0;
+        let back = -dir.normalize_or(Vec3::NEG_Z);
+        Self {
+            focus_mm: eye_mm - back * distance_mm,
+            distance_mm,
+            yaw: back.y.atan2(back.x),
+            pitch: back.z.clamp(-1.0, 1.0).asin(),
+            fov_y,
+            up: up.normalize_or(Vec3::Z),
         }
     }
 
@@ -57,7 +78,7 @@ impl Camera {
 
     /// World to clip space for a viewport of the given aspect ratio (width / height).
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
-        let view = glam::camera::rh::view::look_at_mat4(self.eye(), self.focus_mm, Vec3::Z);
+        let view = glam::camera::rh::view::look_at_mat4(self.eye(), self.focus_mm, self.up);
         // Near and far planes scale with the distance, so depth precision follows the zoom.
         let near = (self.distance_mm * 0.01).max(0.1);
         let far = self.distance_mm * 20.0 + 2000.0;
@@ -94,7 +115,7 @@ impl Camera {
     /// The unit vector pointing right on screen (horizontal).
     pub fn right(&self) -> Vec3 {
         let forward = (self.focus_mm - self.eye()).normalize();
-        forward.cross(Vec3::Z).normalize_or(Vec3::X)
+        forward.cross(self.up).normalize_or(Vec3::X)
     }
 
     /// Turns the camera by a mouse drag of `(dx, dy)` pixels.

@@ -61,6 +61,9 @@ pub struct ViewOptions {
     pub show_wall: bool,
     /// Draw the target region of a free-space scene.
     pub show_region: bool,
+    /// Light and draw as an endoscope sees: the only light is a lamp at the eye, fading
+    /// with distance, and the wall is opaque (the tip camera).
+    pub endoscope: bool,
 }
 
 impl Default for ViewOptions {
@@ -71,6 +74,7 @@ impl Default for ViewOptions {
             strain_max: 0.01,
             show_wall: true,
             show_region: true,
+            endoscope: false,
         }
     }
 }
@@ -130,6 +134,7 @@ pub const WALL_FAR_ALPHA: f32 = 0.35;
 pub const WALL_NEAR_ALPHA: f32 = 0.07;
 const TRAIL_COLOR: [f32; 4] = [1.0, 0.9, 0.3, 1.0];
 const CONTACT_COLOR: [f32; 4] = [1.0, 0.5, 0.0, 1.0];
+const SPRING_COLOR: [f32; 4] = [0.95, 0.95, 1.0, 1.0];
 const BOX_COLOR: [f32; 4] = [0.45, 0.46, 0.50, 1.0];
 const REGION_COLOR: [f32; 4] = [0.35, 0.65, 1.0, 0.10];
 const REGION_LINE: [f32; 4] = [0.35, 0.65, 1.0, 0.9];
@@ -203,7 +208,13 @@ pub fn build(scene: &SceneData, options: &ViewOptions, eye: Vec3, focus: Vec3) -
         line(v3(c.point_mm), tip, CONTACT_COLOR, &mut out.overlay);
     }
     if let Some(t) = scene.target {
-        target(&t, &mut out);
+        target(&t, options.endoscope, &mut out);
+    }
+    if let Some(s) = scene.spring {
+        let (a, m) = (v3(s.anchor_mm), v3(s.mouse_mm));
+        line(a, m, SPRING_COLOR, &mut out.overlay);
+        sphere(a, 1.0, SPRING_COLOR, &mut out.opaque);
+        sphere(m, 1.5, SPRING_COLOR, &mut out.opaque);
     }
     if options.show_region
         && let Some(r) = scene.region
@@ -391,7 +402,9 @@ fn circle(center: Vec3, radius: f32, axis: Vec3, color: [f32; 4], out: &mut Vec<
     }
 }
 
-fn target(t: &TargetMarker, out: &mut DrawList) {
+/// The target point and its tolerance sphere (not in an endoscope's picture: from inside
+/// it the sphere would tint everything).
+fn target(t: &TargetMarker, endoscope: bool, out: &mut DrawList) {
     let p = v3(t.position_mm);
     let tolerance = if t.reached {
         [0.2, 0.9, 0.3, 0.28]
@@ -399,7 +412,9 @@ fn target(t: &TargetMarker, out: &mut DrawList) {
         [1.0, 0.85, 0.2, 0.22]
     };
     sphere(p, 1.2, [0.95, 0.05, 0.05, 1.0], &mut out.opaque);
-    sphere(p, t.tolerance_mm.max(0.1), tolerance, &mut out.translucent);
+    if !endoscope {
+        sphere(p, t.tolerance_mm.max(0.1), tolerance, &mut out.translucent);
+    }
 }
 
 fn region(r: &RegionShape, out: &mut DrawList) {

@@ -23,7 +23,14 @@ struct Globals {
     view_proj: [[f32; 4]; 4],
     eye: [f32; 4],
     light: [f32; 4],
+    /// x: 1 for the endoscope's lamp at the eye (0: the key light), y: the distance (mm)
+    /// at which the lamp's light has fallen to half.
+    lamp: [f32; 4],
 }
+
+/// The distance (mm) at which the tip camera's lamp has fallen to half: about the size of
+/// a stomach's cavity, so its far wall is dim and the near wall bright.
+pub const LAMP_HALF_MM: f32 = 60.0;
 
 /// A vertex buffer that grows (doubling) when a frame needs more.
 #[derive(Default)]
@@ -106,6 +113,8 @@ pub struct Renderer {
     wall_far: GrowingBuffer,
     wall_near: GrowingBuffer,
     wall_source: Option<Arc<WallMesh>>,
+    /// The prepared frame is drawn as the endoscope sees it (opaque wall).
+    endoscope: bool,
 }
 
 impl Renderer {
@@ -205,6 +214,7 @@ impl Renderer {
             wall_far: GrowingBuffer::default(),
             wall_near: GrowingBuffer::default(),
             wall_source: None,
+            endoscope: false,
         }
     }
 
@@ -232,7 +242,14 @@ impl Renderer {
             view_proj: camera.view_proj(w as f32 / h as f32).to_cols_array_2d(),
             eye: eye.extend(1.0).to_array(),
             light: light.normalize().extend(0.28).to_array(),
+            lamp: [
+                f32::from(u8::from(options.endoscope)),
+                LAMP_HALF_MM,
+                0.0,
+                0.0,
+            ],
         };
+        self.endoscope = options.endoscope;
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let list = geometry::build(scene, options, eye, camera.focus_mm);
         self.opaque
@@ -260,6 +277,13 @@ impl Renderer {
         pass.set_bind_group(0, &self.bind_group, &[]);
         self.opaque.draw(pass, &self.opaque_pipeline);
         self.lines.draw(pass, &self.line_pipeline);
+        if self.endoscope {
+            // Inside the cavity the wall is all there is to see: opaque, both sides. The
+            // force arrows and the tendons inside the robot are not in a camera's picture.
+            self.wall_far.draw(pass, &self.opaque_pipeline);
+            self.translucent.draw(pass, &self.translucent_pipeline);
+            return;
+        }
         // The far side of the wall (its inside, seen through the cavity), then the other
         // translucent things, then the near side over them.
         self.wall_far.draw(pass, &self.wall_far_pipeline);

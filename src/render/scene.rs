@@ -151,6 +151,17 @@ pub struct SceneData {
     pub target: Option<TargetMarker>,
     /// Recent tip positions, oldest first (mm).
     pub tip_trail_mm: Vec<[f32; 3]>,
+    /// The mouse spring pulling on the robot, if any.
+    pub spring: Option<SpringMarker>,
+}
+
+/// The mouse spring: from the grabbed point on the robot to the mouse's point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpringMarker {
+    /// The grabbed point, moving with the robot (mm).
+    pub anchor_mm: [f32; 3],
+    /// The spring's other end, under the mouse (mm).
+    pub mouse_mm: [f32; 3],
 }
 
 impl SceneData {

@@ -249,6 +249,13 @@ impl NavEnv {
         &self.world
     }
 
+    /// Pushes on the robot with constant nodal forces (N, world frame) from the next step
+    /// on, until replaced or cleared (an empty list) or the episode is reset: the app's
+    /// mouse spring. See [`World::set_external_forces`].
+    pub fn set_external_forces(&mut self, forces: &[(usize, [f64; 3])]) -> Result<(), SimError> {
+        self.world.set_external_forces(forces)
+    }
+
     /// The target region.
     pub fn region(&self) -> &TargetRegion {
         &self.region

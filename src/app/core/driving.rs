@@ -58,6 +58,13 @@ impl AppCore {
             }
             _ => keys.action(),
         };
+        if let Some(g) = &self.grab {
+            let forces = g.nodal_forces(self.scene.env.world());
+            if let Err(e) = self.scene.env.set_external_forces(&forces) {
+                self.status = format!("mouse spring released: {e}");
+                self.release_grab();
+            }
+        }
         let result = self.scene.env.step(&action);
         self.step_time_s = start.elapsed().as_secs_f64();
         let tip = self.scene.env.world().tip_mm().map(|v| v as f32);
@@ -129,6 +136,7 @@ impl AppCore {
         self.trail.clear();
         self.run = None;
         self.last_step = None;
+        self.grab = None;
     }
 
     /// Sets the target and, in policy mode, lets the policy drive to it.

@@ -124,6 +124,23 @@ pub fn default_camera(env: &NavEnv) -> Camera {
     }
 }
 
+/// The camera in the distal face, as an endoscope's: at the face's centre looking along
+/// the front end, `fov_x_deg` across a view of `aspect` (width / height). World +x, made
+/// square to the tip's axis, is up in its picture (the robot does not twist, so that is
+/// where tendon 0 pulls): the picture turns with the tip as a real endoscope's does.
+pub fn tip_camera(env: &NavEnv, fov_x_deg: f32, aspect: f32) -> Camera {
+    let tip = Vec3::from_array(env.world().tip_mm().map(|v| v as f32));
+    let dir = Vec3::from_array(env.world().tip_dir().map(|v| v as f32)).normalize_or(Vec3::NEG_Z);
+    let up = (Vec3::X - dir * dir.dot(Vec3::X)).normalize_or(Vec3::Y);
+    let half_x = (fov_x_deg.clamp(1.0, 179.0).to_radians() / 2.0).tan();
+    let fov_y = 2.0 * (half_x / aspect.max(1e-3)).atan();
+    // Just ahead of the face, so the robot's own surface is behind the near plane.
+    Camera::looking(tip + dir * TIP_CAMERA_AHEAD_MM, dir, up, fov_y)
+}
+
+/// How far ahead of the distal face the tip camera sits (mm).
+pub const TIP_CAMERA_AHEAD_MM: f32 = 0.6;
+
 /// A camera on the whole robot, keeping the current angles.
 pub(super) fn robot_camera(env: &NavEnv, current: &Camera) -> Camera {
     let (lo, hi) = bounds(

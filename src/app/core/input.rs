@@ -102,6 +102,25 @@ pub enum Command {
     ResetCamera,
     /// Frame the whole robot.
     FrameRobot,
+    /// Show or hide the tip camera's picture-in-picture.
+    ToggleTipView,
+    /// Ctrl+press: grab the robot's surface under viewport pixel `(x, y)` with the mouse
+    /// spring.
+    GrabStart {
+        /// Pixels from the left of the view.
+        x: f32,
+        /// Pixels from the top of the view.
+        y: f32,
+    },
+    /// Drag the spring's end to viewport pixel `(x, y)`.
+    GrabMove {
+        /// Pixels from the left of the view.
+        x: f32,
+        /// Pixels from the top of the view.
+        y: f32,
+    },
+    /// Release the robot.
+    GrabEnd,
     /// Show or hide the help overlay.
     ToggleHelp,
     /// Save a screenshot (the runner does the saving).

@@ -14,17 +14,18 @@
 
 mod driving;
 mod framing;
+pub mod grab;
 mod input;
 mod training;
 
-pub use framing::{default_camera, pick};
+pub use framing::{default_camera, pick, tip_camera};
 pub use input::{Clock, Command, FrameInput, HeldKeys, Mode, SystemClock};
 pub use training::{HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS};
 
 use super::error::AppError;
 use super::scene::{SceneStatics, add_cut_data, scene_of};
 use super::scenes::{self, LoadedScene};
-use crate::render::{Camera, SceneData, TargetMarker, ViewMode, ViewOptions};
+use crate::render::{Camera, SceneData, SpringMarker, TargetMarker, ViewMode, ViewOptions};
 use crate::rl::{NavEnv, StepResult, Task, Trainer, UpdateMetrics};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -92,6 +93,28 @@ pub struct FrameStats {
     pub train_s: f64,
 }
 
+/// The tip camera: whether and how it is shown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipView {
+    /// Its picture-in-picture is shown.
+    pub shown: bool,
+    /// The main view shows it instead of the scene camera (`render --camera tip`).
+    pub main: bool,
+    /// Horizontal field of view (degrees).
+    pub fov_deg: f32,
+}
+
+impl Default for TipView {
+    /// Hidden, 120° (a common endoscope's field of view).
+    fn default() -> Self {
+        Self {
+            shown: false,
+            main: false,
+            fov_deg: 120.0,
+        }
+    }
+}
+
 /// Tip trail length (control steps).
 const TRAIL_LEN: usize = 400;
 
@@ -113,6 +136,10 @@ pub struct AppCore {
     pub camera: Camera,
     /// Drawing options.
     pub view: ViewOptions,
+    /// The tip camera's view.
+    pub tip: TipView,
+    /// The mouse spring pulling on the robot (Ctrl+drag), if any.
+    pub grab: Option<grab::Grab>,
     /// The help overlay is shown.
     pub help: bool,
     /// Draw the target (off for `render` without a target).
@@ -169,6 +196,8 @@ impl AppCore {
             single_step: false,
             camera,
             view: ViewOptions::default(),
+            tip: TipView::default(),
+            grab: None,
             help: false,
             show_target: true,
             frozen: false,
@@ -257,6 +286,15 @@ impl AppCore {
             Command::FrameRobot => {
                 self.camera = framing::robot_camera(self.shown_env(), &self.camera);
             }
+            Command::ToggleTipView => self.tip.shown = !self.tip.shown,
+            Command::GrabStart { x, y } => self.grab_start(*x, *y, viewport)?,
+            Command::GrabMove { x, y } => {
+                let camera = self.camera;
+                if let Some(g) = &mut self.grab {
+                    g.drag_to(&camera, *x, *y, viewport);
+                }
+            }
+            Command::GrabEnd => self.release_grab(),
             Command::ToggleHelp => self.help = !self.help,
             Command::Screenshot => self.screenshot_requested = true,
             Command::SetMode(m) => self.set_mode(*m)?,
@@ -310,13 +348,14 @@ impl AppCore {
             return Ok(());
         }
         let fresh = Self::new(kind, self.stomach_path.as_deref())?;
-        let (view, speed, budget) = (self.view, self.speed, self.train_budget);
+        let (view, speed, budget, tip) = (self.view, self.speed, self.train_budget, self.tip);
         let dropped = self.training.as_ref().map(|t| t.trainer.global_step());
         let old = self.scene.kind;
         *self = fresh;
         self.view = view;
         self.speed = speed;
         self.train_budget = budget;
+        self.tip = tip;
         if let Some(steps) = dropped {
             self.status = format!(
                 "{}: the training run of {} ({steps} steps) was closed; save a run before switching to keep it",
@@ -343,8 +382,58 @@ impl AppCore {
         });
         if std::ptr::eq(env, &self.scene.env) {
             data.tip_trail_mm = self.trail.iter().copied().collect();
+            data.spring = self.grab.as_ref().map(|g| SpringMarker {
+                anchor_mm: g.anchor_mm(env.world()).map(|v| v as f32),
+                mouse_mm: g.mouse_mm.map(|v| v as f32),
+            });
         }
         data
+    }
+
+    /// Grabs the robot's surface under pixel `(x, y)` (the app's own robot: not while the
+    /// view shows a training environment).
+    fn grab_start(&mut self, x: f32, y: f32, viewport: [f32; 2]) -> Result<(), AppError> {
+        if !std::ptr::eq(self.shown_env(), &self.scene.env) {
+            return Err(AppError::Refused(
+                "the mouse spring pulls the app's robot: leave training mode first".into(),
+            ));
+        }
+        self.grab = grab::Grab::start(self.scene.env.world(), &self.camera, x, y, viewport);
+        if self.grab.is_none() {
+            return Err(AppError::Refused(
+                "Ctrl+drag: no robot under the mouse".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Lets go of the robot.
+    pub(super) fn release_grab(&mut self) {
+        if self.grab.take().is_some() {
+            // An empty list is always accepted.
+            let _ = self.scene.env.set_external_forces(&[]);
+        }
+    }
+
+    /// The mouse spring's force on the robot now (N), while it pulls.
+    pub fn grab_force_n(&self) -> Option<[f64; 3]> {
+        let g = self.grab.as_ref()?;
+        Some(g.force_n(self.scene.env.world()))
+    }
+
+    /// The tip camera for a view of `aspect` (width / height), on the shown robot.
+    pub fn tip_camera(&self, aspect: f32) -> Camera {
+        tip_camera(self.shown_env(), self.tip.fov_deg, aspect)
+    }
+
+    /// The drawing options of the tip camera's view.
+    pub fn tip_view_options(&self) -> ViewOptions {
+        ViewOptions {
+            mode: crate::render::ViewMode::Surface,
+            show_region: false,
+            endoscope: true,
+            ..self.view
+        }
     }
 
     /// Replaces the tip trail (mm), oldest first.

@@ -65,6 +65,8 @@ pub struct AppUi {
     /// The frame loop's state.
     pub core: AppCore,
     pending: Vec<Command>,
+    /// A Ctrl+drag holds the mouse spring.
+    grabbing: bool,
     /// Size of the 3D view in the last frame (physical pixels).
     pub view_px: [f32; 2],
     /// Where the 3D view sits in the window (points).
@@ -104,6 +106,7 @@ impl AppUi {
         Self {
             core,
             pending: Vec::new(),
+            grabbing: false,
             view_px: [0.0, 0.0],
             view_rect: Rect::NOTHING,
             recent_frames: VecDeque::new(),

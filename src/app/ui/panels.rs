@@ -100,6 +100,13 @@ impl AppUi {
         }
         ui.checkbox(&mut self.core.view.show_wall, "show wall");
         ui.checkbox(&mut self.core.view.show_region, "show target region");
+        ui.checkbox(&mut self.core.tip.shown, "tip camera (I)");
+        if self.core.tip.shown {
+            ui.add(
+                egui::Slider::new(&mut self.core.tip.fov_deg, 30.0..=170.0)
+                    .text("field of view (°)"),
+            );
+        }
     }
 
     /// The shown robot: tendons, insertion, tip, target, distance and contacts.
@@ -164,6 +171,13 @@ impl AppUi {
                 "contacts {}, wall load {:.4} N",
                 world.contacts().len(),
                 load
+            ));
+        }
+        if let Some(f) = core.grab_force_n() {
+            let newtons = f.iter().map(|c| c * c).sum::<f64>().sqrt();
+            ui.label(format!(
+                "mouse spring {newtons:.3} N ({:+.3}, {:+.3}, {:+.3})",
+                f[0], f[1], f[2]
             ));
         }
     }
