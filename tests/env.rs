@@ -175,12 +175,12 @@ fn one_episode_to_the_smallest_tolerance_is_every_tolerance_s_episode() {
         let noise_seed = 100 + k;
         run.reset(0);
         run.set_target(target);
-        let all = drive_to_target(&mut run, &policy, 30.0, noise_seed, 3.0);
+        let all = drive_to_target(&mut run, &policy, 30.0, noise_seed, 3.0, None);
         for tolerance in [0.5, 1.0, 2.0, 3.0, 5.0] {
             let mut own = ending_at(tolerance);
             own.reset(0);
             own.set_target(target);
-            let alone = drive_to_target(&mut own, &policy, 30.0, noise_seed, tolerance);
+            let alone = drive_to_target(&mut own, &policy, 30.0, noise_seed, tolerance, None);
             assert_eq!(
                 all.success_at(tolerance),
                 alone.success,

@@ -282,6 +282,8 @@
 pub mod autotest;
 pub mod core;
 pub mod error;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod frames;
 pub mod keys;
 pub mod platform;
 pub mod scene;

@@ -32,6 +32,8 @@ pub fn run_autotest(
     create_dir(out)?;
     let mut app = AppUi::new(AppCore::new(scene, stomach)?);
     app.fixed_dt_s = Some(app.core.scene.env.world().model().config.control_dt_s);
+    // Every session is recorded: `OUT/recording-K.json`, one per scene it visits.
+    app.core.start_recording("autotest");
     let report_path = out.join("autotest.json");
     let _ = std::fs::remove_file(&report_path);
     if headless {
@@ -88,15 +90,30 @@ fn run_headless(app: AppUi, script: Script, out: &Path) -> Result<(), AppError> 
             Next::Done => break,
         }
     }
+    let recordings = save_recordings(&mut headless.app.core, out)?;
     let report = serde_json::json!({
         "mode": "headless",
         "adapter": headless.adapter(),
         "window_px": [w, h],
         "frame_time": frame_stats_ms(&frame_s),
         "screenshots": shots,
+        "recordings": recordings,
         "log": runner.log,
     });
     write_report(out, &report)
+}
+
+/// Ends the session's recording and writes each of its recordings to
+/// `OUT/recording-K.json`; returns their paths, for the report.
+pub fn save_recordings(core: &mut AppCore, out: &Path) -> Result<Vec<String>, AppError> {
+    core.stop_recording();
+    let mut paths = Vec::new();
+    for (k, r) in core.recordings.iter().enumerate() {
+        let path = out.join(format!("recording-{}.json", k + 1));
+        crate::rl::recording::save(&path, r)?;
+        paths.push(path.display().to_string());
+    }
+    Ok(paths)
 }
 
 /// Saves the offscreen window as a PNG at `path`; returns the path, for the report.

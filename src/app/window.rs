@@ -68,10 +68,17 @@ impl WindowApp {
                 self.app.core.frozen = true;
             }
             Next::Done => {
+                // The browser has no files to write the session's recordings to.
+                #[cfg(not(target_arch = "wasm32"))]
+                let recordings = super::run::save_recordings(&mut self.app.core, &s.out)
+                    .unwrap_or_else(|e| vec![format!("not saved: {e}")]);
+                #[cfg(target_arch = "wasm32")]
+                let recordings: Vec<String> = Vec::new();
                 let report = serde_json::json!({
                     "mode": platform::REPORT_MODE,
                     "frame_time": frame_stats_ms(&self.app.frame_intervals_s),
                     "screenshots": self.shots,
+                    "recordings": recordings,
                     "log": s.runner.log,
                 });
                 platform::finish_script(ctx, &s.out, &report);

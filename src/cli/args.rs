@@ -8,6 +8,7 @@ use super::path::PathArgs;
 use super::plot::PlotArgs;
 use super::reach::ReachArgs;
 use super::render::RenderArgs;
+use super::replay::ReplayArgs;
 use super::sim::SimArgs;
 use super::stomach_mesh::StomachMeshArgs;
 use super::train::TrainArgs;
@@ -79,6 +80,9 @@ pub enum Command {
     /// Plot training curves (episodic return and success rate) of one or more runs, redraw
     /// an evaluation's plots, or compare evaluations' success versus tolerance.
     Plot(PlotArgs),
+    /// Replay a recording (eval --record, the app, an autotest) headless, bit for bit on
+    /// the recording's machine kind; optionally draw its frames.
+    Replay(ReplayArgs),
     /// Check the simulator against the independent rod reference (tendon bending,
     /// cantilever, hanging frequencies, energy drift), on the default robot or --mesh.
     Validate(ValidateArgs),

@@ -13,6 +13,7 @@
 use super::CliError;
 use super::charts;
 use crate::rl::evaluate::{EpisodeOutcome, drive_to_target};
+use crate::rl::recording::{self, Recorder};
 use crate::rl::tasks::{Task, nav_env, parse_tolerance};
 use crate::rl::{NavEnv, Policy};
 use crate::sim::contact::ContactUnsure;
@@ -60,6 +61,18 @@ pub struct EvalArgs {
     /// the cavity (default: the shipped assets/stomach/stomach.obj).
     #[arg(long)]
     pub stomach: Option<PathBuf>,
+    /// Write a recording of every episode into this folder (`noise-N-target-I.json`;
+    /// `endonav replay` replays one).
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+}
+
+/// Where and how `--record` writes the episodes' recordings.
+struct RecordTo<'a> {
+    dir: &'a Path,
+    task: Task,
+    stomach: Option<&'a Path>,
+    policy: String,
 }
 
 /// Parses "a,b,c" into non-negative numbers, keeping the text of each.
@@ -93,7 +106,8 @@ fn run_all(
     (noise, seed): (&[(String, f64)], u64),
     report_mm: f64,
     (threads, quiet): (usize, bool),
-) -> Vec<Vec<EpisodeOutcome>> {
+    record: Option<&RecordTo<'_>>,
+) -> Result<Vec<Vec<EpisodeOutcome>>, CliError> {
     let jobs: Vec<(usize, usize)> = (0..noise.len())
         .flat_map(|k| (0..targets.len()).map(move |i| (k, i)))
         .collect();
@@ -103,24 +117,43 @@ fn run_all(
     std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|_| {
-                scope.spawn(|| {
+                scope.spawn(|| -> Result<_, CliError> {
                     let mut env = env.clone();
                     let policy = policy.clone();
                     let mut done = Vec::new();
                     loop {
                         let j = next.fetch_add(1, Ordering::SeqCst);
                         if j >= jobs.len() {
-                            return done;
+                            return Ok(done);
                         }
                         let (k, i) = jobs[j];
                         env.reset(0);
                         env.set_target(targets[i]);
                         let noise_seed =
                             seed ^ ((k as u64) << 40) ^ (i as u64).wrapping_mul(0x9E37_79B9);
-                        done.push((
-                            j,
-                            drive_to_target(&mut env, &policy, noise[k].1, noise_seed, report_mm),
-                        ));
+                        let mut recorder = record.map(|r| {
+                            Recorder::start(
+                                "eval",
+                                r.task,
+                                r.stomach,
+                                &env,
+                                0,
+                                Some(r.policy.clone()),
+                            )
+                        });
+                        let outcome = drive_to_target(
+                            &mut env,
+                            &policy,
+                            noise[k].1,
+                            noise_seed,
+                            report_mm,
+                            recorder.as_mut(),
+                        );
+                        if let (Some(r), Some(rec)) = (record, recorder) {
+                            let name = format!("noise-{}-target-{i:05}.json", noise[k].0);
+                            recording::save(&r.dir.join(name), &rec.finish())?;
+                        }
+                        done.push((j, outcome));
                         if !quiet && (j + 1).is_multiple_of(100) {
                             eprint!("\r{} of {} episodes", j + 1, jobs.len());
                         }
@@ -129,11 +162,12 @@ fn run_all(
             })
             .collect();
         for h in handles {
-            for (j, outcome) in h.join().expect("evaluation thread") {
+            for (j, outcome) in h.join().expect("evaluation thread")? {
                 results[j] = Some(outcome);
             }
         }
-    });
+        Ok::<(), CliError>(())
+    })?;
     if !quiet {
         eprintln!();
     }
@@ -141,7 +175,7 @@ fn run_all(
     for ((k, _), r) in jobs.iter().zip(results) {
         out[*k].push(r.expect("every episode ran"));
     }
-    out
+    Ok(out)
 }
 
 /// Medians and extremes over episodes of the wall load (N, mm), and the unsure contact
@@ -204,6 +238,15 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         .fold(tolerance_mm, f64::min);
     let env = nav_env(task, smallest, args.stomach.as_deref())?;
     let targets = eval_targets(&env, args.targets, args.seed);
+    if let Some(dir) = &args.record {
+        super::create_out_dir(dir)?;
+    }
+    let record = args.record.as_deref().map(|dir| RecordTo {
+        dir,
+        task,
+        stomach: args.stomach.as_deref(),
+        policy: args.policy.display().to_string(),
+    });
     let start = std::time::Instant::now();
     let outcomes = run_all(
         &env,
@@ -212,7 +255,8 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         (&noise, args.seed),
         tolerance_mm,
         (args.threads, args.json),
-    );
+        record.as_ref(),
+    )?;
     let wall_s = start.elapsed().as_secs_f64();
 
     let mut noise_json = serde_json::Map::new();

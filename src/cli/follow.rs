@@ -56,7 +56,7 @@ pub fn follow(policy: &Policy, planned: Vec<[f64; 3]>) -> Result<Followed, CliEr
     let mut points = Vec::with_capacity(planned.len());
     for (k, p) in planned.into_iter().enumerate() {
         env.retarget(p);
-        let o = drive_to_target(&mut env, policy, 0.0, 0, tolerance_mm);
+        let o = drive_to_target(&mut env, policy, 0.0, 0, tolerance_mm, None);
         if let Some(e) = &o.error {
             return Err(CliError::run(format!("point {k}: simulation error: {e}")));
         }

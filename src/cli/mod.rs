@@ -1,5 +1,5 @@
 //! Headless commands (native only): `sim`, `bench`, `train`, `eval`, `circle`, `path`, `plot`,
-//! `reach`, `render`, `stomach-mesh` and `validate`, and the command line that selects them
+//! `reach`, `render`, `replay`, `stomach-mesh` and `validate`, and the command line that selects them
 //! ([`args`]). Each command's file holds its options struct (the clap arguments) and its
 //! `run`, which returns the text to print or a [`CliError`]. Every error of the layers
 //! below reaches the user through that type, once, as one line naming the problem and an
@@ -18,6 +18,7 @@ pub mod path;
 pub mod plot;
 pub mod reach;
 pub mod render;
+pub mod replay;
 pub mod sim;
 pub mod stomach_mesh;
 pub mod train;

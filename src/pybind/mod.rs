@@ -13,15 +13,13 @@
 //! not exist raises `FileNotFoundError`, other bad input `ValueError`, a failure while
 //! running `RuntimeError`.
 
-mod frames;
-
+use crate::app::frames::Frames;
 use crate::cli::CliError;
 use crate::rl::NavEnv;
 use crate::rl::env::ACTION_DIM;
 use crate::rl::evaluate::disturb;
 use crate::rl::tasks::{Task, nav_env, with_robot_mesh};
 use crate::sim::contact::ContactSummary;
-use frames::Frames;
 use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -290,9 +288,13 @@ impl EnvBatch {
             self.frames = Some(frames);
         }
         let frames = self.frames.as_mut().expect("made above");
-        let rgb = frames
+        let rgba = frames
             .draw(&slot.env, width, height)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let rgb: Vec<u8> = rgba
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
         Ok((height, width, PyBytes::new(py, &rgb)))
     }
 }

@@ -68,6 +68,15 @@ pub enum RlError {
     /// The trainer failed while running (a backend error, a failed write of weights).
     #[error("training: {0}")]
     Training(String),
+    /// A recording that cannot be replayed: unreadable, another format or version, or
+    /// damaged.
+    #[error("recording {}: {reason}", path.display())]
+    Recording {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
 }
 
 impl RlError {
@@ -82,7 +91,8 @@ impl RlError {
             | Self::Weights(_)
             | Self::Config(_)
             | Self::Settings(_)
-            | Self::Targets(_) => true,
+            | Self::Targets(_)
+            | Self::Recording { .. } => true,
             Self::Sim(_)
             | Self::DefaultMesh(_)
             | Self::File(_)

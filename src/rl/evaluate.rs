@@ -15,6 +15,7 @@
 
 use super::env::{ACTION_DIM, NavEnv};
 use super::policy_file::Policy;
+use super::recording::Recorder;
 use crate::sim::contact::{ContactSummary, ContactUnsure};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -104,13 +105,14 @@ pub fn disturb(action: &mut [f32], noise_percent: f64, rng: &mut ChaCha8Rng) {
 /// Drives `env` from its current state toward its current target until its tolerance or
 /// the step limit ends the episode. The outcome's fields other than the distances are
 /// those of the episode ending at `report_mm` (at or above the environment's tolerance):
-/// taken at the first step within it, or at the end.
+/// taken at the first step within it, or at the end. A `recorder` records every step.
 pub fn drive_to_target(
     env: &mut NavEnv,
     policy: &Policy,
     noise_percent: f64,
     noise_seed: u64,
     report_mm: f64,
+    mut recorder: Option<&mut Recorder>,
 ) -> EpisodeOutcome {
     let mut rng = ChaCha8Rng::seed_from_u64(noise_seed);
     let mut obs = env.observation().to_vec();
@@ -123,6 +125,9 @@ pub fn drive_to_target(
         let mut a = [0.0f32; ACTION_DIM];
         a.iter_mut().zip(&action).for_each(|(d, s)| *d = *s);
         let r = env.step(&a);
+        if let Some(rec) = recorder.as_deref_mut() {
+            rec.step(env, &a, &[]);
+        }
         wall.add(&env.world().report().contact);
         let steps = distances_mm.len() as u32 + 1;
         let ended = r.error.is_some() || r.terminated || r.truncated;

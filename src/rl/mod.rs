@@ -147,6 +147,19 @@
 //!   world frame, separated by commas, semicolons or spaces; a header line and `#` comments
 //!   are skipped), in order, by the shipped free-sphere policy unless `--policy` names
 //!   another. The same report and files (`path.{json,csv,png}`, the PNG a top view).
+//! - **Recordings and replay** ([`recording`]). `eval --record DIR` writes every episode as
+//!   `noise-N-target-I.json`; the app's record button writes `recordings/SCENE-SECONDS.json`
+//!   (from rest: the robot is reset when it starts); every autotest writes
+//!   `OUT/recording-K.json`, one per scene it visits. A recording holds the task and its
+//!   settings, the policy's name, the machine's commit, platform and CPU features, and each
+//!   control step's action, target and external forces (the mouse spring), with the tip
+//!   after it. `endonav replay FILE [--out DIR [--gif] [--every N]] [--json]` replays it
+//!   headless and reports `steps`, `final_tip_mm`, `matches_recording` (every tip position
+//!   equal to the bit) and `max_tip_deviation_mm`, and names what differs from the
+//!   recording's machine (bit for bit holds on the same commit, platform and CPU
+//!   features). Another format or version, a damaged or edited file (an FNV-1a checksum),
+//!   is refused with exit code 2. Not recorded: live training in the app (its trainer's
+//!   slices follow wall time; the policy it produces can be saved and evaluated instead).
 //! - **--stop-after-updates N** stops a run after N updates with a checkpoint and leaves the
 //!   budget, and so the learning-rate schedule, as it is: the first N rows of `metrics.csv`
 //!   are those of the whole run (`tests/reproduce.rs` checks π1's first 2 this way).
@@ -355,6 +368,7 @@ pub mod policy;
 pub mod policy_file;
 pub mod ppo_config;
 pub mod reach;
+pub mod recording;
 pub mod run_folder;
 pub mod stomach_scene;
 pub mod tasks;

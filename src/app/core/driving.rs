@@ -67,6 +67,17 @@ impl AppCore {
         }
         let result = self.scene.env.step(&action);
         self.step_time_s = start.elapsed().as_secs_f64();
+        if let Some(r) = &mut self.recorder {
+            let forces: Vec<(usize, [f64; 3])> = self
+                .scene
+                .env
+                .world()
+                .external_forces()
+                .iter()
+                .map(|(i, f)| (*i, [f.x, f.y, f.z]))
+                .collect();
+            r.step(&self.scene.env, &action, &forces);
+        }
         let tip = self.scene.env.world().tip_mm().map(|v| v as f32);
         self.trail.push_back(tip);
         while self.trail.len() > TRAIL_LEN {
@@ -133,6 +144,9 @@ impl AppCore {
         let target = self.scene.env.target_mm();
         self.scene.env.reset(0);
         self.scene.env.set_target(target);
+        if let Some(r) = &mut self.recorder {
+            r.reset(0);
+        }
         self.trail.clear();
         self.run = None;
         self.last_step = None;

@@ -121,6 +121,9 @@ pub enum Command {
     },
     /// Release the robot.
     GrabEnd,
+    /// Start recording the control steps (from rest), or stop and save the recording to
+    /// `recordings/`.
+    ToggleRecording,
     /// Show or hide the help overlay.
     ToggleHelp,
     /// Save a screenshot (the runner does the saving).

@@ -26,6 +26,7 @@ use super::error::AppError;
 use super::scene::{SceneStatics, add_cut_data, scene_of};
 use super::scenes::{self, LoadedScene};
 use crate::render::{Camera, SceneData, SpringMarker, TargetMarker, ViewMode, ViewOptions};
+use crate::rl::recording::{Recorder, Recording};
 use crate::rl::{NavEnv, StepResult, Task, Trainer, UpdateMetrics};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -140,6 +141,10 @@ pub struct AppCore {
     pub tip: TipView,
     /// The mouse spring pulling on the robot (Ctrl+drag), if any.
     pub grab: Option<grab::Grab>,
+    /// The recording of the control steps, while one runs.
+    recorder: Option<Recorder>,
+    /// Recordings finished in this session (a scene switch ends one and starts the next).
+    pub recordings: Vec<Recording>,
     /// The help overlay is shown.
     pub help: bool,
     /// Draw the target (off for `render` without a target).
@@ -198,6 +203,8 @@ impl AppCore {
             view: ViewOptions::default(),
             tip: TipView::default(),
             grab: None,
+            recorder: None,
+            recordings: Vec::new(),
             help: false,
             show_target: true,
             frozen: false,
@@ -295,6 +302,7 @@ impl AppCore {
                 }
             }
             Command::GrabEnd => self.release_grab(),
+            Command::ToggleRecording => self.toggle_recording()?,
             Command::ToggleHelp => self.help = !self.help,
             Command::Screenshot => self.screenshot_requested = true,
             Command::SetMode(m) => self.set_mode(*m)?,
@@ -349,6 +357,9 @@ impl AppCore {
         }
         let fresh = Self::new(kind, self.stomach_path.as_deref())?;
         let (view, speed, budget, tip) = (self.view, self.speed, self.train_budget, self.tip);
+        let recording = self.recorder.as_ref().map(|r| r.source().to_string());
+        self.stop_recording();
+        let recordings = std::mem::take(&mut self.recordings);
         let dropped = self.training.as_ref().map(|t| t.trainer.global_step());
         let old = self.scene.kind;
         *self = fresh;
@@ -356,6 +367,10 @@ impl AppCore {
         self.speed = speed;
         self.train_budget = budget;
         self.tip = tip;
+        self.recordings = recordings;
+        if let Some(source) = recording {
+            self.start_recording(&source);
+        }
         if let Some(steps) = dropped {
             self.status = format!(
                 "{}: the training run of {} ({steps} steps) was closed; save a run before switching to keep it",
@@ -388,6 +403,67 @@ impl AppCore {
             });
         }
         data
+    }
+
+    /// Starts recording the control steps from here (see [`crate::rl::recording`]). The
+    /// robot must be at rest with the reset's seed known: a fresh scene is, otherwise the
+    /// robot is reset first.
+    pub fn start_recording(&mut self, source: &str) {
+        self.stop_recording();
+        let fresh = self.scene.env.world().steps() == 0;
+        if !fresh {
+            self.reset_robot();
+        }
+        let policy = Some(self.scene.policy_source.clone()).filter(|_| self.scene.policy.is_some());
+        self.recorder = Some(Recorder::start(
+            source,
+            self.scene.kind,
+            self.stomach_path.as_deref(),
+            &self.scene.env,
+            0,
+            policy,
+        ));
+    }
+
+    /// Ends the running recording (kept in [`AppCore::recordings`]); returns how many
+    /// steps it holds.
+    pub fn stop_recording(&mut self) -> Option<usize> {
+        let r = self.recorder.take()?;
+        let steps = r.steps();
+        self.recordings.push(r.finish());
+        Some(steps)
+    }
+
+    /// The record button: start, or stop and save to `recordings/SCENE-SECONDS.json`.
+    fn toggle_recording(&mut self) -> Result<(), AppError> {
+        let Some(steps) = self.stop_recording() else {
+            self.start_recording("app");
+            self.status = "recording from rest (the robot was reset)".into();
+            return Ok(());
+        };
+        let recording = self.recordings.last().expect("just finished");
+        if !crate::app::platform::HAS_FILE_SYSTEM {
+            return Err(AppError::Refused(format!(
+                "recording of {steps} steps kept: the browser page cannot save files"
+            )));
+        }
+        let secs = web_time::SystemTime::now()
+            .duration_since(web_time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs());
+        let path =
+            PathBuf::from("recordings").join(format!("{}-{secs}.json", self.scene.kind.name()));
+        crate::util::fs::create_dir(Path::new("recordings"))?;
+        crate::rl::recording::save(&path, recording)?;
+        self.status = format!(
+            "recording of {steps} steps saved to {} (endonav replay {0})",
+            path.display()
+        );
+        Ok(())
+    }
+
+    /// Whether a recording runs.
+    pub fn recording(&self) -> bool {
+        self.recorder.is_some()
     }
 
     /// Grabs the robot's surface under pixel `(x, y)` (the app's own robot: not while the

@@ -210,6 +210,14 @@ impl AppUi {
             if ui.button("reset robot").clicked() {
                 self.pending.push(Command::ResetRobot);
             }
+            let label = if self.core.recording() {
+                "stop recording"
+            } else {
+                "record"
+            };
+            if ui.button(label).clicked() {
+                self.pending.push(Command::ToggleRecording);
+            }
         });
     }
 

@@ -9,6 +9,11 @@ bonus, value coefficient 0.5, gradient norm 0.5, actor 128-64 and critic 256-256
 initial log std -0.5, observations and rewards normalised (VecNormalize). The run folder
 gets endonav's ``metrics.csv`` (``endonav plot --metrics`` draws it), ``model.zip``,
 ``vecnormalize.pkl`` and ``summary.json`` (steps, wall time, environment steps/s).
+
+Measured on the 2-core development machine at commit 121482b, one run each, 16 384 steps
+(the last two commands of tests/python/heavy.sh): this example 202.5 environment steps/s,
+``endonav train`` with the same settings 278.3 steps/s. Both step the simulators on Rust
+threads; the difference is the PPO update (torch against burn).
 """
 
 import argparse

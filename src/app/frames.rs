@@ -1,9 +1,9 @@
-//! `render_mode="rgb_array"`: an environment drawn offscreen as the app draws it (the
-//! scene's default camera, the target and its tolerance sphere) on the headless wgpu
-//! device, read back as RGB bytes.
+//! An environment drawn offscreen as the app draws it (the scene's default camera, the
+//! target and its tolerance sphere) on the headless wgpu device, read back as RGBA bytes:
+//! the Python environments' `rgb_array` frames and `endonav replay`'s frames.
 
-use crate::app::core::default_camera;
-use crate::app::scene::{SceneStatics, scene_of};
+use super::core::default_camera;
+use super::scene::{SceneStatics, scene_of};
 use crate::render::canvas::COLOR_FORMAT;
 use crate::render::headless::HeadlessGpu;
 use crate::render::scene::TargetMarker;
@@ -31,7 +31,7 @@ impl Frames {
         })
     }
 
-    /// Draws `env` at `width`×`height` pixels: RGB bytes, row by row from the top.
+    /// Draws `env` at `width`×`height` pixels: RGBA bytes, row by row from the top.
     pub fn draw(&mut self, env: &NavEnv, width: u32, height: u32) -> Result<Vec<u8>, RenderError> {
         if self.canvas.as_ref().map(|c| c.size) != Some([width, height]) {
             self.canvas = Some(Canvas::new(&self.gpu.device, width, height));
@@ -57,10 +57,6 @@ impl Frames {
             &ViewOptions::default(),
         );
         queue.submit([encoder.finish()]);
-        let rgba = canvas.read_rgba(device, queue)?;
-        Ok(rgba
-            .chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect())
+        canvas.read_rgba(device, queue)
     }
 }

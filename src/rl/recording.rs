@@ -1,0 +1,290 @@
+//! Recordings: a run of the navigation environment kept as what drove it, so that it can
+//! be replayed headless, bit for bit. A recording holds the task and its settings (the
+//! MDP, the world's configuration, the stomach wall's file), where it came from (the
+//! policy, the commit, the platform and CPU features), and a list of events: resets with
+//! their seed, and control steps with their action (as given to the environment, before
+//! its clipping), target and the external forces (the app's mouse spring) in effect. It
+//! also holds the tip after every step, which a replay compares with its own.
+//!
+//! Key logs would not do: the app steps by wall time. The file is JSON with a format name,
+//! a version and an FNV-1a checksum of its contents; a file of another format or version,
+//! or one whose checksum does not match (damaged, edited), is refused with a message,
+//! never replayed wrongly. Floats are written in their shortest round-trip form, so the
+//! replayed actions and forces are the recorded ones to the bit.
+
+use super::EnvConfig;
+use super::env::{ACTION_DIM, NavEnv};
+use super::error::RlError;
+use super::tasks::{Task, nav_env};
+use crate::sim::WorldConfig;
+use crate::util::Provenance;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The format name of recordings.
+pub const RECORDING_FORMAT: &str = "endonav-recording";
+/// The version of the format this build writes and replays.
+pub const RECORDING_VERSION: u32 = 1;
+
+/// One thing that happened to the environment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Event {
+    /// The robot back at rest, a target drawn with this seed (then replaced by the next
+    /// step's target, if that differs).
+    Reset {
+        /// The reset's seed.
+        seed: u64,
+    },
+    /// One control step.
+    Step {
+        /// The action given to the environment.
+        action: [f32; ACTION_DIM],
+        /// The target during the step (mm).
+        target_mm: [f64; 3],
+        /// External nodal forces in effect (node, N); none when empty.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        forces_n: Vec<(usize, [f64; 3])>,
+    },
+}
+
+/// A recorded run (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Recording {
+    /// [`RECORDING_FORMAT`].
+    pub format: String,
+    /// [`RECORDING_VERSION`].
+    pub version: u32,
+    /// What made it: "app", "autotest" or "eval".
+    pub source: String,
+    /// The task (the app's scene).
+    pub task: Task,
+    /// The stomach wall's file, when not the shipped one.
+    pub stomach: Option<PathBuf>,
+    /// The MDP's settings.
+    pub mdp: EnvConfig,
+    /// The world's configuration.
+    pub world: WorldConfig,
+    /// The policy that acted, if one did.
+    pub policy: Option<String>,
+    /// Commit, platform and CPU features of the recording machine.
+    pub provenance: Provenance,
+    /// What happened, in order.
+    pub events: Vec<Event>,
+    /// The tip after each step (mm).
+    pub tip_mm: Vec<[f64; 3]>,
+    /// FNV-1a (64 bits, hex) of the file with this field empty.
+    pub checksum: String,
+}
+
+/// Records a run as it happens.
+#[derive(Clone, Debug)]
+pub struct Recorder {
+    recording: Recording,
+}
+
+impl Recorder {
+    /// Starts recording `env` of `task`, which was just reset with `seed`.
+    pub fn start(
+        source: &str,
+        task: Task,
+        stomach: Option<&Path>,
+        env: &NavEnv,
+        seed: u64,
+        policy: Option<String>,
+    ) -> Self {
+        Self {
+            recording: Recording {
+                format: RECORDING_FORMAT.into(),
+                version: RECORDING_VERSION,
+                source: source.into(),
+                task,
+                stomach: stomach.map(Path::to_path_buf),
+                mdp: env.config().clone(),
+                world: env.world().model().config.clone(),
+                policy,
+                provenance: Provenance::current(),
+                events: vec![Event::Reset { seed }],
+                tip_mm: Vec::new(),
+                checksum: String::new(),
+            },
+        }
+    }
+
+    /// The environment was reset with `seed`.
+    pub fn reset(&mut self, seed: u64) {
+        self.recording.events.push(Event::Reset { seed });
+    }
+
+    /// `env` just took a step with `action` and the external `forces_n` in effect.
+    pub fn step(
+        &mut self,
+        env: &NavEnv,
+        action: &[f32; ACTION_DIM],
+        forces_n: &[(usize, [f64; 3])],
+    ) {
+        self.recording.events.push(Event::Step {
+            action: *action,
+            target_mm: env.target_mm(),
+            forces_n: forces_n.to_vec(),
+        });
+        self.recording.tip_mm.push(env.world().tip_mm());
+    }
+
+    /// What is making it ("app", "autotest", "eval").
+    pub fn source(&self) -> &str {
+        &self.recording.source
+    }
+
+    /// Steps recorded so far.
+    pub fn steps(&self) -> usize {
+        self.recording.tip_mm.len()
+    }
+
+    /// The finished recording, its checksum set.
+    pub fn finish(self) -> Recording {
+        let mut r = self.recording;
+        r.checksum = checksum(&r);
+        r
+    }
+}
+
+/// FNV-1a over the recording's JSON with an empty checksum field.
+fn checksum(r: &Recording) -> String {
+    let mut blank = r.clone();
+    blank.checksum.clear();
+    let text = serde_json::to_string(&blank).unwrap_or_default();
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("{hash:016x}")
+}
+
+/// Writes `recording` to `path` (atomically).
+pub fn save(path: &Path, recording: &Recording) -> Result<(), RlError> {
+    let text = serde_json::to_string(recording).map_err(|e| RlError::Recording {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    crate::util::fs::write_atomically(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Reads a recording, refusing another format or version and a damaged file.
+pub fn load(path: &Path) -> Result<Recording, RlError> {
+    let bad = |reason: String| RlError::Recording {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a recording (not JSON: {e})")))?;
+    if value.get("format").and_then(|f| f.as_str()) != Some(RECORDING_FORMAT) {
+        return Err(bad(format!("not an {RECORDING_FORMAT} file")));
+    }
+    match value.get("version").and_then(|v| v.as_u64()) {
+        Some(v) if v == u64::from(RECORDING_VERSION) => {}
+        other => {
+            return Err(bad(format!(
+                "format version {} (this endonav replays version {RECORDING_VERSION})",
+                other.map_or("missing".to_string(), |v| v.to_string())
+            )));
+        }
+    }
+    let recording: Recording =
+        serde_json::from_value(value).map_err(|e| bad(format!("damaged: {e}")))?;
+    if checksum(&recording) != recording.checksum {
+        return Err(bad(
+            "damaged or edited: its checksum does not match its contents".into(),
+        ));
+    }
+    Ok(recording)
+}
+
+/// What a replay found.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReplayReport {
+    /// Control steps replayed.
+    pub steps: usize,
+    /// The tip after the last step (mm).
+    pub final_tip_mm: [f64; 3],
+    /// Every replayed tip position equals the recorded one to the bit.
+    pub matches_recording: bool,
+    /// The largest distance between a replayed and a recorded tip position (mm).
+    pub max_tip_deviation_mm: f64,
+    /// What differs between this machine and the recording's among what bit-for-bit
+    /// replay depends on (commit, platform, CPU features); empty when nothing does.
+    pub differences: Vec<String>,
+}
+
+/// The environment a recording ran on, rebuilt from its settings.
+pub fn environment(recording: &Recording) -> Result<NavEnv, RlError> {
+    let env = nav_env(
+        recording.task,
+        recording.mdp.tolerance_mm,
+        recording.stomach.as_deref(),
+    )?;
+    let mut world = env.world().clone();
+    if world.model().config != recording.world {
+        let mesh = crate::sim::RobotGeometry::default()
+            .build()
+            .map_err(RlError::DefaultMesh)?;
+        world = crate::sim::World::new(recording.world.clone(), &mesh)?;
+        world.set_obstacle(env.world().obstacle().cloned())?;
+    }
+    Ok(NavEnv::new(
+        world,
+        env.region().clone(),
+        recording.mdp.clone(),
+    ))
+}
+
+/// Replays `recording` headless, calling `after_step` after every step (to draw frames),
+/// and compares its tip positions with the recorded ones.
+pub fn replay<E: From<RlError>>(
+    recording: &Recording,
+    mut after_step: impl FnMut(&NavEnv) -> Result<(), E>,
+) -> Result<ReplayReport, E> {
+    let mut env = environment(recording)?;
+    let (mut steps, mut matches, mut max_dev) = (0usize, true, 0.0f64);
+    for event in &recording.events {
+        match event {
+            Event::Reset { seed } => {
+                env.reset(*seed);
+            }
+            Event::Step {
+                action,
+                target_mm,
+                forces_n,
+            } => {
+                if env.target_mm() != *target_mm {
+                    env.set_target(*target_mm);
+                }
+                env.set_external_forces(forces_n).map_err(RlError::from)?;
+                env.step(action);
+                let tip = env.world().tip_mm();
+                match recording.tip_mm.get(steps) {
+                    Some(rec) => {
+                        matches &= tip.map(f64::to_bits) == rec.map(f64::to_bits);
+                        let d = (0..3)
+                            .map(|k| (tip[k] - rec[k]).powi(2))
+                            .sum::<f64>()
+                            .sqrt();
+                        max_dev = max_dev.max(if d.is_nan() { f64::INFINITY } else { d });
+                    }
+                    None => matches = false,
+                }
+                steps += 1;
+                after_step(&env)?;
+            }
+        }
+    }
+    Ok(ReplayReport {
+        steps,
+        final_tip_mm: env.world().tip_mm(),
+        matches_recording: matches && steps == recording.tip_mm.len(),
+        max_tip_deviation_mm: max_dev,
+        differences: Provenance::current().differences(&recording.provenance),
+    })
+}

@@ -1,0 +1,174 @@
+//! Recordings and `endonav replay`: an autotest session (teleoperation, the mouse spring, a
+//! policy run to a clicked target) and an evaluation episode replay to the recorded tip
+//! trajectory bit for bit; frames come out as PNGs and as a GIF; a damaged file, one of
+//! another version and a file that is not a recording are refused with exit code 2.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn endonav() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_endonav"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("endonav-replay-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn replay_json(file: &Path, extra: &[&str]) -> serde_json::Value {
+    let out = endonav()
+        .arg("replay")
+        .arg(file)
+        .args(extra)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "replay {}: {}",
+        file.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn an_autotest_session_replays_bit_for_bit() {
+    let dir = scratch("session");
+    let script = dir.join("session.txt");
+    std::fs::write(
+        &script,
+        "size 640 400\nmode teleop\nframes 2\ngrab-point 0,0,-112\ndrag-point -20,15,-112\n\
+         frames 30\nrelease\nhold Q+ArrowUp 20\nmode policy\nclick-point 0,25,-150\nwait-policy 128\n",
+    )
+    .unwrap();
+    let status = endonav()
+        .args(["--autotest"])
+        .arg(&script)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg("--headless")
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("out/autotest.json")).unwrap()).unwrap();
+    let recording = PathBuf::from(report["recordings"][0].as_str().unwrap());
+    let text = std::fs::read_to_string(&recording).unwrap();
+    assert!(
+        text.contains("\"forces_n\""),
+        "the spring's forces are recorded"
+    );
+    let log = report["log"].as_array().unwrap();
+    let final_tip = &log.last().unwrap()["tip_mm"];
+    let r = replay_json(&recording, &[]);
+    assert_eq!(r["matches_recording"], true, "{r}");
+    assert_eq!(r["max_tip_deviation_mm"], 0.0);
+    let steps = log.last().unwrap()["sim_steps"].as_u64().unwrap();
+    assert!(r["steps"].as_u64().unwrap() >= steps, "{r}");
+    // The autotest's log rounds to 0.1 µm.
+    for k in 0..3 {
+        let (a, b) = (
+            r["final_tip_mm"][k].as_f64().unwrap(),
+            final_tip[k].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() < 1e-3, "final tip {a} replayed, {b} logged");
+    }
+
+    // Frames: every 40th step as PNG, and the whole replay as a GIF.
+    let frames = dir.join("frames");
+    replay_json(
+        &recording,
+        &[
+            "--out",
+            frames.to_str().unwrap(),
+            "--every",
+            "40",
+            "--width",
+            "160",
+            "--height",
+            "120",
+        ],
+    );
+    let pngs = std::fs::read_dir(&frames).unwrap().count();
+    assert_eq!(pngs as u64, r["steps"].as_u64().unwrap().div_ceil(40));
+    let gif = dir.join("gif");
+    replay_json(
+        &recording,
+        &[
+            "--out",
+            gif.to_str().unwrap(),
+            "--gif",
+            "--every",
+            "10",
+            "--width",
+            "160",
+            "--height",
+            "120",
+        ],
+    );
+    let bytes = std::fs::read(gif.join("replay.gif")).unwrap();
+    assert!(bytes.starts_with(b"GIF89a") && bytes.len() > 1000);
+}
+
+#[test]
+fn an_evaluation_episode_replays_bit_for_bit_and_bad_files_are_refused() {
+    let dir = scratch("eval");
+    let recs = dir.join("recs");
+    let out = endonav()
+        .args([
+            "eval",
+            "--policy",
+            "assets/policies/pi1-free-cylinder",
+            "--targets",
+            "1",
+            "--noise",
+            "30",
+            "--seed",
+            "77",
+            "--json",
+            "--record",
+        ])
+        .arg(&recs)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let file = recs.join("noise-30-target-00000.json");
+    let r = replay_json(&file, &[]);
+    assert_eq!(r["matches_recording"], true, "{r}");
+
+    let text = std::fs::read_to_string(&file).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json["events"][2]["action"][1] = serde_json::json!(0.5);
+    let damaged = dir.join("damaged.json");
+    std::fs::write(&damaged, json.to_string()).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json["version"] = serde_json::json!(99);
+    let newer = dir.join("newer.json");
+    std::fs::write(&newer, json.to_string()).unwrap();
+    let cases = [
+        (damaged, "checksum does not match"),
+        (newer, "format version 99"),
+        (
+            PathBuf::from("assets/configs/navigation.toml"),
+            "not a recording",
+        ),
+        (dir.join("missing.json"), "cannot read it"),
+    ];
+    for (path, message) in cases {
+        let out = endonav().arg("replay").arg(&path).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {stderr}", path.display());
+        assert!(stderr.contains(message), "{}: {stderr}", path.display());
+    }
+}
