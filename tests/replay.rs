@@ -34,6 +34,24 @@ fn replay_json(file: &Path, extra: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// Runs an autotest script headless into `out`; returns its report.
+fn autotest(script: &Path, out: &Path) -> serde_json::Value {
+    let status = endonav()
+        .arg("--autotest")
+        .arg(script)
+        .arg("--out")
+        .arg(out)
+        .arg("--headless")
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(out.join("autotest.json")).unwrap()).unwrap()
+}
+
 #[test]
 fn an_autotest_session_replays_bit_for_bit() {
     let dir = scratch("session");
@@ -44,21 +62,7 @@ fn an_autotest_session_replays_bit_for_bit() {
          frames 30\nrelease\nhold Q+ArrowUp 20\nmode policy\nclick-point 0,25,-150\nwait-policy 128\n",
     )
     .unwrap();
-    let status = endonav()
-        .args(["--autotest"])
-        .arg(&script)
-        .arg("--out")
-        .arg(dir.join("out"))
-        .arg("--headless")
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
-    let report: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("out/autotest.json")).unwrap()).unwrap();
+    let report = autotest(&script, &dir.join("out"));
     let recording = PathBuf::from(report["recordings"][0].as_str().unwrap());
     let text = std::fs::read_to_string(&recording).unwrap();
     assert!(
@@ -80,6 +84,28 @@ fn an_autotest_session_replays_bit_for_bit() {
         );
         assert!((a - b).abs() < 1e-3, "final tip {a} replayed, {b} logged");
     }
+
+    // The app's "open recording" plays it back through the frame loop, bit for bit: one
+    // control step a frame from the frame that opens it, and the frame after the last
+    // step ends it.
+    let play = dir.join("play.txt");
+    let frames = r["steps"].as_u64().unwrap();
+    std::fs::write(
+        &play,
+        format!(
+            "size 640 400\nopen-recording {}\nframes {frames}\n",
+            recording.display()
+        ),
+    )
+    .unwrap();
+    let played = autotest(&play, &dir.join("play"));
+    let last = played["log"].as_array().unwrap().last().unwrap().clone();
+    assert!(
+        last["status"].as_str().unwrap().contains("bit for bit"),
+        "{}",
+        last["status"]
+    );
+    assert_eq!(last["tip_mm"], *final_tip);
 
     // Frames: every 40th step as PNG, and the whole replay as a GIF.
     let frames = dir.join("frames");

@@ -15,6 +15,7 @@
 //! grab-point 0,0,-112    Ctrl+press where a world point appears: grab the robot there
 //! drag-point 20,0,-112   drag the mouse spring's end to where a world point appears
 //! release                let go of the robot
+//! open-recording FILE    play a recording back (its scene loaded) in place of keys and policy
 //! target 0,25,-150       set the target directly
 //! wait-policy 200        run frames until the policy reaches or gives up (at most 200)
 //! train 200              start training (from the loaded policy) and run 200 frames
@@ -165,8 +166,8 @@ fn arity(head: &str) -> Option<usize> {
         "size" | "hold" | "click" => 2,
         "real-time" | "release" => 0,
         "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "waypoint-point"
-        | "grab-point" | "drag-point" | "target" | "wait-policy" | "train" | "train-scratch"
-        | "seed" | "resolution" | "screenshot" | "bench" => 1,
+        | "grab-point" | "drag-point" | "open-recording" | "target" | "wait-policy" | "train"
+        | "train-scratch" | "seed" | "resolution" | "screenshot" | "bench" => 1,
         _ => return None,
     })
 }
@@ -245,6 +246,7 @@ fn parse_line(line: &str) -> Result<Instr, AppError> {
         "grab-point" => Instr::ClickPoint(point(need(head, arg)?)?, PointAction::Grab),
         "drag-point" => Instr::ClickPoint(point(need(head, arg)?)?, PointAction::Drag),
         "release" => Instr::Command(Command::GrabEnd),
+        "open-recording" => Instr::Command(Command::OpenRecording(need(head, arg)?.into())),
         "target" => Instr::Command(Command::SetTarget(point(need(head, arg)?)?)),
         "wait-policy" => Instr::WaitPolicy(count(arg, "wait-policy")?),
         "train" => Instr::Train {

@@ -106,6 +106,18 @@
 //! policy keeps driving against it. Releasing the mouse ends it. Autotest scripts do the
 //! same with `grab-point`, `drag-point` and `release`.
 //!
+//! ## Recording and playing back
+//!
+//! The timing panel's "record" button records the control steps from rest (the robot is
+//! reset when it starts) until "stop recording", which saves `recordings/SCENE-SECONDS.json`
+//! (see `rl::recording`; the browser page keeps it in memory, having no files). Every
+//! autotest session is recorded into `OUT/recording-K.json`, one per scene it visits, and
+//! listed under `recordings` in `autotest.json`. "open recording" (the training panel's
+//! last row; `open-recording FILE` in a script) loads a recording's scene and plays it back
+//! in the view, one recorded step per control step in place of the keys and the policy,
+//! and says at its end whether the tip followed the recorded path bit for bit. Live
+//! training is not recorded.
+//!
 //! ## Click to set a target
 //!
 //! A click (a drag orbits) casts the pick ray through the pixel. In the stomach it takes the

@@ -13,7 +13,7 @@
 //! replayed actions and forces are the recorded ones to the bit.
 
 use super::EnvConfig;
-use super::env::{ACTION_DIM, NavEnv};
+use super::env::{ACTION_DIM, NavEnv, StepResult};
 use super::error::RlError;
 use super::tasks::{Task, nav_env};
 use crate::sim::WorldConfig;
@@ -240,6 +240,96 @@ pub fn environment(recording: &Recording) -> Result<NavEnv, RlError> {
     ))
 }
 
+/// Plays a recording back on an environment one control step at a time, comparing each
+/// tip position with the recorded one: `endonav replay` and the app's "open recording".
+#[derive(Clone, Debug)]
+pub struct Replayer {
+    recording: Recording,
+    next_event: usize,
+    steps: usize,
+    matches: bool,
+    max_deviation_mm: f64,
+}
+
+impl Replayer {
+    /// Starts at the recording's first event.
+    pub fn new(recording: Recording) -> Self {
+        Self {
+            recording,
+            next_event: 0,
+            steps: 0,
+            matches: true,
+            max_deviation_mm: 0.0,
+        }
+    }
+
+    /// The recording played.
+    pub fn recording(&self) -> &Recording {
+        &self.recording
+    }
+
+    /// Steps played so far, of how many.
+    pub fn progress(&self) -> (usize, usize) {
+        (self.steps, self.recording.tip_mm.len())
+    }
+
+    /// Plays the resets up to the next control step, and that step, on `env`; `None` when
+    /// the recording has ended.
+    pub fn step(&mut self, env: &mut NavEnv) -> Option<Result<StepResult, RlError>> {
+        loop {
+            let event = self.recording.events.get(self.next_event)?;
+            self.next_event += 1;
+            match event {
+                Event::Reset { seed } => {
+                    env.reset(*seed);
+                }
+                Event::Step {
+                    action,
+                    target_mm,
+                    forces_n,
+                } => {
+                    if env.target_mm() != *target_mm {
+                        env.set_target(*target_mm);
+                    }
+                    if let Err(e) = env.set_external_forces(forces_n) {
+                        return Some(Err(e.into()));
+                    }
+                    let result = env.step(action);
+                    self.compare(env.world().tip_mm());
+                    return Some(Ok(result));
+                }
+            }
+        }
+    }
+
+    fn compare(&mut self, tip: [f64; 3]) {
+        match self.recording.tip_mm.get(self.steps) {
+            Some(rec) => {
+                self.matches &= tip.map(f64::to_bits) == rec.map(f64::to_bits);
+                let d = (0..3)
+                    .map(|k| (tip[k] - rec[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let d = if d.is_nan() { f64::INFINITY } else { d };
+                self.max_deviation_mm = self.max_deviation_mm.max(d);
+            }
+            None => self.matches = false,
+        }
+        self.steps += 1;
+    }
+
+    /// What the replay found so far, `env` being the environment it played on.
+    pub fn report(&self, env: &NavEnv) -> ReplayReport {
+        ReplayReport {
+            steps: self.steps,
+            final_tip_mm: env.world().tip_mm(),
+            matches_recording: self.matches && self.steps == self.recording.tip_mm.len(),
+            max_tip_deviation_mm: self.max_deviation_mm,
+            differences: Provenance::current().differences(&self.recording.provenance),
+        }
+    }
+}
+
 /// Replays `recording` headless, calling `after_step` after every step (to draw frames),
 /// and compares its tip positions with the recorded ones.
 pub fn replay<E: From<RlError>>(
@@ -247,44 +337,10 @@ pub fn replay<E: From<RlError>>(
     mut after_step: impl FnMut(&NavEnv) -> Result<(), E>,
 ) -> Result<ReplayReport, E> {
     let mut env = environment(recording)?;
-    let (mut steps, mut matches, mut max_dev) = (0usize, true, 0.0f64);
-    for event in &recording.events {
-        match event {
-            Event::Reset { seed } => {
-                env.reset(*seed);
-            }
-            Event::Step {
-                action,
-                target_mm,
-                forces_n,
-            } => {
-                if env.target_mm() != *target_mm {
-                    env.set_target(*target_mm);
-                }
-                env.set_external_forces(forces_n).map_err(RlError::from)?;
-                env.step(action);
-                let tip = env.world().tip_mm();
-                match recording.tip_mm.get(steps) {
-                    Some(rec) => {
-                        matches &= tip.map(f64::to_bits) == rec.map(f64::to_bits);
-                        let d = (0..3)
-                            .map(|k| (tip[k] - rec[k]).powi(2))
-                            .sum::<f64>()
-                            .sqrt();
-                        max_dev = max_dev.max(if d.is_nan() { f64::INFINITY } else { d });
-                    }
-                    None => matches = false,
-                }
-                steps += 1;
-                after_step(&env)?;
-            }
-        }
+    let mut replayer = Replayer::new(recording.clone());
+    while let Some(step) = replayer.step(&mut env) {
+        step?;
+        after_step(&env)?;
     }
-    Ok(ReplayReport {
-        steps,
-        final_tip_mm: env.world().tip_mm(),
-        matches_recording: matches && steps == recording.tip_mm.len(),
-        max_tip_deviation_mm: max_dev,
-        differences: Provenance::current().differences(&recording.provenance),
-    })
+    Ok(replayer.report(&env))
 }

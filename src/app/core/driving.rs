@@ -50,6 +50,10 @@ impl AppCore {
     /// One control step of the app's environment: the policy's action while it drives
     /// toward a target, the keys' otherwise.
     fn control_step(&mut self, keys: &HeldKeys) {
+        if self.playback.is_some() {
+            self.playback_step();
+            return;
+        }
         let start = Instant::now();
         let action = match (&self.run, &self.scene.policy) {
             (Some(_), Some(policy)) => {
@@ -90,6 +94,43 @@ impl AppCore {
         }
         self.advance_run(&result);
         self.last_step = Some(result);
+    }
+
+    /// One control step of the recording being played back; at its end, how the replay
+    /// compared with the recording.
+    fn playback_step(&mut self) {
+        let Some(p) = &mut self.playback else { return };
+        match p.step(&mut self.scene.env) {
+            Some(Ok(result)) => {
+                let (i, n) = p.progress();
+                self.status = format!("playing the recording: step {i} of {n}");
+                self.trail
+                    .push_back(self.scene.env.world().tip_mm().map(|v| v as f32));
+                while self.trail.len() > TRAIL_LEN {
+                    self.trail.pop_front();
+                }
+                self.last_step = Some(result);
+            }
+            Some(Err(e)) => {
+                self.status = format!("the recording stopped: {e}");
+                self.playback = None;
+            }
+            None => {
+                let r = p.report(&self.scene.env);
+                self.status = if r.matches_recording {
+                    format!(
+                        "recording played: {} steps, the recorded tip path bit for bit",
+                        r.steps
+                    )
+                } else {
+                    format!(
+                        "recording played: {} steps, largest tip deviation {:.3e} mm",
+                        r.steps, r.max_tip_deviation_mm
+                    )
+                };
+                self.playback = None;
+            }
+        }
     }
 
     /// Ends a policy run on success or at the episode's step limit, or moves the route on.
@@ -141,6 +182,7 @@ impl AppCore {
 
     /// Puts the robot back at rest, keeping the target (the run toward it ends).
     pub(super) fn reset_robot(&mut self) {
+        self.playback = None;
         let target = self.scene.env.target_mm();
         self.scene.env.reset(0);
         self.scene.env.set_target(target);

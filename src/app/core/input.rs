@@ -124,6 +124,9 @@ pub enum Command {
     /// Start recording the control steps (from rest), or stop and save the recording to
     /// `recordings/`.
     ToggleRecording,
+    /// Play a recording back in the view, step by step, in place of the keys and the
+    /// policy (its scene is loaded).
+    OpenRecording(std::path::PathBuf),
     /// Show or hide the help overlay.
     ToggleHelp,
     /// Save a screenshot (the runner does the saving).

@@ -26,7 +26,7 @@ use super::error::AppError;
 use super::scene::{SceneStatics, add_cut_data, scene_of};
 use super::scenes::{self, LoadedScene};
 use crate::render::{Camera, SceneData, SpringMarker, TargetMarker, ViewMode, ViewOptions};
-use crate::rl::recording::{Recorder, Recording};
+use crate::rl::recording::{Recorder, Recording, Replayer};
 use crate::rl::{NavEnv, StepResult, Task, Trainer, UpdateMetrics};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -145,6 +145,8 @@ pub struct AppCore {
     recorder: Option<Recorder>,
     /// Recordings finished in this session (a scene switch ends one and starts the next).
     pub recordings: Vec<Recording>,
+    /// A recording being played back, which then drives the control steps.
+    playback: Option<Replayer>,
     /// The help overlay is shown.
     pub help: bool,
     /// Draw the target (off for `render` without a target).
@@ -205,6 +207,7 @@ impl AppCore {
             grab: None,
             recorder: None,
             recordings: Vec::new(),
+            playback: None,
             help: false,
             show_target: true,
             frozen: false,
@@ -303,6 +306,7 @@ impl AppCore {
             }
             Command::GrabEnd => self.release_grab(),
             Command::ToggleRecording => self.toggle_recording()?,
+            Command::OpenRecording(path) => self.open_recording(path)?,
             Command::ToggleHelp => self.help = !self.help,
             Command::Screenshot => self.screenshot_requested = true,
             Command::SetMode(m) => self.set_mode(*m)?,
@@ -459,6 +463,35 @@ impl AppCore {
             path.display()
         );
         Ok(())
+    }
+
+    /// Loads a recording and its scene, and plays it back from the next control step.
+    fn open_recording(&mut self, path: &Path) -> Result<(), AppError> {
+        let recording = crate::rl::recording::load(path)?;
+        if recording.task != self.scene.kind {
+            self.set_scene(recording.task)?;
+        }
+        let env = crate::rl::recording::environment(&recording)?;
+        self.scene.statics = SceneStatics::new(env.world(), Some(env.region()));
+        self.scene.env = env;
+        self.stop_recording();
+        self.run = None;
+        self.grab = None;
+        self.trail.clear();
+        self.mode = Mode::Teleop;
+        self.paused = false;
+        self.status = format!(
+            "playing {}: {} steps",
+            path.display(),
+            recording.tip_mm.len()
+        );
+        self.playback = Some(Replayer::new(recording));
+        Ok(())
+    }
+
+    /// Whether a recording is being played back.
+    pub fn playing_back(&self) -> bool {
+        self.playback.is_some()
     }
 
     /// Whether a recording runs.

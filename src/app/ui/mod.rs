@@ -82,6 +82,8 @@ pub struct AppUi {
     pub injected: Injected,
     save_dir: String,
     load_dir: String,
+    /// The recording "open recording" plays.
+    recording_path: String,
     /// The scene the folder fields were named after.
     folders_for: Task,
     /// Draw the 3D view alone, without panels (`endonav render` without `--ui`).
@@ -115,6 +117,7 @@ impl AppUi {
             fixed_dt_s: None,
             injected: Injected::default(),
             load_dir: save_dir.clone(),
+            recording_path: String::new(),
             save_dir,
             folders_for: kind,
             view_only: false,

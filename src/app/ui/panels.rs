@@ -290,6 +290,15 @@ impl AppUi {
                     .push(Command::Load(PathBuf::from(&self.load_dir)));
             }
         });
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::TextEdit::singleline(&mut self.recording_path).hint_text("recording.json"),
+            );
+            if ui.button("open recording").clicked() {
+                self.pending
+                    .push(Command::OpenRecording(PathBuf::from(&self.recording_path)));
+            }
+        });
     }
 
     /// The running training: its progress, pause and view toggles, using and saving it.
