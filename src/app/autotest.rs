@@ -416,6 +416,7 @@ impl Runner {
                 .unwrap_or(&[]);
             if during.len() >= 10 {
                 entry["frame_time"] = frame_stats_ms(during);
+                entry["frame_parts_ms"] = frame_parts_ms(app, self.intervals_at_start);
             }
             // (+ 0.0: an empty f64 sum is -0.0)
             entry["wall_s"] = json!(round(during.iter().sum::<f64>() + 0.0));
@@ -470,6 +471,44 @@ fn state_entry(line: usize, text: &str, frames: u64, app: &AppUi) -> Value {
         "training": training,
         "status": core.status,
     })
+}
+
+/// Medians (ms) of the frames' parts from interval `from` on: simulation, trainer, UI,
+/// and drawing (the rest of each interval). The interval that ends as frame k starts is
+/// frame k − 1's: its work and its drawing.
+fn frame_parts_ms(app: &AppUi, from: usize) -> Value {
+    let pairs: Vec<(f64, super::ui::FrameParts)> = app
+        .frame_intervals_s
+        .iter()
+        .enumerate()
+        .skip(from)
+        .filter_map(|(k, dt)| Some((*dt, *app.frame_parts.get(k)?)))
+        .collect();
+    type Part = dyn Fn(&(f64, super::ui::FrameParts)) -> f64;
+    let median = |f: &Part| {
+        let mut v: Vec<f64> = pairs.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).map_or(0.0, |m| round(s_to_ms(*m)))
+    };
+    // Means too: the control steps fall on some frames only (30 a second), so the median
+    // frame may take none.
+    let mean = |f: &Part| {
+        let n = pairs.len().max(1) as f64;
+        round(s_to_ms(pairs.iter().map(f).sum::<f64>() / n))
+    };
+    let sim: &Part = &|(_, p)| p.simulation_s;
+    let trainer: &Part = &|(_, p)| p.trainer_s;
+    let ui: &Part = &|(_, p)| p.ui_s;
+    let drawing: &Part = &|(dt, p)| (dt - p.simulation_s - p.trainer_s - p.ui_s).max(0.0);
+    let parts = |stat: &dyn Fn(&Part) -> f64| {
+        json!({
+            "simulation": stat(sim),
+            "trainer": stat(trainer),
+            "ui": stat(ui),
+            "drawing": stat(drawing),
+        })
+    };
+    json!({ "median": parts(&median), "mean": parts(&mean) })
 }
 
 /// Median and 95th percentile (ms) of frame times (s).

@@ -191,6 +191,17 @@
 //! training steps (8 updates): about 180 steps/s, a third of headless `train` on 2 threads,
 //! because the app steps its environments one by one between frames.
 //!
+//! Where a frame goes: each instruction's `frame_parts_ms` in `autotest.json` gives the
+//! median and mean of simulation (control steps), trainer, UI (panels' layout and the
+//! view's scene data) and drawing (the rest of the frame's interval: egui's tessellation,
+//! wgpu's rendering and presenting). Teleoperation at 1280×800 (`real-time`, `hold
+//! Q+ArrowUp 150`) at commit `f21cdb3` gave, in the window under Xvfb, 38 FPS (median
+//! 26.3 ms): simulation 5.3, UI 0.4, drawing 20.7 ms; headless, 66.7 FPS (15.0 ms): drawing
+//! 12.5 ms, and the median frame takes no control step (30 a second). In the window the 3D
+//! resolution hardly matters (drawing 21.9, 24.5 and 23.1 ms at 0.4, 0.6 and 0.25): the
+//! window's own cost on lavapipe (egui's pass over 1280×800 and presenting it) is most of
+//! the frame, so the 60 FPS in the window is not reached.
+//!
 //! On a CPU rasteriser the 3D view draws at 0.6 of the window's resolution each way and is
 //! copied up without filtering (the "3D resolution" slider; 1 on a GPU). Four choices keep
 //! llvmpipe fast, each measured: the view draws offscreen with its own depth buffer and is

@@ -57,6 +57,19 @@ pub fn visuals() -> egui::Visuals {
 /// The colour the window is cleared to: egui's dark panel fill (gamma-encoded RGB).
 pub const WINDOW_CLEAR: [f64; 3] = [27.0 / 255.0, 27.0 / 255.0, 27.0 / 255.0];
 
+/// One frame's work by part (s): the control steps, the trainer's slices, and the UI (the
+/// panels' layout and the view's scene data). Drawing (egui's tessellation and wgpu's
+/// rendering and presenting) is what is left of the frame's interval.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameParts {
+    /// Control steps.
+    pub simulation_s: f64,
+    /// Trainer slices.
+    pub trainer_s: f64,
+    /// The UI.
+    pub ui_s: f64,
+}
+
 /// Frames kept for the frame-rate display.
 const FPS_WINDOW: usize = 60;
 
@@ -74,6 +87,8 @@ pub struct AppUi {
     recent_frames: VecDeque<f64>,
     /// Time between consecutive frames (s), every frame since start.
     pub frame_intervals_s: Vec<f64>,
+    /// Where each frame's own work went (the rest of its interval is drawing).
+    pub frame_parts: Vec<FrameParts>,
     last_frame_at: Option<Duration>,
     /// Simulated time per frame (s) instead of the real interval (autotests), so a script
     /// gives the same steps on any machine.
@@ -113,6 +128,7 @@ impl AppUi {
             view_rect: Rect::NOTHING,
             recent_frames: VecDeque::new(),
             frame_intervals_s: Vec::new(),
+            frame_parts: Vec::new(),
             last_frame_at: None,
             fixed_dt_s: None,
             injected: Injected::default(),
@@ -143,6 +159,7 @@ impl AppUi {
         // appears). The app's own frame runs on the first pass only; a later pass replays
         // the same input, so what the panels asked for is asked again.
         let first_pass = ui.ctx().current_pass_index() == 0;
+        let start = clock.now();
         if first_pass {
             self.app_frame(ui.ctx(), clock);
         } else {
@@ -159,6 +176,15 @@ impl AppUi {
         self.view(ui, gpu, first_pass);
         if self.core.help && !self.view_only {
             self.help_window(ui.ctx());
+        }
+        if first_pass {
+            let own_s = (clock.now() - start).as_secs_f64();
+            let f = &self.core.last_frame;
+            self.frame_parts.push(FrameParts {
+                simulation_s: f.sim_s,
+                trainer_s: f.train_s,
+                ui_s: (own_s - f.sim_s - f.train_s).max(0.0),
+            });
         }
     }
 
