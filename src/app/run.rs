@@ -6,7 +6,7 @@ use super::autotest::{Next, Runner, Script, frame_stats_ms};
 use super::core::{AppCore, SystemClock};
 use super::error::AppError;
 use super::headless::HeadlessApp;
-use super::platform::{save_png, write_report};
+use super::platform::{save_png, save_recordings, write_report};
 use super::ui::AppUi;
 use super::window::{WindowApp, WindowScript};
 use crate::rl::Task;
@@ -90,7 +90,8 @@ fn run_headless(app: AppUi, script: Script, out: &Path) -> Result<(), AppError> 
             Next::Done => break,
         }
     }
-    let recordings = save_recordings(&mut headless.app.core, out)?;
+    headless.app.core.stop_recording();
+    let recordings = save_recordings(&headless.app.core.recordings, out)?;
     let report = serde_json::json!({
         "mode": "headless",
         "adapter": headless.adapter(),
@@ -101,19 +102,6 @@ fn run_headless(app: AppUi, script: Script, out: &Path) -> Result<(), AppError> 
         "log": runner.log,
     });
     write_report(out, &report)
-}
-
-/// Ends the session's recording and writes each of its recordings to
-/// `OUT/recording-K.json`; returns their paths, for the report.
-pub fn save_recordings(core: &mut AppCore, out: &Path) -> Result<Vec<String>, AppError> {
-    core.stop_recording();
-    let mut paths = Vec::new();
-    for (k, r) in core.recordings.iter().enumerate() {
-        let path = out.join(format!("recording-{}.json", k + 1));
-        crate::rl::recording::save(&path, r)?;
-        paths.push(path.display().to_string());
-    }
-    Ok(paths)
 }
 
 /// Saves the offscreen window as a PNG at `path`; returns the path, for the report.

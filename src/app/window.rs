@@ -70,8 +70,11 @@ impl WindowApp {
             Next::Done => {
                 // The browser has no files to write the session's recordings to.
                 #[cfg(not(target_arch = "wasm32"))]
-                let recordings = super::run::save_recordings(&mut self.app.core, &s.out)
-                    .unwrap_or_else(|e| vec![format!("not saved: {e}")]);
+                let recordings = {
+                    self.app.core.stop_recording();
+                    platform::save_recordings(&self.app.core.recordings, &s.out)
+                        .unwrap_or_else(|e| vec![format!("not saved: {e}")])
+                };
                 #[cfg(target_arch = "wasm32")]
                 let recordings: Vec<String> = Vec::new();
                 let report = serde_json::json!({

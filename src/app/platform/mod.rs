@@ -23,7 +23,7 @@ pub use native::{
     save_script_screenshot, screenshot_pending,
 };
 #[cfg(not(target_arch = "wasm32"))]
-pub use native::{save_png, screenshot_path, write_report};
+pub use native::{save_png, save_recordings, screenshot_path, write_report};
 #[cfg(target_arch = "wasm32")]
 pub use web::{
     HAS_FILE_SYSTEM, IN_BROWSER, REPORT_MODE, finish_script, log, save_key_screenshot,

@@ -91,6 +91,21 @@ pub fn screenshot_path() -> PathBuf {
     PathBuf::from("screenshots").join(format!("endonav-{secs}-{n}.png"))
 }
 
+/// Writes a session's recordings to `OUT/recording-K.json`; returns their paths, for the
+/// autotest's report.
+pub fn save_recordings(
+    recordings: &[crate::rl::recording::Recording],
+    out: &Path,
+) -> Result<Vec<String>, AppError> {
+    let mut paths = Vec::new();
+    for (k, r) in recordings.iter().enumerate() {
+        let path = out.join(format!("recording-{}.json", k + 1));
+        crate::rl::recording::save(&path, r)?;
+        paths.push(path.display().to_string());
+    }
+    Ok(paths)
+}
+
 /// Writes `DIR/autotest.json` atomically (creating `DIR`).
 pub fn write_report(dir: &Path, report: &serde_json::Value) -> Result<(), AppError> {
     create_dir(dir)?;

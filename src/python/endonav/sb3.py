@@ -15,8 +15,12 @@ from typing import Optional
 
 import numpy as np
 from gymnasium.utils import seeding
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnv
+
+try:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecEnv
+except ImportError as e:  # shown to users without the extra
+    raise ImportError(f"endonav.sb3 needs Stable-Baselines3 ({e}): pip install \"endonav[sb3]\"") from e
 
 from ._endonav import EnvBatch
 from .spaces import action_space, as_action, episode_seed, observation_space

@@ -213,8 +213,11 @@ def summarise(spec: dict) -> Path:
 
 def sweep(spec: dict, address=None) -> Path:
     """Runs every trial on Ray Tune and writes the summary."""
-    import ray
-    from ray import tune
+    try:
+        import ray
+        from ray import tune
+    except ImportError as e:
+        raise SystemExit(f"endonav.sweep needs Ray Tune ({e}): pip install \"endonav[ray]\"") from e
 
     ray.init(address=address, include_dashboard=False, log_to_driver=False)
     try:

@@ -21,9 +21,12 @@ import json
 import time
 from pathlib import Path
 
-import torch
-from stable_baselines3 import PPO
-from stable_baselines3.common.vec_env import VecNormalize
+try:
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+except ImportError as e:  # shown to users without the extra
+    raise SystemExit(f"this example needs Stable-Baselines3 and torch ({e}): pip install \"endonav[sb3]\"") from e
 
 from endonav.sb3 import MetricsCallback, SB3VecEnv
 
