@@ -113,7 +113,8 @@
 //! (see `rl::recording`; the browser page keeps it in memory, having no files). Every
 //! autotest session is recorded into `OUT/recording-K.json`, one per scene it visits, and
 //! listed under `recordings` in `autotest.json`. "open recording" (the training panel's
-//! last row; `open-recording FILE` in a script) loads a recording's scene and plays it back
+//! last row; `open-recording FILE` in a script), or dropping a recording's file on the
+//! window or the browser page, loads the recording's scene and plays it back
 //! in the view, one recorded step per control step in place of the keys and the policy,
 //! and says at its end whether the tip followed the recorded path bit for bit. Live
 //! training is not recorded.

@@ -173,13 +173,22 @@ pub fn save(path: &Path, recording: &Recording) -> Result<(), RlError> {
 
 /// Reads a recording, refusing another format or version and a damaged file.
 pub fn load(path: &Path) -> Result<Recording, RlError> {
+    let text = std::fs::read_to_string(path).map_err(|e| RlError::Recording {
+        path: path.to_path_buf(),
+        reason: format!("cannot read it: {e}"),
+    })?;
+    parse(&text, path)
+}
+
+/// Parses a recording's text (from `path`, for messages), refusing another format or
+/// version and a damaged one.
+pub fn parse(text: &str, path: &Path) -> Result<Recording, RlError> {
     let bad = |reason: String| RlError::Recording {
         path: path.to_path_buf(),
         reason,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
     let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| bad(format!("not a recording (not JSON: {e})")))?;
+        serde_json::from_str(text).map_err(|e| bad(format!("not a recording (not JSON: {e})")))?;
     if value.get("format").and_then(|f| f.as_str()) != Some(RECORDING_FORMAT) {
         return Err(bad(format!("not an {RECORDING_FORMAT} file")));
     }

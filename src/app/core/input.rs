@@ -127,6 +127,14 @@ pub enum Command {
     /// Play a recording back in the view, step by step, in place of the keys and the
     /// policy (its scene is loaded).
     OpenRecording(std::path::PathBuf),
+    /// Play a recording's text back (a file dropped on the window or the page), named for
+    /// messages.
+    PlayRecording {
+        /// The file's name.
+        name: String,
+        /// Its contents.
+        text: std::sync::Arc<str>,
+    },
     /// Show or hide the help overlay.
     ToggleHelp,
     /// Save a screenshot (the runner does the saving).

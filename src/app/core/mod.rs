@@ -306,7 +306,14 @@ impl AppCore {
             }
             Command::GrabEnd => self.release_grab(),
             Command::ToggleRecording => self.toggle_recording()?,
-            Command::OpenRecording(path) => self.open_recording(path)?,
+            Command::OpenRecording(path) => {
+                let recording = crate::rl::recording::load(path)?;
+                self.play_recording(recording, &path.display().to_string())?;
+            }
+            Command::PlayRecording { name, text } => {
+                let recording = crate::rl::recording::parse(text, Path::new(name))?;
+                self.play_recording(recording, name)?;
+            }
             Command::ToggleHelp => self.help = !self.help,
             Command::Screenshot => self.screenshot_requested = true,
             Command::SetMode(m) => self.set_mode(*m)?,
@@ -465,9 +472,8 @@ impl AppCore {
         Ok(())
     }
 
-    /// Loads a recording and its scene, and plays it back from the next control step.
-    fn open_recording(&mut self, path: &Path) -> Result<(), AppError> {
-        let recording = crate::rl::recording::load(path)?;
+    /// Loads a recording's scene and plays it back from the next control step.
+    fn play_recording(&mut self, recording: Recording, name: &str) -> Result<(), AppError> {
         if recording.task != self.scene.kind {
             self.set_scene(recording.task)?;
         }
@@ -480,11 +486,7 @@ impl AppCore {
         self.trail.clear();
         self.mode = Mode::Teleop;
         self.paused = false;
-        self.status = format!(
-            "playing {}: {} steps",
-            path.display(),
-            recording.tip_mm.len()
-        );
+        self.status = format!("playing {name}: {} steps", recording.tip_mm.len());
         self.playback = Some(Replayer::new(recording));
         Ok(())
     }

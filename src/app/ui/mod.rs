@@ -109,6 +109,9 @@ pub struct AppUi {
     /// Status messages that arrive after their frame (the screenshot key's file is written
     /// when egui delivers the image): sent from there, shown at the next frame.
     late_status: (mpsc::Sender<String>, mpsc::Receiver<String>),
+    /// Recordings dropped on the window or the page, as commands (the page reads files
+    /// asynchronously).
+    dropped: (mpsc::Sender<Command>, mpsc::Receiver<Command>),
 }
 
 /// The 3D view's resolution on a software rasteriser: 0.6 of the window's pixels each
@@ -139,6 +142,7 @@ impl AppUi {
             view_only: false,
             render_scale: None,
             late_status: mpsc::channel(),
+            dropped: mpsc::channel(),
         }
     }
 
@@ -216,6 +220,34 @@ impl AppUi {
 
     /// The frame's input: held keys and pressed keys (unless a text field has the
     /// keyboard), what the panels asked for, and what a script injected.
+    /// Files dropped this frame become recordings to play: on the desktop by their path,
+    /// on the page by their contents, read asynchronously.
+    fn dropped_recordings(&self, ctx: &egui::Context) {
+        for file in ctx.input(|i| i.raw.dropped_files.clone()) {
+            #[cfg(not(target_arch = "wasm32"))]
+            let _ = self
+                .dropped
+                .0
+                .send(Command::OpenRecording(file.path().to_path_buf()));
+            #[cfg(target_arch = "wasm32")]
+            {
+                let (commands, status) = (self.dropped.0.clone(), self.late_status.0.clone());
+                wasm_bindgen_futures::spawn_local(async move {
+                    let name = file.path().display().to_string();
+                    match file.bytes_async().await {
+                        Ok(bytes) => {
+                            let text = String::from_utf8_lossy(&bytes).into();
+                            let _ = commands.send(Command::PlayRecording { name, text });
+                        }
+                        Err(e) => {
+                            let _ = status.send(format!("{name}: cannot read it: {e}"));
+                        }
+                    }
+                });
+            }
+        }
+    }
+
     fn collect_input(&mut self, ctx: &egui::Context, dt_s: f64) -> FrameInput {
         let typing = ctx.egui_wants_keyboard_input();
         let injected = std::mem::take(&mut self.injected);
@@ -242,6 +274,8 @@ impl AppUi {
         }
         commands.extend(injected.pressed.into_iter().filter_map(keys::pressed));
         commands.extend(injected.commands);
+        self.dropped_recordings(ctx);
+        commands.extend(self.dropped.1.try_iter());
         FrameInput {
             dt_s,
             keys,
