@@ -88,7 +88,8 @@
 //! the camera whose light falls to half at 60 mm (`render::gpu::LAMP_HALF_MM`); the wall
 //! is opaque, so in the stomach it shows the wall from inside, as an endoscopist sees it.
 //! The target point shows, its tolerance sphere does not (from inside it would tint
-//! everything), nor do the target region, the force arrows and the tendons.
+//! everything), nor do the target region, the tip trail, the force arrows, the mouse
+//! spring and the tendons.
 //! `tests/tip_camera.rs` checks, through the frame loop and the pixels, that a target 30
 //! mm along the tip's axis is at the picture's centre and one 30° off it where 120°
 //! puts it.

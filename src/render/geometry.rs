@@ -201,7 +201,10 @@ pub fn build(scene: &SceneData, options: &ViewOptions, eye: Vec3, focus: Vec3) -
     if let Some(b) = scene.actuation_box {
         actuation_box(&b, &mut out.opaque);
     }
-    polyline(&scene.tip_trail_mm, TRAIL_COLOR, &mut out.lines);
+    // A camera's picture has no trail and no spring in it.
+    if !options.endoscope {
+        polyline(&scene.tip_trail_mm, TRAIL_COLOR, &mut out.lines);
+    }
     for c in &scene.contacts {
         let len = (c.force_n * CONTACT_MM_PER_N).clamp(3.0, CONTACT_MAX_MM);
         let tip = v3(c.point_mm) + v3(c.normal) * len;
@@ -210,7 +213,7 @@ pub fn build(scene: &SceneData, options: &ViewOptions, eye: Vec3, focus: Vec3) -
     if let Some(t) = scene.target {
         target(&t, options.endoscope, &mut out);
     }
-    if let Some(s) = scene.spring {
+    if let Some(s) = scene.spring.filter(|_| !options.endoscope) {
         let (a, m) = (v3(s.anchor_mm), v3(s.mouse_mm));
         line(a, m, SPRING_COLOR, &mut out.overlay);
         sphere(a, 1.0, SPRING_COLOR, &mut out.opaque);

@@ -210,15 +210,15 @@ impl AppUi {
             if ui.button("reset robot").clicked() {
                 self.pending.push(Command::ResetRobot);
             }
-            let label = if self.core.recording() {
-                "stop recording"
-            } else {
-                "record"
-            };
-            if ui.button(label).clicked() {
-                self.pending.push(Command::ToggleRecording);
-            }
         });
+        let label = if self.core.recording() {
+            "stop recording"
+        } else {
+            "record"
+        };
+        if ui.button(label).clicked() {
+            self.pending.push(Command::ToggleRecording);
+        }
     }
 
     /// Where the policy came from; a random target, the Fig. 8 circle.
@@ -291,8 +291,11 @@ impl AppUi {
             }
         });
         ui.horizontal(|ui| {
+            // As wide as the load row's field and button, so the panel does not grow.
             ui.add(
-                egui::TextEdit::singleline(&mut self.recording_path).hint_text("recording.json"),
+                egui::TextEdit::singleline(&mut self.recording_path)
+                    .hint_text("recording.json")
+                    .desired_width(180.0),
             );
             if ui.button("open recording").clicked() {
                 self.pending
