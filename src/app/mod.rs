@@ -29,6 +29,8 @@
 //! | `07-stomach-clicked-target.png` | π3 drives the tip to a clicked point on the stomach's inner wall |
 //! | `09-training.png` | PPO training from scratch, live, with its plots |
 //! | `10-browser.png` | endonav in headless Chromium: π3 at a clicked stomach wall point |
+//! | `11-tip-camera.png` | `I`: the tip camera's picture of the stomach wall, lit by its lamp (made by `tests/autotest/views.txt`) |
+//! | `12-mouse-spring.png` | Ctrl+drag: the mouse spring pulls the robot, its force in newtons (`tests/autotest/views.txt`) |
 //!
 //! ## What is drawn
 //!

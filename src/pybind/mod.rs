@@ -225,6 +225,29 @@ impl EnvBatch {
         Ok((o.observation, info_dict(py, &o.info)?))
     }
 
+    /// Gives environment `index` the target `target_mm` (mm) for its running episode:
+    /// `(observation, info)` with the new target.
+    fn set_target<'py>(
+        &mut self,
+        py: Python<'py>,
+        index: usize,
+        target_mm: [f64; 3],
+    ) -> PyResult<(Vec<f32>, Bound<'py, PyDict>)> {
+        if !target_mm.iter().all(|v| v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "target_mm must be three finite numbers (mm), got {target_mm:?}"
+            )));
+        }
+        let n = self.slots.len();
+        let slot = self
+            .slots
+            .get_mut(index)
+            .ok_or_else(|| PyValueError::new_err(format!("index {index} >= num_envs {n}")))?;
+        slot.env.set_target(target_mm);
+        let info = slot.info(false, None);
+        Ok((slot.env.observation().to_vec(), info_dict(py, &info)?))
+    }
+
     /// One step of every environment: `actions[i]` steps environment `i`, or, where
     /// `reset_seeds[i]` is a seed, that environment is reset with it instead (reward 0,
     /// neither terminated nor truncated). Returns one

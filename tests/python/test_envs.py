@@ -158,3 +158,16 @@ def test_bad_actions_raise_and_leave_the_episode_running(action, message):
         env.step(action)
     obs, *_ = env.step(np.zeros(5))
     assert obs[11] == 1, "the refused action was not applied"
+
+
+def test_reset_can_set_the_target_and_refuses_bad_options():
+    env = gym.make("endonav/FreeCylinder-v0")
+    obs, info = env.reset(seed=0, options={"target_mm": [10.0, -5.0, -140.0]})
+    assert np.allclose(obs[8:11], [10.0, -5.0, -140.0])
+    assert info["distance_mm"] == pytest.approx(np.linalg.norm(obs[0:3] - obs[8:11]), abs=1e-3)
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"goal": 1})
+    with pytest.raises(ValueError, match=r"target_mm must be \(x, y, z\)"):
+        env.reset(options={"target_mm": [1, 2]})
+    with pytest.raises(ValueError, match="finite"):
+        env.reset(options={"target_mm": [1, 2, float("nan")]})

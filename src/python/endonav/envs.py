@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 
 from ._endonav import EnvBatch
-from .spaces import action_space, as_action, episode_seed, observation_space
+from .spaces import action_space, as_action, episode_seed, observation_space, target_option
 
 RENDER_FPS = 30
 
@@ -51,8 +51,13 @@ class NavigationEnv(gym.Env):
         self.width, self.height = int(width), int(height)
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        """A new episode from rest. ``options={"target_mm": (x, y, z)}`` replaces the drawn
+        target (mm, world frame) with one of your own."""
         super().reset(seed=seed)
         obs, info = self._core.reset(0, episode_seed(self.np_random))
+        target = target_option(options)
+        if target is not None:
+            obs, info = self._core.set_target(0, target)
         return np.array(obs, dtype=np.float32), info
 
     def step(self, action):

@@ -35,3 +35,16 @@ def episode_seed(rng: np.random.Generator) -> int:
     """The seed of the simulator's episode (its target and noise), drawn from the
     environment's Gymnasium generator."""
     return int(rng.integers(0, 2**63 - 1))
+
+
+def target_option(options) -> "list | None":
+    """The ``target_mm`` of reset's options, checked: three numbers (mm); None without it."""
+    unknown = sorted(set(options or {}) - {"target_mm"})
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {unknown}: only 'target_mm' is known")
+    if not options:
+        return None
+    t = np.asarray(options["target_mm"], dtype=np.float64)
+    if t.shape != (3,):
+        raise ValueError(f"target_mm must be (x, y, z) in mm, got shape {t.shape}")
+    return t.tolist()

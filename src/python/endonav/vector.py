@@ -17,7 +17,7 @@ from gymnasium.vector.utils import batch_space
 
 from ._endonav import EnvBatch
 from .envs import RENDER_FPS
-from .spaces import action_space, as_action, episode_seed, observation_space
+from .spaces import action_space, as_action, episode_seed, observation_space, target_option
 
 
 class NavigationVecEnv(VectorEnv):
@@ -78,9 +78,12 @@ class NavigationVecEnv(VectorEnv):
                 raise ValueError(
                     f"reset got {len(seeds)} seeds for {self.num_envs} environments"
                 )
+        target = target_option(options)
         observations, infos = [], {}
         for i, s in enumerate(seeds):
             obs, info = self._core.reset(i, episode_seed(self._rng(i, s)))
+            if target is not None:
+                obs, info = self._core.set_target(i, target)
             observations.append(obs)
             infos = self._add_info(infos, info, i)
         self._autoreset[:] = False
