@@ -93,9 +93,23 @@
 //! | 4 | 36 864 | 45 056 | −269 |
 //! | median | 36 864 | 61 440 | |
 //!
-//! Tuned SB3 PPO was measured at −400 in 34–38 k steps and −200 in 45–51 k on this machine
-//! class: the trainer matches it to −400 and is one to three updates slower to −200
-//! (without gSDE and SB3's networks it needed about 200 k). `cargo test --release --test ppo`
+//! The reference, Stable-Baselines3 2.9.2 PPO (torch 2.16, CPU) with RL-Zoo's settings, counted
+//! the same way (`python -m endonav.examples.sb3_pendulum --seeds 0,1,2,3,4`, at commit
+//! `0535441`, about 80 s a run on one thread):
+//!
+//! | seed | to −400 | to −200 | last rollout's mean |
+//! |---|---|---|---|
+//! | 0 | 40 960 | 73 728 | −140 |
+//! | 1 | 36 864 | 53 248 | −193 |
+//! | 2 | 40 960 | 53 248 | −176 |
+//! | 3 | 40 960 | 61 440 | −186 |
+//! | 4 | 45 056 | 61 440 | −228 |
+//! | median | 40 960 | 61 440 | |
+//!
+//! So the trainer matches tuned SB3 on this machine: one update sooner to −400 and the same
+//! median to −200. Neither reaches −200 within 50 k steps at the median (an earlier
+//! estimate of 45–51 k for SB3 did not hold when measured this way, five seeds). Without
+//! gSDE and SB3's networks the trainer needed about 200 k. `cargo test --release --test ppo`
 //! pins seed 0: past −200 within 12 updates (49 152 steps), and its deterministic policy
 //! better than −200 on 20 fresh episodes. The shipped curve, metrics and `run.json` in
 //! `assets/pendulum/` are seed 0's run above.
