@@ -204,7 +204,9 @@
 //! 12.5 ms, and the median frame takes no control step (30 a second). In the window the 3D
 //! resolution hardly matters (drawing 21.9, 24.5 and 23.1 ms at 0.4, 0.6 and 0.25): the
 //! window's own cost on lavapipe (egui's pass over 1280×800 and presenting it) is most of
-//! the frame, so the 60 FPS in the window is not reached.
+//! the frame, so the 60 FPS in the window is not reached. The tip camera's
+//! picture-in-picture costs nothing measurable: at commit `60af54e`, 150 frames each way,
+//! 34.7 FPS without it and 35.1 FPS with it (drawing 23.3 and 22.5 ms).
 //!
 //! On a CPU rasteriser the 3D view draws at 0.6 of the window's resolution each way and is
 //! copied up without filtering (the "3D resolution" slider; 1 on a GPU). Four choices keep
