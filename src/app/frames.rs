@@ -3,10 +3,9 @@
 //! the Python environments' `rgb_array` frames and `endonav replay`'s frames.
 
 use super::core::default_camera;
-use super::scene::{SceneStatics, scene_of};
+use super::scene::{SceneStatics, scene_of, target_marker};
 use crate::render::canvas::COLOR_FORMAT;
 use crate::render::headless::HeadlessGpu;
-use crate::render::scene::TargetMarker;
 use crate::render::{Canvas, RenderError, Renderer, ViewOptions};
 use crate::rl::NavEnv;
 
@@ -38,12 +37,7 @@ impl Frames {
         }
         let canvas = self.canvas.as_ref().expect("made above");
         let mut scene = scene_of(env.world(), &self.statics);
-        let tolerance = env.config().tolerance_mm;
-        scene.target = Some(TargetMarker {
-            position_mm: env.target_mm().map(|v| v as f32),
-            tolerance_mm: tolerance as f32,
-            reached: env.distance_mm() <= tolerance,
-        });
+        scene.target = Some(target_marker(env));
         let camera = default_camera(env);
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);

@@ -3,9 +3,9 @@
 //! frame adds the deforming robot, its tendons, its strain and its contacts.
 
 use crate::render::{
-    BoxShape, ContactMarker, RegionShape, RobotMesh, SceneData, TetTopology, WallMesh,
+    BoxShape, ContactMarker, RegionShape, RobotMesh, SceneData, TargetMarker, TetTopology, WallMesh,
 };
-use crate::rl::TargetRegion;
+use crate::rl::{NavEnv, TargetRegion};
 use crate::sim::World;
 use crate::sim::surface::TriSurface;
 use crate::util::units::m3_to_mm;
@@ -168,6 +168,16 @@ pub fn scene_of(world: &World, statics: &SceneStatics) -> SceneData {
         target: None,
         tip_trail_mm: Vec::new(),
         spring: None,
+    }
+}
+
+/// The target of `env` as drawn: its point and its tolerance sphere, green once reached.
+pub fn target_marker(env: &NavEnv) -> TargetMarker {
+    let tolerance = env.config().tolerance_mm;
+    TargetMarker {
+        position_mm: env.target_mm().map(|v| v as f32),
+        tolerance_mm: tolerance as f32,
+        reached: env.distance_mm() <= tolerance,
     }
 }
 

@@ -14,7 +14,7 @@ use crate::app::scenes::load_policy;
 use crate::app::ui::AppUi;
 use crate::render::ViewMode;
 use crate::rl::{NavEnv, Task};
-use crate::sim::{World, WorldConfig};
+use crate::sim::WorldConfig;
 use std::path::PathBuf;
 
 /// Options of `endonav render`.
@@ -129,10 +129,7 @@ fn replace_world(core: &mut AppCore, args: &RenderArgs) -> Result<(), CliError> 
         gravity_m_s2: args.world.gravity_m_s2,
         ..WorldConfig::default()
     };
-    let mut world = World::new(config, &mesh)?;
-    let old = &core.scene.env;
-    world.set_obstacle(old.world().obstacle().cloned())?;
-    let mut env = NavEnv::new(world, old.region().clone(), old.config().clone());
+    let mut env = crate::rl::tasks::with_world(&core.scene.env, config, &mesh)?;
     env.reset(0);
     core.scene.statics = SceneStatics::new(env.world(), Some(env.region()));
     core.scene.env = env;

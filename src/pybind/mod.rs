@@ -15,10 +15,11 @@
 
 use crate::app::frames::Frames;
 use crate::cli::CliError;
-use crate::rl::NavEnv;
 use crate::rl::env::ACTION_DIM;
+use crate::rl::environment::for_each_parallel;
 use crate::rl::evaluate::disturb;
-use crate::rl::tasks::{Task, nav_env, with_robot_mesh};
+use crate::rl::tasks::{Task, nav_env, with_world};
+use crate::rl::{NavEnv, Step, StepInfo};
 use crate::sim::contact::ContactSummary;
 use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -52,23 +53,11 @@ fn load_err(e: CliError, paths: &[&Option<PathBuf>]) -> PyErr {
     }
 }
 
-/// What a reset or a step reports besides the observation.
-#[derive(Clone, Debug, Default)]
-struct Info {
-    distance_mm: f64,
-    success: bool,
-    wall: ContactSummary,
-    error: Option<String>,
-}
-
-/// One transition as Python receives it.
-#[derive(Clone, Debug, Default)]
+/// One transition as Python receives it: the environment's step and the wall's load.
+#[derive(Clone, Debug)]
 struct Outcome {
-    observation: Vec<f32>,
-    reward: f64,
-    terminated: bool,
-    truncated: bool,
-    info: Info,
+    step: Step,
+    wall: ContactSummary,
 }
 
 /// One environment and the noise stream of its episode.
@@ -79,37 +68,40 @@ struct Slot {
 }
 
 impl Slot {
-    fn info(&self, success: bool, error: Option<String>) -> Info {
-        Info {
-            distance_mm: self.env.distance_mm(),
-            success,
+    /// The environment as it is, as a transition that neither rewards nor ends: after a
+    /// reset or a new target.
+    fn at_rest(&self) -> Outcome {
+        self.outcome(Step {
+            observation: self.env.observation().to_vec(),
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            info: StepInfo {
+                distance_mm: Some(self.env.distance_mm()),
+                ..StepInfo::default()
+            },
+        })
+    }
+
+    fn outcome(&self, step: Step) -> Outcome {
+        Outcome {
+            step,
             wall: self.env.world().report().contact,
-            error,
         }
     }
 
     fn reset(&mut self, seed: u64) -> Outcome {
-        let observation = self.env.reset(seed).to_vec();
+        self.env.reset(seed);
         self.noise = ChaCha8Rng::seed_from_u64(seed ^ NOISE_STREAM);
-        Outcome {
-            observation,
-            info: self.info(false, None),
-            ..Outcome::default()
-        }
+        self.at_rest()
     }
 
     fn step(&mut self, action: &[f32], noise_percent: f64) -> Outcome {
         let mut a = [0.0f32; ACTION_DIM];
         a.copy_from_slice(action);
         disturb(&mut a, noise_percent, &mut self.noise);
-        let r = self.env.step(&a);
-        Outcome {
-            observation: r.observation.to_vec(),
-            reward: r.reward,
-            terminated: r.terminated,
-            truncated: r.truncated,
-            info: self.info(r.success, r.error),
-        }
+        let step = Step::from(self.env.step(&a));
+        self.outcome(step)
     }
 }
 
@@ -222,7 +214,7 @@ impl EnvBatch {
             .get_mut(index)
             .ok_or_else(|| PyValueError::new_err(format!("index {index} >= num_envs {n}")))?;
         let o = slot.reset(seed);
-        Ok((o.observation, info_dict(py, &o.info)?))
+        Ok((o.step.observation.clone(), info_dict(py, &o)?))
     }
 
     /// Gives environment `index` the target `target_mm` (mm) for its running episode:
@@ -244,8 +236,8 @@ impl EnvBatch {
             .get_mut(index)
             .ok_or_else(|| PyValueError::new_err(format!("index {index} >= num_envs {n}")))?;
         slot.env.set_target(target_mm);
-        let info = slot.info(false, None);
-        Ok((slot.env.observation().to_vec(), info_dict(py, &info)?))
+        let o = slot.at_rest();
+        Ok((o.step.observation.clone(), info_dict(py, &o)?))
     }
 
     /// One step of every environment: `actions[i]` steps environment `i`, or, where
@@ -281,8 +273,9 @@ impl EnvBatch {
         outcomes
             .into_iter()
             .map(|o| {
-                let info = info_dict(py, &o.info)?;
-                Ok((o.observation, o.reward, o.terminated, o.truncated, info))
+                let info = info_dict(py, &o)?;
+                let s = o.step;
+                Ok((s.observation, s.reward, s.terminated, s.truncated, info))
             })
             .collect()
     }
@@ -346,7 +339,7 @@ fn build_env(
     let mut env = nav_env(task, tolerance_mm, stomach.as_deref())?;
     if let Some(path) = mesh {
         let mesh = crate::cli::sim::load_mesh(Some(path))?;
-        env = with_robot_mesh(&env, &mesh)?;
+        env = with_world(&env, env.world().model().config.clone(), &mesh)?;
     }
     if let Some(max_steps) = max_steps {
         let config = crate::rl::EnvConfig {
@@ -367,8 +360,8 @@ fn step_all(
     noise_percent: f64,
     threads: usize,
 ) -> Vec<Outcome> {
-    let mut outcomes = vec![Outcome::default(); slots.len()];
-    let mut work: Vec<(&mut Slot, &Vec<f32>, &mut Outcome)> = Vec::new();
+    let mut outcomes: Vec<Option<Outcome>> = vec![None; slots.len()];
+    let mut work: Vec<(&mut Slot, &Vec<f32>, &mut Option<Outcome>)> = Vec::new();
     for (((slot, action), seed), out) in slots
         .iter_mut()
         .zip(actions)
@@ -376,32 +369,29 @@ fn step_all(
         .zip(outcomes.iter_mut())
     {
         match seed {
-            Some(seed) => *out = slot.reset(*seed),
+            Some(seed) => *out = Some(slot.reset(*seed)),
             None => work.push((slot, action, out)),
         }
     }
-    let chunk = work.len().div_ceil(threads.max(1)).max(1);
-    std::thread::scope(|scope| {
-        for part in work.chunks_mut(chunk) {
-            scope.spawn(move || {
-                for (slot, action, out) in part.iter_mut() {
-                    **out = slot.step(action, noise_percent);
-                }
-            });
-        }
+    for_each_parallel(&mut work, threads, |(slot, action, out)| {
+        **out = Some(slot.step(action, noise_percent));
     });
     outcomes
+        .into_iter()
+        .map(|o| o.expect("every environment was reset or stepped"))
+        .collect()
 }
 
 /// The info dictionary of a reset or step (distances in mm, forces in N).
-fn info_dict<'py>(py: Python<'py>, info: &Info) -> PyResult<Bound<'py, PyDict>> {
+fn info_dict<'py>(py: Python<'py>, o: &Outcome) -> PyResult<Bound<'py, PyDict>> {
+    let (info, wall) = (&o.step.info, &o.wall);
     let d = PyDict::new(py);
-    d.set_item("distance_mm", info.distance_mm)?;
+    d.set_item("distance_mm", info.distance_mm.unwrap_or(f64::NAN))?;
     d.set_item("success", info.success)?;
     // + 0.0: an empty sum is -0.0, which would print as a negative load.
-    d.set_item("wall_force_n", info.wall.total_force_n + 0.0)?;
-    d.set_item("wall_max_force_n", info.wall.max_force_n)?;
-    d.set_item("wall_contacts", info.wall.count)?;
+    d.set_item("wall_force_n", wall.total_force_n + 0.0)?;
+    d.set_item("wall_max_force_n", wall.max_force_n)?;
+    d.set_item("wall_contacts", wall.count)?;
     if let Some(e) = &info.error {
         d.set_item("error", e)?;
     }

@@ -124,32 +124,33 @@ pub fn step_parallel<E: Environment>(
     threads: usize,
 ) -> Vec<Step> {
     assert_eq!(envs.len(), actions.len(), "one action per environment");
-    if threads <= 1 || envs.len() <= 1 {
-        return envs
-            .iter_mut()
-            .zip(actions)
-            .map(|(e, a)| e.step(a))
-            .collect();
+    let mut work: Vec<(&mut E, &Vec<f32>, Option<Step>)> = envs
+        .iter_mut()
+        .zip(actions)
+        .map(|(env, action)| (env, action, None))
+        .collect();
+    for_each_parallel(&mut work, threads, |(env, action, out)| {
+        *out = Some(env.step(action));
+    });
+    work.into_iter()
+        .map(|(_, _, step)| step.expect("every environment was stepped"))
+        .collect()
+}
+
+/// Calls `f` on every item, the items split in contiguous chunks over up to `threads`
+/// threads (one thread, or one item: in place).
+pub fn for_each_parallel<T: Send>(items: &mut [T], threads: usize, f: impl Fn(&mut T) + Sync) {
+    if threads <= 1 || items.len() <= 1 {
+        items.iter_mut().for_each(f);
+        return;
     }
-    let chunk = envs.len().div_ceil(threads.min(envs.len()));
-    let mut results: Vec<Option<Step>> = vec![None; envs.len()];
+    let chunk = items.len().div_ceil(threads.min(items.len()));
+    let f = &f;
     std::thread::scope(|scope| {
-        for ((envs, actions), out) in envs
-            .chunks_mut(chunk)
-            .zip(actions.chunks(chunk))
-            .zip(results.chunks_mut(chunk))
-        {
-            scope.spawn(move || {
-                for ((env, action), slot) in envs.iter_mut().zip(actions).zip(out) {
-                    *slot = Some(env.step(action));
-                }
-            });
+        for part in items.chunks_mut(chunk) {
+            scope.spawn(move || part.iter_mut().for_each(f));
         }
     });
-    results
-        .into_iter()
-        .map(|r| r.expect("every environment was stepped"))
-        .collect()
 }
 
 /// The number of threads to use for `requested` (0 means all cores).

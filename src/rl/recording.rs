@@ -229,21 +229,19 @@ pub struct ReplayReport {
 
 /// The environment a recording ran on, rebuilt from its settings.
 pub fn environment(recording: &Recording) -> Result<NavEnv, RlError> {
-    let env = nav_env(
+    let mut env = nav_env(
         recording.task,
         recording.mdp.tolerance_mm,
         recording.stomach.as_deref(),
     )?;
-    let mut world = env.world().clone();
-    if world.model().config != recording.world {
+    if env.world().model().config != recording.world {
         let mesh = crate::sim::RobotGeometry::default()
             .build()
             .map_err(RlError::DefaultMesh)?;
-        world = crate::sim::World::new(recording.world.clone(), &mesh)?;
-        world.set_obstacle(env.world().obstacle().cloned())?;
+        env = super::tasks::with_world(&env, recording.world.clone(), &mesh)?;
     }
     Ok(NavEnv::new(
-        world,
+        env.world().clone(),
         env.region().clone(),
         recording.mdp.clone(),
     ))

@@ -165,10 +165,14 @@ pub fn parse_tolerance(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// `env` with its robot replaced by `mesh`: the same world settings, wall, target region
-/// and MDP (a Gmsh robot in any task).
-pub fn with_robot_mesh(env: &NavEnv, mesh: &crate::sim::TetMesh) -> Result<NavEnv, RlError> {
-    let mut world = crate::sim::World::new(env.world().model().config.clone(), mesh)?;
+/// `env` with its world rebuilt from `config` and `mesh`: the same wall, target region and
+/// MDP (a Gmsh robot, another gravity, a recording's world settings).
+pub fn with_world(
+    env: &NavEnv,
+    config: crate::sim::WorldConfig,
+    mesh: &crate::sim::TetMesh,
+) -> Result<NavEnv, RlError> {
+    let mut world = crate::sim::World::new(config, mesh)?;
     world.set_obstacle(env.world().obstacle().cloned())?;
     Ok(NavEnv::new(
         world,

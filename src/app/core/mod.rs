@@ -23,9 +23,9 @@ pub use input::{Clock, Command, FrameInput, HeldKeys, Mode, SystemClock};
 pub use training::{HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS};
 
 use super::error::AppError;
-use super::scene::{SceneStatics, add_cut_data, scene_of};
+use super::scene::{SceneStatics, add_cut_data, scene_of, target_marker};
 use super::scenes::{self, LoadedScene};
-use crate::render::{Camera, SceneData, SpringMarker, TargetMarker, ViewMode, ViewOptions};
+use crate::render::{Camera, SceneData, SpringMarker, ViewMode, ViewOptions};
 use crate::rl::recording::{Recorder, Recording, Replayer};
 use crate::rl::{NavEnv, StepResult, Task, Trainer, UpdateMetrics};
 use std::collections::VecDeque;
@@ -240,12 +240,7 @@ impl AppCore {
 
     /// Tip-target distance of the shown environment (mm).
     pub fn distance_mm(&self) -> f64 {
-        let env = self.shown_env();
-        let (tip, target) = (env.world().tip_mm(), env.target_mm());
-        (0..3)
-            .map(|k| (tip[k] - target[k]).powi(2))
-            .sum::<f64>()
-            .sqrt()
+        self.shown_env().distance_mm()
     }
 
     /// Whether the policy is driving toward a target now.
@@ -399,13 +394,7 @@ impl AppCore {
         if self.view.mode == ViewMode::Cut {
             add_cut_data(&mut data, env.world(), &self.scene.statics);
         }
-        let target = env.target_mm();
-        let tolerance = env.config().tolerance_mm;
-        data.target = self.show_target.then(|| TargetMarker {
-            position_mm: target.map(|v| v as f32),
-            tolerance_mm: tolerance as f32,
-            reached: self.distance_mm() <= tolerance,
-        });
+        data.target = self.show_target.then(|| target_marker(env));
         if std::ptr::eq(env, &self.scene.env) {
             data.tip_trail_mm = self.trail.iter().copied().collect();
             data.spring = self.grab.as_ref().map(|g| SpringMarker {
