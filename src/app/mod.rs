@@ -198,15 +198,19 @@
 //! Where a frame goes: each instruction's `frame_parts_ms` in `autotest.json` gives the
 //! median and mean of simulation (control steps), trainer, UI (panels' layout and the
 //! view's scene data) and drawing (the rest of the frame's interval: egui's tessellation,
-//! wgpu's rendering and presenting). Teleoperation at 1280×800 (`real-time`, `hold
-//! Q+ArrowUp 150`) at commit `f21cdb3` gave, in the window under Xvfb, 38 FPS (median
-//! 26.3 ms): simulation 5.3, UI 0.4, drawing 20.7 ms; headless, 66.7 FPS (15.0 ms): drawing
-//! 12.5 ms, and the median frame takes no control step (30 a second). In the window the 3D
-//! resolution hardly matters (drawing 21.9, 24.5 and 23.1 ms at 0.4, 0.6 and 0.25): the
-//! window's own cost on lavapipe (egui's pass over 1280×800 and presenting it) is most of
-//! the frame, so the 60 FPS in the window is not reached. The tip camera's
-//! picture-in-picture costs nothing measurable: at commit `60af54e`, 150 frames each way,
-//! 34.7 FPS without it and 35.1 FPS with it (drawing 23.3 and 22.5 ms).
+//! wgpu's rendering and presenting). Teleoperation at 1280×800,
+//! `tests/autotest/frame-parts.txt` at commit `84f8bb3`, medians:
+//!
+//! | | window under Xvfb | headless (`--headless`) |
+//! |---|---|---|
+//! | tip camera off, 3D resolution 0.6 | 38.4 FPS: simulation 5.2, UI 0.4, drawing 20.5 ms | 58.4 FPS: drawing 12.8 ms |
+//! | tip camera's picture-in-picture on | 36.3 FPS: drawing 21.6 ms | 57.7 FPS: drawing 14.3 ms |
+//! | 3D resolution 0.4 | 40.2 FPS: drawing 19.4 ms | 69.9 FPS |
+//! | 3D resolution 0.25 | 44.3 FPS: drawing 17.1 ms | 76.5 FPS |
+//!
+//! The picture-in-picture costs about 1 ms. In the window most of the frame is the
+//! window's own cost on lavapipe (egui's 1280×800 pass and presenting it), which the 3D
+//! resolution hardly changes, so the 60 FPS in the window is not reached.
 //!
 //! On a CPU rasteriser the 3D view draws at 0.6 of the window's resolution each way and is
 //! copied up without filtering (the "3D resolution" slider; 1 on a GPU). Four choices keep
