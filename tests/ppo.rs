@@ -170,9 +170,9 @@ fn init_from_copies_the_policy_and_its_statistics() {
     assert_ne!(probe_actions(&fresh.policy(meta())), probe_actions(&copy));
 }
 
-/// Pendulum-v1 with the shipped settings, seed 0, for 12 updates (49 152 steps): tuned
-/// Stable-Baselines3 PPO passes −200 within 50 k steps, and so must the trainer's rollouts
-/// and then its deterministic policy (random is about −1200).
+/// Pendulum-v1 with the shipped settings, seed 0, for 49 152 steps (24 updates): the
+/// issue's bar is −200 within 50 k steps, for the trainer's rollouts and then its
+/// deterministic policy (random is about −1200).
 #[test]
 fn ppo_learns_pendulum_within_50k_steps() {
     let text = std::fs::read_to_string(concat!(
@@ -183,7 +183,7 @@ fn ppo_learns_pendulum_within_50k_steps() {
     let config = PpoConfig::from_toml(&text).unwrap();
     let envs = vec![PendulumEnv::default(); config.num_envs];
     let budget = Budget {
-        steps: Some(12 * (config.num_envs * config.num_steps) as u64),
+        steps: Some(49_152),
         episodes: None,
     };
     let mut t = Trainer::new(envs, config, 0, budget).unwrap();

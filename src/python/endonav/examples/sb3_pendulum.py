@@ -2,12 +2,14 @@
 the reference endonav's own Pendulum check (``assets/configs/pendulum.toml``) is held to.
 
     python -m endonav.examples.sb3_pendulum --seeds 0,1,2,3,4
+    python -m endonav.examples.sb3_pendulum --n-steps 512 --learning-rate 7e-4  # endonav's
 
 For each seed it trains 100 000 steps (4 environments × 1024 steps a rollout, 10 epochs,
 minibatch 64, γ 0.9, λ 0.95, lr 1e-3, clip 0.2, gSDE resampled every 4 steps, SB3's 64-64
 networks) and prints the first step count at which a rollout's episodes average above
 −400 and above −200: the measure endonav's Pendulum table in ``cargo doc`` (``endonav::rl``)
-uses. One torch thread per run.
+uses. One torch thread per run. ``--n-steps`` and ``--learning-rate`` change the two values
+endonav's ``pendulum.toml`` retunes, so SB3 can be measured with them too.
 """
 
 import argparse
@@ -41,12 +43,12 @@ class RolloutReturns(BaseCallback):
         self.ended = []
 
 
-def run(seed: int, steps: int = 100_000) -> dict:
+def run(seed: int, steps: int = 100_000, n_steps: int = 1024, learning_rate: float = 1e-3) -> dict:
     """One seed: the steps to −400 and −200 (None if never) and the last rollout's mean."""
     torch.set_num_threads(1)
     env = make_vec_env("Pendulum-v1", n_envs=4, seed=seed)
-    model = PPO("MlpPolicy", env, n_steps=1024, batch_size=64, gae_lambda=0.95, gamma=0.9,
-                n_epochs=10, ent_coef=0.0, learning_rate=1e-3, clip_range=0.2, use_sde=True,
+    model = PPO("MlpPolicy", env, n_steps=n_steps, batch_size=64, gae_lambda=0.95, gamma=0.9,
+                n_epochs=10, ent_coef=0.0, learning_rate=learning_rate, clip_range=0.2, use_sde=True,
                 sde_sample_freq=4, seed=seed, device="cpu", verbose=0)
     returns = RolloutReturns()
     model.learn(total_timesteps=steps, callback=returns)
@@ -58,8 +60,10 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds")
     p.add_argument("--steps", type=int, default=100_000)
+    p.add_argument("--n-steps", type=int, default=1024, help="steps per environment a rollout")
+    p.add_argument("--learning-rate", type=float, default=1e-3)
     a = p.parse_args()
-    results = [run(int(s), a.steps) for s in a.seeds.split(",")]
+    results = [run(int(s), a.steps, a.n_steps, a.learning_rate) for s in a.seeds.split(",")]
     for r in results:
         print(f"seed {r['seed']}: to -400 {r['to_400']}, to -200 {r['to_200']}, last {r['last']:.0f}")
     reached = sorted(r["to_200"] for r in results if r["to_200"] is not None)
