@@ -81,21 +81,25 @@
 //! done
 //! ```
 //!
-//! Steps until an update's episodes first average −400 and −200 (commit `dc7b09f`, 4096
-//! steps per update, about 35 s a run on this 2-core VM):
+//! Two values are retuned from RL-Zoo's: rollouts of 4 × 512 steps instead of 4 × 1024 (twice
+//! the updates per sample) and lr 7e-4 instead of 1e-3 (at 512 steps and 1e-3 the median
+//! was 33 k, but one seed needed 53 k and the later updates slid back to −350).
+//!
+//! Steps until an update's episodes first average −400 and −200 (commit `6a96ff9`, 2048
+//! steps per update, about 28 s a run on this 2-core VM):
 //!
 //! | seed | to −400 | to −200 | mean of the last 4 updates |
 //! |---|---|---|---|
-//! | 0 | 36 864 | 49 152 | −196 |
-//! | 1 | 36 864 | 61 440 | −190 |
-//! | 2 | 40 960 | 65 536 | −175 |
-//! | 3 | 40 960 | 61 440 | −197 |
-//! | 4 | 36 864 | 45 056 | −269 |
-//! | median | 36 864 | 61 440 | |
+//! | 0 | 30 720 | 38 912 | −173 |
+//! | 1 | 32 768 | 45 056 | −188 |
+//! | 2 | 32 768 | 43 008 | −224 |
+//! | 3 | 32 768 | 38 912 | −206 |
+//! | 4 | 30 720 | 36 864 | −256 |
+//! | median | 32 768 | 38 912 | |
 //!
-//! The reference, Stable-Baselines3 2.9.2 PPO (torch 2.16, CPU) with RL-Zoo's settings, counted
-//! the same way (`python -m endonav.examples.sb3_pendulum --seeds 0,1,2,3,4`, at commit
-//! `0535441`, about 80 s a run on one thread):
+//! The reference, Stable-Baselines3 2.9.2 PPO (torch 2.16, CPU), counted the same way, one
+//! thread a run, about 80 s a run. With RL-Zoo's settings
+//! (`python -m endonav.examples.sb3_pendulum --seeds 0,1,2,3,4`, at commit `0535441`):
 //!
 //! | seed | to −400 | to −200 | last rollout's mean |
 //! |---|---|---|---|
@@ -106,12 +110,24 @@
 //! | 4 | 45 056 | 61 440 | −228 |
 //! | median | 40 960 | 61 440 | |
 //!
-//! So the trainer matches tuned SB3 on this machine: one update sooner to −400 and the same
-//! median to −200. Neither reaches −200 within 50 k steps at the median (an earlier
-//! estimate of 45–51 k for SB3 did not hold when measured this way, five seeds). Without
-//! gSDE and SB3's networks the trainer needed about 200 k. `cargo test --release --test ppo`
-//! pins seed 0: past −200 within 12 updates (49 152 steps), and its deterministic policy
-//! better than −200 on 20 fresh episodes. The shipped curve, metrics and `run.json` in
+//! and with the two values endonav retunes (`… --n-steps 512 --learning-rate 7e-4`, at
+//! commit `6a96ff9`):
+//!
+//! | seed | to −400 | to −200 | last rollout's mean |
+//! |---|---|---|---|
+//! | 0 | 30 720 | 47 104 | −172 |
+//! | 1 | 32 768 | 51 200 | −201 |
+//! | 2 | 32 768 | 51 200 | −248 |
+//! | 3 | 32 768 | 51 200 | −205 |
+//! | 4 | 30 720 | 45 056 | −256 |
+//! | median | 32 768 | 51 200 | |
+//!
+//! So the trainer reaches −200 at a median of 39 k steps, all five seeds within 50 k, and
+//! SB3 with the same settings at 51 k (61 k with RL-Zoo's); to −400 both take 33 k. With
+//! RL-Zoo's own values the trainer needed 61 k, as SB3 (commit `dc7b09f`: 45–66 k), and
+//! without gSDE and SB3's networks about 200 k. `cargo test --release --test ppo` pins
+//! seed 0: past −200 within 49 152 steps (24 updates), and its deterministic policy better
+//! than −200 on 20 fresh episodes (−151). The shipped curve, metrics and `run.json` in
 //! `assets/pendulum/` are seed 0's run above.
 //!
 //! # Training and evaluation
