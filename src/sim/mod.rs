@@ -185,4 +185,4 @@ pub use error::{Divergence, SimError};
 pub use generate::RobotGeometry;
 pub use mesh::{MeshError, Section, TetMesh};
 pub use model::RobotModel;
-pub use world::{Controls, Energy, StepReport, World, WorldState};
+pub use world::{Controls, Energy, StepPhases, StepReport, World, WorldState};

@@ -1,6 +1,9 @@
 //! `endonav bench`: wall time of one control step of the default robot in free space under
 //! a seeded random sequence of tendon and axial increments at the RL action scale
-//! (0.5 mm of tendon and 2 mm of insertion per step at most), single thread.
+//! (0.5 mm of tendon and 2 mm of insertion per step at most), single thread, with the
+//! medians of the step's phases ([`crate::sim::StepPhases`]: assembly, factorization,
+//! constraint solve, rotations; `assembly_ms`, `factor_ms`, `solve_ms`, `rotations_ms` in
+//! the JSON).
 //! `--scene stomach` compares free space and the stomach under the reachability sweep's
 //! waypoint commands, which press the robot on the wall; `--scene floor` (`floor.rs`) the
 //! robot pressed along a floor, tens of contacts at once, against free space. `--soak N`
@@ -16,7 +19,7 @@ use crate::rl::stomach_scene::{SHIPPED_PATH, load_wall, world_in};
 use crate::rl::tasks::{Task, nav_env};
 use crate::rl::{Budget, PpoConfig, Trainer};
 use crate::sim::contact::ContactUnsure;
-use crate::sim::{Controls, RobotGeometry, World, WorldConfig};
+use crate::sim::{Controls, RobotGeometry, StepPhases, World, WorldConfig};
 use crate::util::median;
 use crate::util::stats::quantile;
 use crate::util::units::s_to_ms;
@@ -225,23 +228,36 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
         tendon_mm: [0.0; 4],
         insert_mm: world.insert_mm(),
     };
-    let mut step =
-        |world: &mut World, rng: &mut rand_chacha::ChaCha8Rng| -> Result<f64, CliError> {
-            for t in &mut controls.tendon_mm {
-                *t = (*t + rng.random_range(-1.0..=1.0) * TENDON_STEP_MM).clamp(-limit, limit);
-            }
-            controls.insert_mm =
-                (controls.insert_mm + rng.random_range(-1.0..=1.0) * INSERT_STEP_MM).clamp(lo, hi);
-            let t0 = Instant::now();
-            world.step(&controls)?;
-            Ok(s_to_ms(t0.elapsed().as_secs_f64()))
-        };
+    let mut step = |world: &mut World,
+                    rng: &mut rand_chacha::ChaCha8Rng|
+     -> Result<(f64, StepPhases), CliError> {
+        for t in &mut controls.tendon_mm {
+            *t = (*t + rng.random_range(-1.0..=1.0) * TENDON_STEP_MM).clamp(-limit, limit);
+        }
+        controls.insert_mm =
+            (controls.insert_mm + rng.random_range(-1.0..=1.0) * INSERT_STEP_MM).clamp(lo, hi);
+        let t0 = Instant::now();
+        world.step(&controls)?;
+        Ok((
+            s_to_ms(t0.elapsed().as_secs_f64()),
+            world.last_step_phases(),
+        ))
+    };
     for _ in 0..50 {
         step(&mut world, &mut rng)?;
     }
-    let times = (0..steps.max(10))
+    let (times, phases): (Vec<f64>, Vec<StepPhases>) = (0..steps.max(10))
         .map(|_| step(&mut world, &mut rng))
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
+    let phase = |f: fn(&StepPhases) -> f64| median(&phases.iter().map(f).collect::<Vec<_>>());
+    let split = [
+        ("assembly_ms", phase(|p| p.assembly_ms)),
+        ("factor_ms", phase(|p| p.factor_ms)),
+        ("solve_ms", phase(|p| p.solve_ms)),
+        ("rotations_ms", phase(|p| p.rotations_ms)),
+    ];
     let median = median(&times);
     let p95 = quantile(&times, 0.95);
     let (nodes, tets) = (world.model().rest.len(), world.model().elements.len());
@@ -255,6 +271,9 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
             "step_ms_median": median, "step_ms_p95": p95, "steps_per_s": 1e3 / median,
             "nodes": nodes, "tets": tets, "steps": times.len(), "threads": 1, "seed": seed,
         });
+        for (name, ms) in split {
+            v[name] = ms.into();
+        }
         if let Some((env_ms, mb_ms)) = slices {
             v["trainer_env_step_ms_median"] = env_ms.into();
             v["trainer_minibatch_ms_median"] = mb_ms.into();
@@ -263,9 +282,13 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
     }
     let mut text = format!(
         "endonav bench: default robot ({nodes} nodes, {tets} tets), free space, {} random steps, 1 thread\n\
-         step median {median:.3} ms, p95 {p95:.3} ms, {:.0} steps/s",
+         step median {median:.3} ms, p95 {p95:.3} ms, {:.0} steps/s\n\
+         medians of its phases: {}",
         times.len(),
-        1e3 / median
+        1e3 / median,
+        split
+            .map(|(name, ms)| format!("{} {ms:.3} ms", name.trim_end_matches("_ms")))
+            .join(", ")
     );
     if let Some((env_ms, mb_ms)) = slices {
         text.push_str(&format!(

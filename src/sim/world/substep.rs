@@ -20,6 +20,30 @@ use crate::sim::fem::extract_rotation;
 use crate::sim::model::RobotModel;
 use crate::util::units::mm_to_m;
 use nalgebra::{Vector3, Vector4};
+use web_time::Instant;
+
+/// Where a step's time goes (ms, summed over its sub-steps): what `bench --json` prints as
+/// `assembly_ms`, `factor_ms`, `solve_ms` and `rotations_ms`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct StepPhases {
+    /// The fixed terms, the residual, the system matrix and the cables' linearisation.
+    pub assembly_ms: f64,
+    /// The numeric Cholesky factorization.
+    pub factor_ms: f64,
+    /// The constraint solve: the multi-column solves, the cable and contact problem and the
+    /// integration of its result.
+    pub solve_ms: f64,
+    /// The new polar rotations of the cells' points, with the inversion check.
+    pub rotations_ms: f64,
+}
+
+/// Milliseconds since `since`, restarting the clock.
+fn lap(since: &mut Instant) -> f64 {
+    let now = Instant::now();
+    let ms = (now - *since).as_secs_f64() * 1e3;
+    *since = now;
+    ms
+}
 
 impl World {
     /// One θ-method sub-step (θ = `config.theta`) to tendon values `tendon_mm` and
@@ -38,6 +62,7 @@ impl World {
         let wall = self.obstacle.as_deref();
         let (st, w) = (&mut self.state, &mut self.work);
 
+        let mut clock = Instant::now();
         prescribe_motion(m, st, w, insert_mm, free, explicit);
         let friction = lagged_friction(&st.contacts, &st.v, free, &m.config.contact);
         rotation_matrices(m, &st.point_rot, free, &mut w.start_rot);
@@ -45,14 +70,18 @@ impl World {
         w.rot_new.clone_from(&st.point_rot);
         residual(m, w, &friction, free);
         assemble_matrix(m, &st.x, &st.tension_n, w, &friction, free);
-        w.matrix.factorize(&m.pattern)?;
         let g = linearise_cables(m, &st.x, w, tendon_mm);
+        w.phases.assembly_ms += lap(&mut clock);
+        w.matrix.factorize(&m.pattern)?;
+        w.phases.factor_ms += lap(&mut clock);
         let candidates = contact_candidates(m, w, wall, free);
         let solved = solve_constraints(m, w, wall, free, g, candidates, &st.contacts);
+        w.phases.solve_ms += lap(&mut clock);
 
         check_motion(w, free, &solved)?;
         // Cells that entered the box in this sub-step turn back with it too.
         update_rotations(m, w, free.max(m.free_nodes(st.insert_mm)))?;
+        w.phases.rotations_ms += lap(&mut clock);
         st.contacts = wall_contacts(wall, w, &solved, &friction, m.h);
         st.unsure.add(&solved.unsure);
         commit(st, w, solved.tension_n, tendon_mm, insert_mm, m.h);
