@@ -8,6 +8,8 @@ standard library is needed) for web/test.sh.
                                      it says so in words
   browser.py loading URL OUT_DIR    load the page over a throttled connection (2 MB/s) and
                                      check that the download's progress is shown
+  browser.py recording URL OUT_DIR  load the page with ?recording=FILE and check that it
+                                     plays that recording to the end
 
 Exit status 0 when every check holds; each failed check is printed."""
 
@@ -120,7 +122,8 @@ class Browser:
             report: document.getElementById('autotest')?.textContent || '',
             status: document.getElementById('status')?.textContent || '',
             state: document.getElementById('status')?.dataset.state || '',
-            mesh: document.getElementById('mesh')?.textContent || ''})"""
+            mesh: document.getElementById('mesh')?.textContent || '',
+            app_status: document.getElementById('app-status')?.textContent || ''})"""
         result = self.call("Runtime.evaluate", {"expression": expr, "returnByValue": True},
                            session=True)
         return json.loads(result["result"]["value"])
@@ -319,6 +322,26 @@ def autotest(url, out):
     return 1 if fails else 0
 
 
+def recording(url, out):
+    """The page opens the recording its URL names and plays it to the end."""
+    browser = Browser([])
+    try:
+        browser.call("Page.navigate", {"url": url}, session=True)
+        # It ends "recording played: …"; "the recording …" says why it could not.
+        ended = ("recording played", "the recording")
+        state = wait_for(browser, lambda s: s["state"] == "error"
+                         or s["app_status"].startswith(ended), 300)
+        browser.screenshot(os.path.join(out, "recording.png"))
+    finally:
+        browser.close()
+    status = state["app_status"]
+    print(f"the page, given a recording in its URL, says: {status}")
+    if not status.startswith("recording played"):
+        print("FAIL: the page did not play the recording its URL names")
+        return 1
+    return 0
+
+
 def nogl(url, out):
     browser = Browser(NO_GRAPHICS_FLAGS)
     try:
@@ -362,7 +385,7 @@ def loading(url, out):
 
 
 if __name__ == "__main__":
-    commands = {"autotest": autotest, "nogl": nogl, "loading": loading}
+    commands = {"autotest": autotest, "nogl": nogl, "loading": loading, "recording": recording}
     if len(sys.argv) != 4 or sys.argv[1] not in commands:
         sys.exit(__doc__)
     os.makedirs(sys.argv[3], exist_ok=True)

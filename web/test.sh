@@ -3,8 +3,8 @@
 # in Debian's headless Chromium with ?autotest=1 (the app presses a tendon key, clicks a
 # stomach wall point, runs the policy to it and trains for 200 frames, then reports), checks
 # every effect and the screenshots, then loads it over a throttled connection (the
-# download's progress must show) and with WebGL and WebGPU turned off (the page must say
-# so). Prints the step rate, the frame rates and the bundle size, and
+# download's progress must show), with a recording in its URL (it must play it to the
+# end) and with WebGL and WebGPU turned off (the page must say so). Prints the step rate, the frame rates and the bundle size, and
 # the time of each phase.
 #
 #   web/test.sh [OUT_DIR]        (default: web/test-out)
@@ -61,6 +61,10 @@ phase autotest
 echo "== web: loading progress over a throttled connection"
 python3 web/browser.py loading "http://127.0.0.1:$port/index.html" "$out"
 phase loading
+
+echo "== web: a recording given in the page's URL"
+python3 web/browser.py recording "http://127.0.0.1:$port/index.html?recording=example-recording.json" "$out"
+phase recording
 
 echo "== web: the page without WebGL and WebGPU"
 python3 web/browser.py nogl "http://127.0.0.1:$port/index.html" "$out"

@@ -119,7 +119,11 @@
 //! last row; `open-recording FILE` in a script), or dropping a recording's file on the
 //! window or the browser page, loads the recording's scene and plays it back
 //! in the view, one recorded step per control step in place of the keys and the policy,
-//! and says at its end whether the tip followed the recorded path bit for bit. Live
+//! and says at its end whether the tip followed the recorded path bit for bit. The page
+//! also plays the recording its URL names: `index.html?recording=FILE` (a path relative to
+//! the page, or any URL the browser may fetch; the bundle carries
+//! `example-recording.json`, one episode of π1). A recording made natively replays in the
+//! browser to within rounding, not bit for bit: the page's status says by how much. Live
 //! training is not recorded.
 //!
 //! ## Click to set a target

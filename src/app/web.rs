@@ -4,7 +4,10 @@
 //! simulator steps and the trainer's slices fit inside each frame as they do on the
 //! desktop. Progress and errors go to the page's `#status` element, the mesh size to
 //! `#mesh`, and with `?autotest=1` the app runs `web/autotest.txt` and writes its report to
-//! `#autotest` (and the console), where `web/test.sh` reads it. What the page does
+//! `#autotest` (and the console), where `web/test.sh` reads it. With `?recording=URL` (a
+//! path relative to the page, or any URL the browser may fetch) the page fetches that
+//! recording and plays it back, as one dropped on the page; the app's status line, which
+//! says how it played, is mirrored into the hidden `#app-status`. What the page does
 //! differently from the desktop while the app runs is in `platform/web.rs`.
 
 use super::autotest::{Runner, Script};
@@ -47,6 +50,13 @@ async fn run() -> Result<(), AppError> {
         ),
     );
     let mut app = AppUi::new(core);
+    if let Some(url) = query_value("recording") {
+        set_status(&format!("fetching the recording {url}…"));
+        match fetch_text(&url).await {
+            Ok(text) => app.play_recording_text(url, text),
+            Err(e) => app.core.status = format!("the recording {url}: {e}"),
+        }
+    }
     let script = if query_has("autotest=1") {
         Some(autotest_script(&mut app)?)
     } else {
@@ -132,6 +142,41 @@ fn query_has(item: &str) -> bool {
     web_sys::window()
         .and_then(|w| w.location().search().ok())
         .is_some_and(|q| q.trim_start_matches('?').split('&').any(|p| p == item))
+}
+
+/// The decoded value of `name=` in the page's query, if it is there.
+fn query_value(name: &str) -> Option<String> {
+    let query = web_sys::window()?.location().search().ok()?;
+    let raw = query
+        .trim_start_matches('?')
+        .split('&')
+        .find_map(|p| p.strip_prefix(name)?.strip_prefix('='))?;
+    js_sys::decode_uri_component(&raw.replace('+', " "))
+        .ok()
+        .map(String::from)
+}
+
+/// The text at `url`, or why it could not be fetched.
+async fn fetch_text(url: &str) -> Result<String, String> {
+    let window = web_sys::window().ok_or("no window")?;
+    let response = wasm_bindgen_futures::JsFuture::from(window.fetch_with_str(url))
+        .await
+        .map_err(|e| format!("cannot fetch it: {}", js_text(&e)))?
+        .dyn_into::<web_sys::Response>()
+        .map_err(|_| "the fetch gave no response".to_string())?;
+    if !response.ok() {
+        return Err(format!(
+            "the server answered {} {}",
+            response.status(),
+            response.status_text()
+        ));
+    }
+    let text = response.text().map_err(|e| js_text(&e))?;
+    wasm_bindgen_futures::JsFuture::from(text)
+        .await
+        .map_err(|e| format!("cannot read it: {}", js_text(&e)))?
+        .as_string()
+        .ok_or_else(|| "it is not text".to_string())
 }
 
 /// A JS value as text (errors are usually strings or Error objects).

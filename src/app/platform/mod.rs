@@ -8,7 +8,8 @@
 //! files ([`HAS_FILE_SYSTEM`]); one line of log ([`log`]); the screenshot key
 //! ([`save_key_screenshot`]); an autotest's screenshots ([`save_script_screenshot`],
 //! [`screenshot_pending`]) and its end ([`finish_script`], with the report's
-//! [`REPORT_MODE`]). The desktop alone also writes PNG files and reports directly
+//! [`REPORT_MODE`]); the app's status line for the page's test ([`show_status`]; the
+//! desktop shows it in the window only). The desktop alone also writes PNG files and reports directly
 //! ([`save_png`], [`write_report`], [`screenshot_path`]), for the headless runner and
 //! `endonav render`.
 
@@ -20,12 +21,12 @@ pub mod web;
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::{
     HAS_FILE_SYSTEM, IN_BROWSER, REPORT_MODE, finish_script, log, save_key_screenshot,
-    save_script_screenshot, screenshot_pending,
+    save_script_screenshot, screenshot_pending, show_status,
 };
 #[cfg(not(target_arch = "wasm32"))]
 pub use native::{save_png, save_recordings, screenshot_path, write_report};
 #[cfg(target_arch = "wasm32")]
 pub use web::{
     HAS_FILE_SYSTEM, IN_BROWSER, REPORT_MODE, finish_script, log, save_key_screenshot,
-    save_script_screenshot, screenshot_pending,
+    save_script_screenshot, screenshot_pending, show_status,
 };

@@ -41,6 +41,9 @@ pub fn save_script_screenshot(ctx: &egui::Context, path: PathBuf, _name: &str) {
     });
 }
 
+/// The app's status line, for a test outside the app: the window shows it, nothing more.
+pub fn show_status(_status: &str) {}
+
 /// Whether a screenshot is still being taken elsewhere: never on the desktop (egui takes
 /// it within the frames the script waits).
 pub fn screenshot_pending() -> bool {

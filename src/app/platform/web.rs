@@ -35,6 +35,20 @@ pub fn save_script_screenshot(_ctx: &egui::Context, _path: PathBuf, name: &str) 
     log(&format!("autotest: screenshot {name}"));
 }
 
+/// The app's status line into the page's hidden `#app-status` (when it changed), where the
+/// page's test reads how a recording played back.
+pub fn show_status(status: &str) {
+    thread_local! {
+        static SHOWN: std::cell::RefCell<String> = const { std::cell::RefCell::new(String::new()) };
+    }
+    SHOWN.with_borrow_mut(|shown| {
+        if shown != status {
+            status.clone_into(shown);
+            set_text("app-status", status);
+        }
+    });
+}
+
 /// Whether a requested screenshot has not been taken yet.
 pub fn screenshot_pending() -> bool {
     element("autotest").is_some_and(|el| el.has_attribute("data-shot"))

@@ -146,6 +146,13 @@ impl AppUi {
         }
     }
 
+    /// Plays a recording's text back from the next frame, as if it had been dropped on the
+    /// window (the page opens the one its URL names this way).
+    pub fn play_recording_text(&mut self, name: String, text: String) {
+        let text = text.into();
+        self.pending.push(Command::PlayRecording { name, text });
+    }
+
     /// Frames per second over the last frames.
     pub fn fps(&self) -> f64 {
         let n = self.recent_frames.len();
@@ -181,6 +188,7 @@ impl AppUi {
         if self.core.help && !self.view_only {
             self.help_window(ui.ctx());
         }
+        platform::show_status(&self.core.status);
         if first_pass {
             let own_s = (clock.now() - start).as_secs_f64();
             let f = &self.core.last_frame;
