@@ -122,7 +122,7 @@
 //! and says at its end whether the tip followed the recorded path bit for bit. The page
 //! also plays the recording its URL names: `index.html?recording=FILE` (a path relative to
 //! the page, or any URL the browser may fetch; the bundle carries
-//! `example-recording.json`, one episode of π1). A recording made natively replays in the
+//! `example-recording.json`, one episode of π1: 21 steps to its target). A recording made natively replays in the
 //! browser to within rounding, not bit for bit: the page's status says by how much. Live
 //! training is not recorded.
 //!
