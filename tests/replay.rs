@@ -1,7 +1,8 @@
 //! Recordings and `endonav replay`: an autotest session (teleoperation, the mouse spring, a
 //! policy run to a clicked target) and an evaluation episode replay to the recorded tip
-//! trajectory bit for bit; frames come out as PNGs and as a GIF; a damaged file, one of
-//! another version and a file that is not a recording are refused with exit code 2.
+//! trajectory bit for bit; live training replays by its slice schedule; frames come out as
+//! PNGs and as a GIF; a damaged file, one of another version and a file that is not a
+//! recording are refused with exit code 2.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -197,4 +198,42 @@ fn an_evaluation_episode_replays_bit_for_bit_and_bad_files_are_refused() {
         assert_eq!(out.status.code(), Some(2), "{}: {stderr}", path.display());
         assert!(stderr.contains(message), "{}: {stderr}", path.display());
     }
+}
+
+/// Live training in an autotest (a run from scratch, then one retraining the loaded policy)
+/// is recorded by its slice schedule, and `endonav replay` reproduces the first training
+/// environment's tip after every frame bit for bit; a schedule off by one slice does not.
+#[test]
+fn live_training_replays_by_its_slice_schedule() {
+    let dir = scratch("training");
+    let script = dir.join("training.txt");
+    std::fs::write(
+        &script,
+        "size 320 200\nframes 2\ntrain-scratch 30\nframes 2\ntrain 20\n",
+    )
+    .unwrap();
+    let report = autotest(&script, &dir.join("out"));
+    let file = PathBuf::from(report["recordings"][0].as_str().unwrap());
+    let mut recording: endonav::rl::recording::Recording =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let runs = &recording.training;
+    assert_eq!(runs.len(), 2, "two training runs recorded");
+    assert_eq!(runs[0].init_policy, None);
+    assert!(
+        runs[1].init_policy.is_some(),
+        "the retraining names its policy"
+    );
+    assert!(runs[0].slices.len() >= 30 && runs[1].slices.len() >= 20);
+    let frames = runs[0].slices.len() + runs[1].slices.len();
+
+    let r = replay_json(&file, &[]);
+    assert_eq!(r["matches_recording"], true, "{r}");
+    assert_eq!(r["training_frames"].as_u64(), Some(frames as u64), "{r}");
+
+    // The first run with its first frame given one slice more is another run.
+    recording.training.truncate(1);
+    recording.training[0].slices[0] += 1;
+    let shifted = endonav::rl::recording::replay_training(&recording, &|_| unreachable!()).unwrap();
+    assert!(!shifted.matches, "a shifted schedule must not match");
+    assert!(shifted.max_tip_deviation_mm > 0.0);
 }

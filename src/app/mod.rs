@@ -123,8 +123,13 @@
 //! also plays the recording its URL names: `index.html?recording=FILE` (a path relative to
 //! the page, or any URL the browser may fetch; the bundle carries
 //! `example-recording.json`, one episode of π1: 21 steps to its target). A recording made natively replays in the
-//! browser to within rounding, not bit for bit: the page's status says by how much. Live
-//! training is not recorded.
+//! browser to within rounding, not bit for bit: the page's status says by how much. A
+//! training run started while the app records is recorded too, by its seed, settings, the
+//! policy it started from and its slice schedule (the trainer's slices in each frame);
+//! `endonav replay` re-runs it and checks the first training environment's tip after every
+//! frame bit for bit (the app's own playback shows the recorded control steps only). A run
+//! resumed from a run folder, or one already going when the recording starts, is not
+//! recorded.
 //!
 //! ## Click to set a target
 //!

@@ -93,6 +93,15 @@ fn shipped_policy(kind: Task) -> Result<(Policy, String), AppError> {
     Ok((fits(policy, kind)?, format!("{name} (built in)")))
 }
 
+/// The policy the app names `name` for `task`: the shipped one (`NAME (built in)`, as the
+/// app shows it) or a folder, as a recording of training started from it names it.
+pub fn policy_named(name: &str, task: Task) -> Result<Policy, AppError> {
+    match name.strip_suffix(" (built in)") {
+        Some(shipped) if task.shipped_policy() == Some(shipped) => Ok(shipped_policy(task)?.0),
+        _ => load_policy(Path::new(name), task),
+    }
+}
+
 /// Loads a policy folder and checks that it fits `task`.
 pub fn load_policy(dir: &Path, task: Task) -> Result<Policy, AppError> {
     fits(Policy::load(dir)?, task)

@@ -83,7 +83,11 @@ pub fn run(args: &ReplayArgs) -> Result<String, CliError> {
     let delay = (rec.world.control_dt_s * args.every as f64 * 100.0)
         .round()
         .max(1.0) as u16;
-    let report = recording::replay(&rec, |env: &NavEnv| -> Result<(), CliError> {
+    let policy_for = |name: &str| {
+        crate::app::scenes::policy_named(name, rec.task)
+            .map_err(|e| crate::rl::RlError::Policy(e.to_string()))
+    };
+    let report = recording::replay(&rec, &policy_for, |env: &NavEnv| -> Result<(), CliError> {
         step += 1;
         if matches!(sink, Sink::None) || !(step - 1).is_multiple_of(args.every) {
             return Ok(());
@@ -125,6 +129,12 @@ fn text(r: &ReplayReport, json: bool) -> String {
         "{} steps replayed; final tip ({:.3}, {:.3}, {:.3}) mm\n",
         r.steps, r.final_tip_mm[0], r.final_tip_mm[1], r.final_tip_mm[2]
     );
+    if r.training_frames > 0 {
+        out += &format!(
+            "{} frames of live training replayed by their slice schedule\n",
+            r.training_frames
+        );
+    }
     if r.matches_recording {
         out += "matches the recording bit for bit";
     } else {

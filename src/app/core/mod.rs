@@ -81,6 +81,8 @@ pub struct TrainingSession {
     pub seed: u64,
     /// Initialised from the scene's policy.
     pub from_policy: bool,
+    /// Started while a recording ran, which keeps its slice schedule.
+    pub recorded: bool,
 }
 
 /// One sample of the frame loop's timing.

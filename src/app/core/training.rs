@@ -1,7 +1,8 @@
 //! Training in the app: the trainer's share of each frame (a time budget fitted to the
 //! frame rate), starting a run from scratch or from the loaded policy, driving with what
 //! it learnt, and run folders: saving one as `endonav train --out` writes it, loading one
-//! to resume its training, or loading a policy folder to drive with.
+//! to resume its training, or loading a policy folder to drive with. A run started while
+//! the app records is recorded by its slice schedule (`rl::recording::TrainingRun`).
 
 use super::{AppCore, Clock, Mode, TrainingSession};
 use crate::app::error::AppError;
@@ -60,10 +61,15 @@ impl AppCore {
             return 0.0;
         }
         let start = clock.now();
+        let slices_before = t.trainer.slices_run();
         let metrics = t
             .trainer
             .run_for_clock(self.train_budget, &mut || clock.now() - start);
         t.metrics.extend(metrics);
+        if let Some(r) = self.recorder.as_mut().filter(|_| t.recorded) {
+            let slices = (t.trainer.slices_run() - slices_before) as u32;
+            r.training_frame(slices, t.trainer.envs()[0].world().tip_mm());
+        }
         if t.trainer.is_done() {
             t.running = false;
             self.status = format!("training done: {} steps", t.trainer.global_step());
@@ -79,7 +85,7 @@ impl AppCore {
             steps: Some(self.train_steps),
             episodes: None,
         };
-        let mut trainer = Trainer::new(envs, config, self.train_seed, budget)?;
+        let mut trainer = Trainer::new(envs, config.clone(), self.train_seed, budget)?;
         if from_policy {
             let policy = self
                 .scene
@@ -88,6 +94,10 @@ impl AppCore {
                 .ok_or_else(|| AppError::Refused("no policy loaded to retrain from".into()))?;
             trainer.init_from(policy)?;
         }
+        let init_policy = from_policy.then(|| self.scene.policy_source.clone());
+        if let Some(r) = &mut self.recorder {
+            r.start_training(self.train_seed, self.train_steps, &config, init_policy);
+        }
         self.training = Some(TrainingSession {
             trainer,
             running: true,
@@ -95,6 +105,7 @@ impl AppCore {
             show_env: true,
             seed: self.train_seed,
             from_policy,
+            recorded: self.recorder.is_some(),
         });
         self.run = None;
         self.mode = Mode::Training;
@@ -186,6 +197,7 @@ impl AppCore {
             show_env: true,
             seed,
             from_policy: false,
+            recorded: false,
         });
         self.mode = Mode::Training;
         self.status = format!(

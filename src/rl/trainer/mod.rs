@@ -157,6 +157,9 @@ pub struct Trainer<E: Environment> {
     /// dropping it leaves nothing behind.
     rollout_start: RolloutStart,
     costs: SliceCosts,
+    /// Slices run by [`Trainer::step_slice`] in this session (a recording's schedule counts
+    /// them).
+    slices: u64,
 }
 
 /// What collecting a rollout changes besides the counters and the buffers.
@@ -279,6 +282,7 @@ impl<E: Environment> Trainer<E> {
                 env_episodes: state.env_episodes,
             },
             costs: SliceCosts::default(),
+            slices: 0,
         };
         trainer.restart_episodes();
         trainer
@@ -364,7 +368,12 @@ impl<E: Environment> Trainer<E> {
     pub fn envs(&self) -> &[E] {
         &self.envs
     }
-    /// Average cost of the smallest slices so far.
+    /// Slices run in this session: one per [`Trainer::step_slice`] call.
+    pub fn slices_run(&self) -> u64 {
+        self.slices
+    }
+
+    /// Average wall time of the smallest slices so far.
     pub fn slice_costs(&self) -> SliceCosts {
         self.costs
     }
@@ -458,6 +467,7 @@ impl<E: Environment> Trainer<E> {
     /// Runs the smallest unit of work: one environment step while collecting, one
     /// minibatch while updating. Returns the metrics when an update completes.
     pub fn step_slice(&mut self) -> Option<UpdateMetrics> {
+        self.slices += 1;
         match &self.phase {
             Phase::Collect(_) => {
                 self.collect(false);

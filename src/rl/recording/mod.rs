@@ -4,7 +4,9 @@
 //! policy, the commit, the platform and CPU features), and a list of events: resets with
 //! their seed, and control steps with their action (as given to the environment, before
 //! its clipping), target and the external forces (the app's mouse spring) in effect. It
-//! also holds the tip after every step, which a replay compares with its own.
+//! also holds the tip after every step, which a replay compares with its own. Training
+//! runs the app started while it recorded are kept by their slice schedule
+//! (`training.rs`).
 //!
 //! Key logs would not do: the app steps by wall time. The file is JSON with a format name,
 //! a version and an FNV-1a checksum of its contents; a file of another format or version,
@@ -12,10 +14,15 @@
 //! never replayed wrongly. Floats are written in their shortest round-trip form, so the
 //! replayed actions and forces are the recorded ones to the bit.
 
+mod training;
+
+pub use training::{TrainingReplay, TrainingRun, replay_training};
+
 use super::EnvConfig;
 use super::env::{ACTION_DIM, NavEnv, StepResult};
 use super::error::RlError;
 use super::tasks::{Task, nav_env};
+use super::{Policy, PpoConfig};
 use crate::sim::WorldConfig;
 use crate::util::Provenance;
 use serde::{Deserialize, Serialize};
@@ -23,8 +30,9 @@ use std::path::{Path, PathBuf};
 
 /// The format name of recordings.
 pub const RECORDING_FORMAT: &str = "endonav-recording";
-/// The version of the format this build writes and replays.
-pub const RECORDING_VERSION: u32 = 1;
+/// The version of the format this build writes. It replays this one and version 1, which
+/// is version 2 without training runs.
+pub const RECORDING_VERSION: u32 = 2;
 
 /// One thing that happened to the environment.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -74,6 +82,9 @@ pub struct Recording {
     pub events: Vec<Event>,
     /// The tip after each step (mm).
     pub tip_mm: Vec<[f64; 3]>,
+    /// Training runs started while recording (the app's), by their slice schedule.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub training: Vec<TrainingRun>,
     /// FNV-1a (64 bits, hex) of the file with this field empty.
     pub checksum: String,
 }
@@ -107,6 +118,7 @@ impl Recorder {
                 provenance: Provenance::current(),
                 events: vec![Event::Reset { seed }],
                 tip_mm: Vec::new(),
+                training: Vec::new(),
                 checksum: String::new(),
             },
         }
@@ -130,6 +142,26 @@ impl Recorder {
             forces_n: forces_n.to_vec(),
         });
         self.recording.tip_mm.push(env.world().tip_mm());
+    }
+
+    /// A training run starts (its trainer not yet stepped).
+    pub fn start_training(
+        &mut self,
+        seed: u64,
+        budget_steps: u64,
+        config: &PpoConfig,
+        init_policy: Option<String>,
+    ) {
+        let run = TrainingRun::new(seed, budget_steps, config.clone(), init_policy);
+        self.recording.training.push(run);
+    }
+
+    /// The training run started last ran `slices` slices this frame, leaving its first
+    /// environment's tip at `tip_mm`.
+    pub fn training_frame(&mut self, slices: u32, tip_mm: [f64; 3]) {
+        if let Some(run) = self.recording.training.last_mut() {
+            run.frame(slices, tip_mm);
+        }
     }
 
     /// What is making it ("app", "autotest", "eval").
@@ -193,10 +225,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Recording, RlError> {
         return Err(bad(format!("not an {RECORDING_FORMAT} file")));
     }
     match value.get("version").and_then(|v| v.as_u64()) {
-        Some(v) if v == u64::from(RECORDING_VERSION) => {}
+        Some(1 | 2) => {}
         other => {
             return Err(bad(format!(
-                "format version {} (this endonav replays version {RECORDING_VERSION})",
+                "format version {} (this endonav replays versions 1 and {RECORDING_VERSION})",
                 other.map_or("missing".to_string(), |v| v.to_string())
             )));
         }
@@ -220,8 +252,11 @@ pub struct ReplayReport {
     pub final_tip_mm: [f64; 3],
     /// Every replayed tip position equals the recorded one to the bit.
     pub matches_recording: bool,
-    /// The largest distance between a replayed and a recorded tip position (mm).
+    /// The largest distance between a replayed and a recorded tip position (mm), the
+    /// training runs' included.
     pub max_tip_deviation_mm: f64,
+    /// Frames of live training replayed (0 when the recording holds none).
+    pub training_frames: usize,
     /// What differs between this machine and the recording's among what bit-for-bit
     /// replay depends on (commit, platform, CPU features); empty when nothing does.
     pub differences: Vec<String>,
@@ -312,12 +347,8 @@ impl Replayer {
     fn compare(&mut self, tip: [f64; 3]) {
         match self.recording.tip_mm.get(self.steps) {
             Some(rec) => {
-                self.matches &= tip.map(f64::to_bits) == rec.map(f64::to_bits);
-                let d = (0..3)
-                    .map(|k| (tip[k] - rec[k]).powi(2))
-                    .sum::<f64>()
-                    .sqrt();
-                let d = if d.is_nan() { f64::INFINITY } else { d };
+                let (same, d) = tip_deviation(tip, *rec);
+                self.matches &= same;
                 self.max_deviation_mm = self.max_deviation_mm.max(d);
             }
             None => self.matches = false,
@@ -332,15 +363,29 @@ impl Replayer {
             final_tip_mm: env.world().tip_mm(),
             matches_recording: self.matches && self.steps == self.recording.tip_mm.len(),
             max_tip_deviation_mm: self.max_deviation_mm,
+            training_frames: 0,
             differences: Provenance::current().differences(&self.recording.provenance),
         }
     }
 }
 
+/// Whether a replayed tip is the recorded one to the bit, and their distance (mm; infinite
+/// for a NaN, so that it shows as the largest deviation).
+fn tip_deviation(tip: [f64; 3], recorded: [f64; 3]) -> (bool, f64) {
+    let same = tip.map(f64::to_bits) == recorded.map(f64::to_bits);
+    let d = (0..3)
+        .map(|k| (tip[k] - recorded[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    (same, if d.is_nan() { f64::INFINITY } else { d })
+}
+
 /// Replays `recording` headless, calling `after_step` after every step (to draw frames),
-/// and compares its tip positions with the recorded ones.
+/// then its training runs (`policy_for` gives the policy a run started from, by the name
+/// recorded), and compares the tip positions with the recorded ones.
 pub fn replay<E: From<RlError>>(
     recording: &Recording,
+    policy_for: &dyn Fn(&str) -> Result<Policy, RlError>,
     mut after_step: impl FnMut(&NavEnv) -> Result<(), E>,
 ) -> Result<ReplayReport, E> {
     let mut env = environment(recording)?;
@@ -349,5 +394,12 @@ pub fn replay<E: From<RlError>>(
         step?;
         after_step(&env)?;
     }
-    Ok(replayer.report(&env))
+    let mut report = replayer.report(&env);
+    let training = replay_training(recording, policy_for)?;
+    report.matches_recording &= training.matches;
+    report.max_tip_deviation_mm = report
+        .max_tip_deviation_mm
+        .max(training.max_tip_deviation_mm);
+    report.training_frames = training.frames;
+    Ok(report)
 }
