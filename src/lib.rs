@@ -59,7 +59,8 @@
 //!
 //! On a 2-core machine, release build. `endonav` is `cargo run --release --` or
 //! `target/release/endonav`. Rows marked † were measured at commit `ee758e8`, on the linear
-//! tet element the wedges replaced, and wait to be re-measured on the new model.
+//! tet element the wedges replaced, and wait to be re-measured on the new model; the others
+//! give their commit, or are checked by the test beside them at every commit.
 //!
 //! | what | figure | how |
 //! |---|---|---|
@@ -69,13 +70,13 @@
 //! | Swing of the released robot, 206 mm free, tendon 0 at 4 mm let go at once | period 0.5625 s (rod 0.5592 s); amplitude ×0.983 per period against the rod's ×0.904 with the same damping (open: the explicit stress stiffness offsets the damping) | `endonav validate` (`swing_decay`) |
 //! | Undamped energy after that release, E from the hanging pose, 10 s | default θ = 0.65 at 1 MPa: never grows over a period; θ = 0.5 diverges within 0.6–0.83 s at 0.1, 1 and 10 MPa; θ = 0.65 diverges after 5.7 s at 0.1 MPa and grows at 10 MPa (open) | `endonav validate` (`energy_drift`) |
 //! | 10 000 random steps, extremes included | no error; kinetic + elastic energy ≤ 0.33 J | `... --test validation random -- --nocapture` |
-//! | Trainer slices, free-cylinder, 1 thread (commit `cf43cfb`, wedge element) | one environment step 4.8–4.9 ms, one minibatch update of 512 16.8–17.7 ms (medians over one update; 3 runs, host busy) | `cargo run --release -- bench --trainer` |
-//! | Headless training throughput, 2 threads † | median 527 env steps/s including updates on a quiet machine (seed-7 run); 444 while builds shared the cores (π1's `SPS` column) | `endonav train ...` (see [`rl`], "The shipped policies"), `metrics.csv` |
-//! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread † | stomach 1.13–1.36× the free-space median over 4096 steps (seeds 1, 2: 4.20–5.38 ms against 3.59–4.74 ms on a loaded host); steps with contact 8 %, their median 1.14–1.44×; `contacts_median` 0, max 3 | `cargo run --release -- bench --scene stomach --steps 4096` |
-//! | Reachable stomach wall † | 10.2 % of the area (3323 of 35 144 triangles) from a 100 000-step sweep, 216 s on 2 threads | `cargo run --release -- reach` |
+//! | Trainer slices, free-cylinder, 1 thread (commit `203aec0`, 5 runs) | one environment step 4.51–5.09 ms, one minibatch update of 512 16.3–17.8 ms (medians over one update) | `cargo run --release -- bench --json --trainer` (`assets/measurements/bench.jsonl`) |
+//! | Headless training throughput, 2 threads (π1's run at `3a3eb8e`, wedge element) | a median of 309 env steps/s per update including updates (76–349), 1 200 128 steps in 1 h 25 min, with builds sharing the cores; on the tet element a quiet machine gave 527 (`ee758e8`) | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv` |
+//! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread (commit `203aec0`) | stomach 1.12× the free-space median over 4096 steps (5.75 against 5.12 ms); steps with contact 8 %, their median 1.12×; `contacts_median` 0, max 4; no unsure contact solve | `cargo run --release -- bench --scene stomach --steps 4096 --json` (`assets/measurements/bench-stomach.json`) |
+//! | Reachable stomach wall (commit `203aec0`) | 15.2 % of the area (5018 of 35 144 triangles; 10.2 % on the tet) from a 100 000-step sweep, 304 s on 2 threads | `cargo run --release -- reach` |
 //! | App frame rate, 1280×800 window under Xvfb, lavapipe † | training 31–32 FPS, teleoperation 40–46, π3 in the stomach 30–31.5 (medians of two runs, quiet host) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
 //! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 † | 150–190 control steps/s back to back, 30 steps/s real time, 13–14 FPS (teleoperation), 12.3 FPS while training; bundle 14.8 MB, 5.1 MB gzipped | `web/test.sh` |
-//! | Step time, default robot (1599 nodes, 4392 tets), random RL-scale commands (commit `cf43cfb`, wedge element) | median 4.1–5.0 ms over 5 runs (their median 4.65 ms), p95 4.7–6.2 ms, 200–243 steps/s, on a host slower than when the tet measured 2.5 ms | `cargo run --release -- bench` |
+//! | Step time, default robot (1599 nodes, 1464 wedges), random RL-scale commands (commit `203aec0`, 5 runs) | median 4.20–4.77 ms, p95 4.84–6.38 ms, 210–238 steps/s; phases: assembly 1.48–1.68 ms, factorization 1.42–1.70, constraint solve 0.38–0.44, rotations 0.89–0.95 | `cargo run --release -- bench --json` (`assets/measurements/bench.jsonl`) |
 //!
 //! More measurements sit with what they measure: contact penetration and friction in
 //! [`sim`], the policies' evaluations and the Pendulum check in [`rl`], the app's and the

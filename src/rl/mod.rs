@@ -322,9 +322,10 @@
 //! sweep of 100 000 steps. The sweep chains random waypoints (every tendon value and the
 //! insertion uniform in their ranges, a new waypoint every 8–32 steps) approached at the
 //! MDP's action scale in episodes of 128 steps from the initial pose; random waypoints reach
-//! the workspace's edges, which independent random actions average away. **Reachable: 3323 of
-//! 35 144 triangles, 10.2 % of the wall's area**, from 100 096 tip positions (216 s on 2
-//! threads). The result is cached as `<mesh>.reach.json` beside the mesh (the shipped one is
+//! the workspace's edges, which independent random actions average away. **Reachable: 5018 of
+//! 35 144 triangles, 15.2 % of the wall's area**, from 100 096 tip positions (304 s on 2
+//! threads, commit `203aec0`, wedge element; the stiffer tet element reached 10.2 %). The
+//! result is cached as `<mesh>.reach.json` beside the mesh (the shipped one is
 //! built into the binary) and recomputed when the mesh or the robot configuration changes:
 //!
 //! ```sh
@@ -350,31 +351,35 @@
 //!
 //! π3 (`assets/policies/pi3-stomach-retrained`) is π2 retrained in the stomach
 //! (`--init-from`), π4 (`assets/policies/pi4-stomach-direct`) is trained from scratch there,
-//! both for 251 904 steps (29 min each, run side by side on the 2 cores). All three are
-//! evaluated on the same fresh wall targets with the same episode end (3 mm, so every episode
-//! runs its 128 steps and "within T" is first passage within T):
+//! both for 251 904 steps (29 min each, run side by side on the 2 cores), on the tet element
+//! and the reachable wall it gave. All three are evaluated on the wedge element and its
+//! reachable wall (commit `14596b3`), on the same fresh wall targets with the same episode
+//! end (3 mm, so every episode runs its 128 steps and "within T" is first passage within
+//! T), noise 0:
 //!
 //! | success within | 3 mm | 5 mm | 10 mm | 15 mm | 20 mm |
 //! |---|---|---|---|---|---|
-//! | π2 (free space), 300 targets | 0 % | 11.7 % | 79.0 % | 91.3 % | 99.3 % |
-//! | **π3 (retrained)**, 300 targets | 0 % | **18.0 %** | **85.0 %** | **95.0 %** | 99.3 % |
-//! | π4 (direct), 300 targets | 0 % | 13.0 % | 62.7 % | 85.0 % | 96.3 % |
-//! | π2, 50 targets (the paper's count) | 0 % | 12 % | 84 % | 98 % | 100 % |
-//! | π3, 50 targets | 0 % | 14 % | 92 % | 98 % | 100 % |
-//! | π4, 50 targets | 0 % | 12 % | 74 % | 88 % | 100 % |
+//! | π2 (free space), 300 targets | 0 % | 9.0 % | 82.3 % | 90.0 % | 99.0 % |
+//! | **π3 (retrained)**, 300 targets | 0 % | **23.3 %** | **85.3 %** | **93.3 %** | 99.0 % |
+//! | π4 (direct), 300 targets | 0 % | 19.3 % | 61.3 % | 81.0 % | 91.7 % |
+//! | π2, 50 targets (the paper's count) | 0 % | 10 % | 86 % | 90 % | 100 % |
+//! | π3, 50 targets | 0 % | 22 % | 86 % | 94 % | 98 % |
+//! | π4, 50 targets | 0 % | 20 % | 60 % | 78 % | 92 % |
 //!
 //! Figure: `assets/figures/fig7f-stomach.png` (Fig. 7f: success versus tolerance in the
-//! stomach).
+//! stomach; `fig7f-stomach-50.png` for the 50 targets, drawn likewise from `eval-stomach-50`,
+//! `--targets 50 --seed 50`).
 //!
-//! **The paper's ordering π3 > π2 > π4 holds** at 10 and 15 mm (π3 leads π2 by 6 and 4
-//! points on 300 targets, about 2 standard errors of an unpaired difference each, so that gap
-//! is suggestive; π4 trails by 22 and 10 points, which is clear). At 5 mm π4 edges past π2
-//! (13.0 against 11.7 %, well within noise) and at 20 mm π2 and π3 tie. No policy gets within
-//! 3 mm: the tip's centre only comes that close to the wall head-on. With 30 % action noise
-//! the table barely moves (`eval-stomach/eval.json`). The wall load differs in kind: π4
-//! learned to lean on the wall (it touches it in a median 49 % of its steps, against 7 % for
-//! π3 and 8 % for π2), and its median peak contact force is twice π3's (0.020 against
-//! 0.011 N).
+//! **The paper's ordering π3 > π2 > π4 holds** at 10 and 15 mm (π3 leads π2 by 3 points on
+//! 300 targets, about one standard error of an unpaired difference, so that gap is
+//! suggestive only; π4 trails by 21 and 9 points, which is clear). At 5 mm π3 leads and π4
+//! passes π2 (19.3 against 9.0 %); at 20 mm π2 and π3 tie. No policy gets within 3 mm: the
+//! tip's centre only comes that close to the wall head-on. With 30 % action noise the table
+//! barely moves (`eval-stomach/eval.json`). The wall load differs in kind: π4 learned to
+//! lean on the wall (it touches it in a median 79 % of its steps, against 11 % for π3 and
+//! 12.5 % for π2), at a similar median peak contact force (0.018 N against 0.017 and
+//! 0.019 N). On the tet element and its reachable wall (commit `ee758e8`) the 10 mm column
+//! read 79.0 / 85.0 / 62.7 %.
 //!
 //! The training curves share one plot:
 //!
