@@ -139,7 +139,7 @@
 //!   direction, so while a load grows the friction sits a little under μ F_n, and on the step a
 //!   node starts to slip it can exceed it briefly.
 //! - **E_s targets are hard at small tolerances.** The reachable wall is where the tip's centre
-//!   came within 5 mm of it; no policy gets within 3 mm, and about 15 % within 5 mm. π3 and π4
+//!   came within 5 mm of it; no policy gets within 3 mm, and 9–23 % within 5 mm. π3 and π4
 //!   were trained for 250 k steps each; longer runs and a smaller training tolerance are the
 //!   obvious next experiments.
 //! - **π1's precision.** It stops as soon as it is inside 3 mm (median final distance
@@ -150,11 +150,11 @@
 //! - **Training time.** π1 took 38 minutes on a quiet 2-core machine on the tet element,
 //!   and 1 h 25 min on the wedge element (commit `3a3eb8e`), on a slower, busy host with
 //!   builds beside it. The simulator's step is nearly all of it.
-//! - **Step time.** On the wedge element it is 4.1–5.0 ms (200–243 steps/s, commit
-//!   `cf43cfb`). That misses the 300 steps/s bar the tet element met, and is far from the
+//! - **Step time.** On the wedge element it is 4.2–4.8 ms (210–238 steps/s, commit
+//!   `203aec0`). That misses the 300 steps/s bar the tet element met, and is far from the
 //!   1 ms aim (issue "Speed").
-//!   - Factorizing each step is about 40 % of the time; assembly and element rotations are
-//!     most of the rest.
+//!   - `bench` prints the split: assembly 1.5–1.7 ms, factorization 1.4–1.7, constraint
+//!     solve 0.4, rotations 0.9 (commit `203aec0`).
 //!   - A constant factorization in rotating frames was tried and diverged (see
 //!     `src/sim/solver.rs`).
 //! - **Locking.** Linear tets still lock somewhat. The default cross-section is about 25 %
