@@ -383,17 +383,30 @@ fn shift_clicked_waypoints_are_followed_in_order() {
     commands.extend(pixels.iter().map(|&[x, y]| Command::AddWaypoint { x, y }));
     frame(&mut core, &clock, Default::default(), commands);
     assert!(core.policy_running(), "{}", core.status);
+    // The view draws the route: every waypoint, those already left behind counted.
+    let drawn = |core: &AppCore| core.scene_data().route.expect("the route is drawn");
+    let as_f32 = |p: &[f64; 3]| p.map(|v| v as f32);
+    assert_eq!(
+        drawn(&core).points_mm,
+        picked.iter().map(as_f32).collect::<Vec<_>>()
+    );
     let mut visited = vec![core.scene.env.target_mm()];
     for _ in 0..3 * 130 {
         if !core.policy_running() {
             break;
         }
+        let passed = visited.len() - 1;
+        assert_eq!(drawn(&core).passed, passed, "points left behind");
         frame(&mut core, &clock, Default::default(), Vec::new());
         let t = core.scene.env.target_mm();
         if visited.last() != Some(&t) {
             visited.push(t);
         }
     }
+    assert!(
+        core.scene_data().route.is_none(),
+        "a finished route is not drawn"
+    );
     assert!(
         !core.policy_running(),
         "the route did not end: {}",

@@ -141,7 +141,9 @@
 //! tolerance or 128 steps pass. Shift+click picks a point the same way and adds it to a
 //! route of waypoints, which the policy follows in order as `endonav path` does (moving on
 //! at its tolerance or after 128 steps); a route can grow while it runs, and a running
-//! single target becomes its first point. The status line reports the route's median and
+//! single target becomes its first point. The view draws a running route (waypoints or
+//! the Fig. 8 circle) as a line through its points, each a small ball, those left behind
+//! dimmer. The status line reports the route's median and
 //! largest error when it ends. On start free-cylinder loads π1, free-sphere π2 and the
 //! stomach π3, from `assets/policies/`. The circle button runs Fig. 8 the way `endonav circle`
 //! does (20 points, r = 50 mm; free-space scenes only).

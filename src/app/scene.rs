@@ -167,6 +167,7 @@ pub fn scene_of(world: &World, statics: &SceneStatics) -> SceneData {
         region: statics.region,
         target: None,
         tip_trail_mm: Vec::new(),
+        route: None,
         spring: None,
     }
 }

@@ -3,7 +3,7 @@
 //! translucent, lines over everything). No GPU here, so what a frame contains is testable.
 
 use super::error::RenderError;
-use super::scene::{BoxShape, RegionShape, SceneData, TargetMarker};
+use super::scene::{BoxShape, RegionShape, RouteMarker, SceneData, TargetMarker};
 use glam::Vec3;
 use std::f32::consts::TAU;
 
@@ -135,6 +135,7 @@ pub const WALL_NEAR_ALPHA: f32 = 0.07;
 const TRAIL_COLOR: [f32; 4] = [1.0, 0.9, 0.3, 1.0];
 const CONTACT_COLOR: [f32; 4] = [1.0, 0.5, 0.0, 1.0];
 const SPRING_COLOR: [f32; 4] = [0.95, 0.95, 1.0, 1.0];
+const ROUTE_COLOR: [f32; 4] = [0.3, 0.85, 0.95, 1.0];
 const BOX_COLOR: [f32; 4] = [0.45, 0.46, 0.50, 1.0];
 const REGION_COLOR: [f32; 4] = [0.35, 0.65, 1.0, 0.10];
 const REGION_LINE: [f32; 4] = [0.35, 0.65, 1.0, 0.9];
@@ -209,6 +210,9 @@ pub fn build(scene: &SceneData, options: &ViewOptions, eye: Vec3, focus: Vec3) -
         let len = (c.force_n * CONTACT_MM_PER_N).clamp(3.0, CONTACT_MAX_MM);
         let tip = v3(c.point_mm) + v3(c.normal) * len;
         line(v3(c.point_mm), tip, CONTACT_COLOR, &mut out.overlay);
+    }
+    if let Some(r) = &scene.route {
+        route(r, &mut out);
     }
     if let Some(t) = scene.target {
         target(&t, options.endoscope, &mut out);
@@ -407,6 +411,24 @@ fn circle(center: Vec3, radius: f32, axis: Vec3, color: [f32; 4], out: &mut Vec<
 
 /// The target point and its tolerance sphere (not in an endoscope's picture: from inside
 /// it the sphere would tint everything).
+/// The route as a line through its points, each a small ball; the points passed dimmer.
+fn route(r: &RouteMarker, out: &mut DrawList) {
+    polyline(&r.points_mm, ROUTE_COLOR, &mut out.lines);
+    if let (true, Some(first), Some(last)) = (r.closed, r.points_mm.first(), r.points_mm.last()) {
+        line(v3(*last), v3(*first), ROUTE_COLOR, &mut out.lines);
+    }
+    for (k, p) in r.points_mm.iter().enumerate() {
+        let dim = if k < r.passed { 0.45 } else { 1.0 };
+        let color = [
+            ROUTE_COLOR[0] * dim,
+            ROUTE_COLOR[1] * dim,
+            ROUTE_COLOR[2] * dim,
+            1.0,
+        ];
+        sphere(v3(*p), 2.0, color, &mut out.opaque);
+    }
+}
+
 fn target(t: &TargetMarker, endoscope: bool, out: &mut DrawList) {
     let p = v3(t.position_mm);
     let tolerance = if t.reached {

@@ -22,6 +22,6 @@ pub use error::RenderError;
 pub use geometry::{ViewMode, ViewOptions};
 pub use gpu::Renderer;
 pub use scene::{
-    BoxShape, ContactMarker, RegionShape, RobotMesh, SceneData, SpringMarker, TargetMarker,
-    TetTopology, WallMesh,
+    BoxShape, ContactMarker, RegionShape, RobotMesh, RouteMarker, SceneData, SpringMarker,
+    TargetMarker, TetTopology, WallMesh,
 };

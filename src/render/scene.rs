@@ -151,8 +151,21 @@ pub struct SceneData {
     pub target: Option<TargetMarker>,
     /// Recent tip positions, oldest first (mm).
     pub tip_trail_mm: Vec<[f32; 3]>,
+    /// The route a policy follows (the Fig. 8 circle, waypoints), if one runs.
+    pub route: Option<RouteMarker>,
     /// The mouse spring pulling on the robot, if any.
     pub spring: Option<SpringMarker>,
+}
+
+/// A route of points the policy follows in order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RouteMarker {
+    /// The points, in order (mm).
+    pub points_mm: Vec<[f32; 3]>,
+    /// How many have been left behind (drawn dimmer).
+    pub passed: usize,
+    /// The route closes on its first point (the circle).
+    pub closed: bool,
 }
 
 /// The mouse spring: from the grabbed point on the robot to the mouse's point.

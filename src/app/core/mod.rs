@@ -25,7 +25,7 @@ pub use training::{HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS}
 use super::error::AppError;
 use super::scene::{SceneStatics, add_cut_data, scene_of, target_marker};
 use super::scenes::{self, LoadedScene};
-use crate::render::{Camera, SceneData, SpringMarker, ViewMode, ViewOptions};
+use crate::render::{Camera, RouteMarker, SceneData, SpringMarker, ViewMode, ViewOptions};
 use crate::rl::recording::{Recorder, Recording, Replayer};
 use crate::rl::{NavEnv, StepResult, Task, Trainer, UpdateMetrics};
 use std::collections::VecDeque;
@@ -397,6 +397,15 @@ impl AppCore {
             add_cut_data(&mut data, env.world(), &self.scene.statics);
         }
         data.target = self.show_target.then(|| target_marker(env));
+        data.route = self
+            .run
+            .as_ref()
+            .filter(|r| !r.route.is_empty())
+            .map(|r| RouteMarker {
+                points_mm: r.route.iter().map(|p| p.map(|v| v as f32)).collect(),
+                passed: r.next_point.saturating_sub(1),
+                closed: r.kind == RouteKind::Circle,
+            });
         if std::ptr::eq(env, &self.scene.env) {
             data.tip_trail_mm = self.trail.iter().copied().collect();
             data.spring = self.grab.as_ref().map(|g| SpringMarker {
