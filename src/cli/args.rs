@@ -13,6 +13,7 @@ use super::sim::SimArgs;
 use super::stomach_mesh::StomachMeshArgs;
 use super::train::TrainArgs;
 use super::validate::ValidateArgs;
+use super::workspace::WorkspaceArgs;
 use crate::rl::Task;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -77,6 +78,9 @@ pub enum Command {
     // The doc comment is also clap's help text, which shows `<mesh>` as written.
     #[allow(rustdoc::invalid_html_tags)]
     Reach(ReachArgs),
+    /// Map the free-space workspace's horizontal sections: the radii the tip can hold at
+    /// each height, and the largest horizontal circle about the axis.
+    Workspace(WorkspaceArgs),
     /// Plot training curves (episodic return and success rate) of one or more runs, redraw
     /// an evaluation's plots, or compare evaluations' success versus tolerance.
     Plot(PlotArgs),

@@ -328,3 +328,47 @@ pub fn circle(planned: &[[f64; 3]], reached: &[[f64; 3]], out: &Path) -> Result<
         .map_err(plot_err)?;
     root.present().map_err(plot_err)
 }
+
+/// The workspace's sections: for each direction the outer and inner radius against height,
+/// and the circle's radius if one is asked for.
+pub fn workspace(
+    sections: &[crate::rl::workspace::Section],
+    radius_mm: Option<f64>,
+    out: &Path,
+) -> Result<(), CliError> {
+    let profile = |pick: fn(&crate::rl::workspace::Section) -> Option<[f64; 2]>, k: usize| {
+        sections
+            .iter()
+            .filter_map(|s| pick(s).map(|r| (r[k], s.z_mm)))
+            .collect::<Vec<_>>()
+    };
+    let mut series = vec![
+        (
+            "toward a tendon, outer".to_string(),
+            profile(|s| s.tendon_mm, 1),
+        ),
+        (
+            "toward a tendon, inner".to_string(),
+            profile(|s| s.tendon_mm, 0),
+        ),
+        (
+            "between two, outer".to_string(),
+            profile(|s| s.between_mm, 1),
+        ),
+        (
+            "between two, inner".to_string(),
+            profile(|s| s.between_mm, 0),
+        ),
+    ];
+    if let (Some(r), Some(lo), Some(hi)) = (radius_mm, sections.first(), sections.last()) {
+        series.push((format!("r = {r} mm"), vec![(r, lo.z_mm), (r, hi.z_mm)]));
+    }
+    lines(
+        &series,
+        "radius from the axis (mm)",
+        "z (mm)",
+        None,
+        false,
+        out,
+    )
+}

@@ -43,6 +43,7 @@ fn run(cli: Cli) -> Result<Option<String>, CliError> {
         Some(Command::Path(args)) => super::path::run(&args),
         Some(Command::StomachMesh(args)) => super::stomach_mesh::run(&args),
         Some(Command::Reach(args)) => super::reach::run(&args),
+        Some(Command::Workspace(args)) => super::workspace::run(&args),
         Some(Command::Plot(args)) => super::plot::run(&args),
         Some(Command::Replay(args)) => super::replay::run(&args),
         Some(Command::Validate(args)) => super::validate::run(&args).and_then(|(text, passes)| {

@@ -23,6 +23,7 @@ pub mod sim;
 pub mod stomach_mesh;
 pub mod train;
 pub mod validate;
+pub mod workspace;
 
 pub use error::CliError;
 pub use parse::{parse_finite, parse_four, parse_point};

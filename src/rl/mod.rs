@@ -408,6 +408,7 @@ pub mod run_folder;
 pub mod stomach_scene;
 pub mod tasks;
 pub mod trainer;
+pub mod workspace;
 
 pub use env::{Action, EnvConfig, NavEnv, Observation, StepResult, TargetRegion};
 pub use environment::{Environment, PendulumEnv, Step, StepInfo, step_parallel};

@@ -1,0 +1,80 @@
+//! `endonav workspace`: the quasi-static sweep behind the workspace's sections keeps the
+//! robot's symmetry (a bend toward tendon 0 stays in that tendon's plane, a bend between
+//! tendons 0 and 1 on their diagonal), its tip moves out as the pull rises and hangs on the
+//! axis unpulled, one insertion lower for every millimetre inserted; the files are written,
+//! and bad input is refused with exit code 2.
+
+use std::process::Command;
+
+fn endonav() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_endonav"))
+}
+
+#[test]
+fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
+    let out = std::env::temp_dir().join(format!("endonav-workspace-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = endonav()
+        .args([
+            "workspace",
+            "--insert-step-mm",
+            "40",
+            "--pull-step-mm",
+            "1.75",
+            "--json",
+        ])
+        .args(["--radius-mm", "30", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(summary["unsettled_points"], 0, "every hold settled");
+    assert!(summary["fits_at_z_mm"].is_array());
+    assert!(out.join("workspace.png").is_file());
+    let full: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("workspace.json")).unwrap()).unwrap();
+    let points = full["points"].as_array().unwrap();
+    assert_eq!(
+        points.len(),
+        2 * 3 * 5,
+        "2 directions × 3 insertions × 5 pulls"
+    );
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let mut last: Option<(f64, f64)> = None;
+    for p in points {
+        let tip: Vec<f64> = p["tip_mm"].as_array().unwrap().iter().map(f).collect();
+        let (insert, pull, radius) = (f(&p["insert_mm"]), f(&p["pull_mm"]), f(&p["radius_mm"]));
+        match p["direction"].as_str().unwrap() {
+            "tendon" => assert!(tip[1].abs() < 0.01, "off tendon 0's plane: {p}"),
+            _ => assert!((tip[0] + tip[1]).abs() < 0.01, "off the diagonal: {p}"),
+        }
+        if pull == 0.0 {
+            // Hanging straight: on the axis, 120 mm below the box at insertion 0.
+            assert!(radius < 0.5, "{p}");
+            assert!((tip[2] + 120.0 + insert).abs() < 0.5, "{p}");
+        } else if let Some((last_insert, last_radius)) = last {
+            assert_eq!(last_insert, insert);
+            assert!(
+                radius > last_radius + 5.0,
+                "the tip moves out with the pull: {p}"
+            );
+        }
+        last = Some((insert, radius));
+    }
+    for (args, message) in [
+        (["--pull-step-mm", "0"], "--pull-step-mm must be positive"),
+        (
+            ["--insert-step-mm=-1", "--json"],
+            "--insert-step-mm must be positive",
+        ),
+    ] {
+        let bad = endonav().arg("workspace").args(args).output().unwrap();
+        assert_eq!(bad.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&bad.stderr).contains(message));
+    }
+}
