@@ -146,7 +146,9 @@
 //!   2.6 mm); only 10 % of its episodes end within 2 mm. Training with a smaller tolerance
 //!   would be the way to a finer policy.
 //! - **π2 and the circle.** With a 20 mm tolerance, π2 moves on at about 19 mm from each
-//!   circle point, so the traced circle has a radius of about 35 mm, not 50 mm.
+//!   circle point, so the traced circle has a radius of about 35 mm, not 50 mm; and on the
+//!   wedge element a 50 mm horizontal circle fits at no height (`endonav workspace`: 37.1 mm
+//!   at z = −150 mm, 42.9 mm at most).
 //! - **Training time.** π1 took 38 minutes on a quiet 2-core machine on the tet element,
 //!   and 1 h 25 min on the wedge element (commit `3a3eb8e`), on a slower, busy host with
 //!   builds beside it. The simulator's step is nearly all of it.

@@ -312,6 +312,25 @@
 //! Retraining took 200 704 steps, 12 936 episodes and 14 min 26 s (beside π1's evaluation).
 //! Figure: `assets/policies/pi2-free-sphere/circle/circle.png` (π2 on the Fig. 8 circle).
 //!
+//! **Where a circle fits.** `endonav workspace` maps the radii the tip can hold at each
+//! height (`rl::workspace`: a quasi-static sweep over insertion, pull and two bending
+//! directions; at commit `32b3dd1`, 1230 held poses, 59 s on 2 threads beside a soak):
+//!
+//! ```sh
+//! endonav workspace --radius-mm 50 --out assets/workspace
+//! ```
+//!
+//! | z (mm) | −180 | −160 | −150 | −140 | −120 | −100 |
+//! |---|---|---|---|---|---|---|
+//! | largest circle radius (mm) | 35.3 | 36.4 | 37.1 | 37.8 | 39.5 | 42.9 |
+//!
+//! A 50 mm circle fits at no height on the wedge element: the tip reaches at most 43.8 mm
+//! from the axis toward a tendon (45.7 mm between two) with both at their 7 mm limit at
+//! insertion 0, and the section's outer radius shrinks as the robot is inserted. The
+//! largest horizontal circle is 42.9 mm at z = −100 mm, at the pull limit; at the circle's
+//! height of −150 mm it is 37.1 mm. The paper's 50 mm is therefore outside this model's
+//! reach (figure: `assets/workspace/workspace.png`).
+//!
 //! # The stomach environment E_s
 //!
 //! `--env stomach`: the robot starts as in free space, straight at insertion 0, which puts it
