@@ -2,7 +2,8 @@
 //! robot's symmetry (a bend toward tendon 0 stays in that tendon's plane, a bend between
 //! tendons 0 and 1 on their diagonal), its tip moves out as the pull rises and hangs on the
 //! axis unpulled, one insertion lower for every millimetre inserted; the files are written,
-//! and bad input is refused with exit code 2.
+//! `circle --workspace` reads the section at the circle's height, and bad input is refused
+//! with exit code 2.
 
 use std::process::Command;
 
@@ -66,6 +67,40 @@ fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
         }
         last = Some((insert, radius));
     }
+    // The circle reads the map's section at its height: a 20 mm circle fits at z = -150 mm.
+    let circle = endonav()
+        .args([
+            "circle",
+            "--policy",
+            "assets/policies/pi2-free-sphere",
+            "--radius-mm",
+            "20",
+        ])
+        .args(["--points", "4", "--json", "--workspace"])
+        .arg(out.join("workspace.json"))
+        .output()
+        .unwrap();
+    assert!(
+        circle.status.success(),
+        "{}",
+        String::from_utf8_lossy(&circle.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&circle.stdout).unwrap();
+    let section = &report["workspace_section"];
+    assert_eq!(section["z_mm"], -150.0, "{section}");
+    assert!(f(&section["toward_tendon_max_mm"]) > 20.0, "{section}");
+    assert_eq!(section["circle_fits"], true, "{section}");
+    let bad = endonav()
+        .args([
+            "circle",
+            "--policy",
+            "assets/policies/pi2-free-sphere",
+            "--workspace",
+        ])
+        .arg(out.join("workspace.png"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2), "a PNG is not a workspace map");
     for (args, message) in [
         (["--pull-step-mm", "0"], "--pull-step-mm must be positive"),
         (

@@ -259,8 +259,15 @@ pub fn density(samples: &[f64], x_max: f64, grid: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Planned versus reached points of the Fig. 8 circle, seen along the z axis (mm).
-pub fn circle(planned: &[[f64; 3]], reached: &[[f64; 3]], out: &Path) -> Result<(), CliError> {
+/// The planned and reached points seen from above, with the workspace's edge at their height
+/// when `edge_mm` gives its outer radius toward a tendon and between two: drawn through
+/// those two, r(φ) = r_tendon + (r_between − r_tendon) |sin 2φ| (tendon 0 along +x).
+pub fn circle(
+    planned: &[[f64; 3]],
+    reached: &[[f64; 3]],
+    edge_mm: Option<[f64; 2]>,
+    out: &Path,
+) -> Result<(), CliError> {
     register_font();
     let root = BitMapBackend::new(out, (800, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
@@ -268,6 +275,7 @@ pub fn circle(planned: &[[f64; 3]], reached: &[[f64; 3]], out: &Path) -> Result<
         .iter()
         .chain(reached)
         .map(|p| p[0].abs().max(p[1].abs()))
+        .chain(edge_mm.map(|[a, b]| a.max(b)))
         .fold(10.0f64, f64::max)
         * 1.15;
     let mut chart = ChartBuilder::on(&root)
@@ -284,6 +292,20 @@ pub fn circle(planned: &[[f64; 3]], reached: &[[f64; 3]], out: &Path) -> Result<
         .axis_desc_style((FONT, 18))
         .draw()
         .map_err(plot_err)?;
+    if let Some([tendon, between]) = edge_mm {
+        let edge = (0..=360).map(|k| {
+            let phi = (k as f64).to_radians();
+            let r = tendon + (between - tendon) * (2.0 * phi).sin().abs();
+            (r * phi.cos(), r * phi.sin())
+        });
+        chart
+            .draw_series(LineSeries::new(edge, PALETTE[2].stroke_width(2)))
+            .map_err(plot_err)?
+            .label("workspace edge at this height")
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[2].stroke_width(2))
+            });
+    }
     let closed: Vec<(f64, f64)> = planned
         .iter()
         .chain(planned.first())

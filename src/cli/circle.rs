@@ -2,7 +2,10 @@
 //! centred on the insertion axis at z = -150 mm (the centre of the free-sphere region)
 //! closed loop, without reset (`follow`): it moves to the next point on success (the
 //! policy's training tolerance) or after 128 steps. The error of a point is the tip-target
-//! distance when the policy moves on.
+//! distance when the policy moves on. `--workspace FILE` (a `workspace.json` of
+//! `endonav workspace`) adds the workspace's section at the circle's height: the report
+//! gives its outer radius toward a tendon and between two and whether the circle fits, and
+//! `circle.png` draws its edge.
 
 use super::CliError;
 use super::follow::{follow, free_space_policy};
@@ -29,6 +32,10 @@ pub struct CircleArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// A `workspace.json` of `endonav workspace`: its section at the circle's height is
+    /// reported and drawn.
+    #[arg(long)]
+    pub workspace: Option<PathBuf>,
 }
 
 /// Runs `endonav circle`.
@@ -37,17 +44,74 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
         return Err(CliError::input("--points and --radius-mm must be positive"));
     }
     let policy = free_space_policy(&args.policy)?;
-    let followed = follow(&policy, circle_points(args.radius_mm, args.points))?;
-    let report = followed.report(serde_json::json!({
+    let section = args
+        .workspace
+        .as_deref()
+        .map(|p| section_at(p, CIRCLE_CENTER_MM[2]))
+        .transpose()?;
+    let mut followed = follow(&policy, circle_points(args.radius_mm, args.points))?;
+    followed.reach_edge_mm = section
+        .as_ref()
+        .map(|s| [s.tendon_max_mm, s.between_max_mm]);
+    let mut report = followed.report(serde_json::json!({
         "policy": args.policy.display().to_string(),
         "center_mm": CIRCLE_CENTER_MM,
         "radius_mm": args.radius_mm,
         "z_mm": CIRCLE_CENTER_MM[2],
         "plane": "horizontal (z = const)",
     }));
+    if let Some(s) = &section {
+        report["workspace_section"] = serde_json::json!({
+            "file": s.file, "z_mm": s.z_mm, "toward_tendon_max_mm": s.tendon_max_mm,
+            "between_max_mm": s.between_max_mm,
+            "circle_fits": args.radius_mm <= s.tendon_max_mm.min(s.between_max_mm),
+        });
+    }
     let what = format!(
         "{} points on the circle r = {} mm at z = {} mm",
         args.points, args.radius_mm, CIRCLE_CENTER_MM[2]
     );
     followed.output(("circle", &what), &report, args.out.as_deref(), args.json)
+}
+
+/// The section of a workspace map nearest a height.
+struct SectionAt {
+    file: String,
+    z_mm: f64,
+    tendon_max_mm: f64,
+    between_max_mm: f64,
+}
+
+/// Reads the section nearest `z_mm` from a `workspace.json`.
+fn section_at(path: &std::path::Path, z_mm: f64) -> Result<SectionAt, CliError> {
+    let bad = |why: String| CliError::input(format!("--workspace {}: {why}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+    let map: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let outer = |s: &serde_json::Value, key: &str| s[key][1].as_f64();
+    let nearest = map["sections"]
+        .as_array()
+        .ok_or_else(|| bad("no sections: not a workspace.json of endonav workspace".into()))?
+        .iter()
+        .filter_map(|s| {
+            Some((
+                s["z_mm"].as_f64()?,
+                outer(s, "tendon_mm")?,
+                outer(s, "between_mm")?,
+            ))
+        })
+        .min_by(|a, b| (a.0 - z_mm).abs().total_cmp(&(b.0 - z_mm).abs()))
+        .ok_or_else(|| bad(format!("no section reaches z = {z_mm} mm")))?;
+    if (nearest.0 - z_mm).abs() > 5.0 {
+        return Err(bad(format!(
+            "its nearest section is at z = {} mm, not {z_mm}",
+            nearest.0
+        )));
+    }
+    Ok(SectionAt {
+        file: path.display().to_string(),
+        z_mm: nearest.0,
+        tendon_max_mm: nearest.1,
+        between_max_mm: nearest.2,
+    })
 }

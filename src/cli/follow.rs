@@ -37,6 +37,9 @@ pub struct Followed {
     pub points: Vec<PointOutcome>,
     /// The policy's training tolerance, at which it moves on (mm).
     pub tolerance_mm: f64,
+    /// The workspace's outer radius at the points' height toward a tendon and between two
+    /// (mm), drawn in the plot when known (`circle --workspace`).
+    pub reach_edge_mm: Option<[f64; 2]>,
 }
 
 /// Loads the policy at `dir` and checks that it acts in free space.
@@ -72,6 +75,7 @@ pub fn follow(policy: &Policy, planned: Vec<[f64; 3]>) -> Result<Followed, CliEr
     Ok(Followed {
         points,
         tolerance_mm,
+        reach_edge_mm: None,
     })
 }
 
@@ -152,6 +156,11 @@ impl Followed {
         write_atomically(&dir.join(format!("{name}.csv")), &csv)?;
         let planned: Vec<[f64; 3]> = self.points.iter().map(|o| o.planned_mm).collect();
         let reached: Vec<[f64; 3]> = self.points.iter().map(|o| o.reached_mm).collect();
-        charts::circle(&planned, &reached, &dir.join(format!("{name}.png")))
+        charts::circle(
+            &planned,
+            &reached,
+            self.reach_edge_mm,
+            &dir.join(format!("{name}.png")),
+        )
     }
 }

@@ -307,7 +307,8 @@
 //! on as soon as it is within 20 mm:
 //!
 //! ```sh
-//! endonav circle --policy assets/policies/pi2-free-sphere --out assets/policies/pi2-free-sphere/circle
+//! endonav circle --policy assets/policies/pi2-free-sphere --workspace assets/workspace/workspace.json \
+//!     --out assets/policies/pi2-free-sphere/circle
 //! ```
 //! Retraining took 200 704 steps, 12 936 episodes and 14 min 26 s (beside π1's evaluation).
 //! Figure: `assets/policies/pi2-free-sphere/circle/circle.png` (π2 on the Fig. 8 circle).
