@@ -5,19 +5,24 @@
 mod common;
 use common::{endonav, scratch};
 
-use endonav::rl::stomach_scene::{ReachCache, SHIPPED_OBJ, SHIPPED_REACH, fingerprint, scene};
+use endonav::rl::stomach_scene::{
+    ReachCache, SHIPPED_OBJ, SHIPPED_PATH, SHIPPED_REACH, fingerprint, load_wall, scene, world_in,
+};
 use endonav::rl::{EnvConfig, NavEnv, TargetRegion};
-use endonav::sim::WorldConfig;
 use endonav::sim::surface::TriSurface;
 use rand::{Rng, SeedableRng};
 
+/// The shipped cache belongs to the shipped wall and to the current robot: its model (rest
+/// nodes, elements) is in the fingerprint, so a change of element needs `endonav reach` run
+/// again (the tet-era cache once passed for the wedge robot's).
 #[test]
 fn the_shipped_reach_cache_belongs_to_the_shipped_stomach() {
     let cache: ReachCache = serde_json::from_str(SHIPPED_REACH).unwrap();
     let surface = TriSurface::from_obj_str(SHIPPED_OBJ).unwrap();
+    let world = world_in(load_wall(None).unwrap(), SHIPPED_PATH).unwrap();
     assert_eq!(
         cache.fingerprint,
-        fingerprint(&surface, &WorldConfig::default()),
+        fingerprint(&surface, world.model()),
         "regenerate it: endonav reach --stomach assets/stomach/stomach.obj"
     );
     assert!(cache.sweep.steps >= 100_000 && cache.sweep.radius_mm == 5.0);

@@ -9,9 +9,10 @@
 
 use super::RlError;
 use super::reach::{SweepSettings, WallTargets, sweep_tips, triangles_near};
+use crate::sim::World;
 use crate::sim::contact::Obstacle;
+use crate::sim::model::RobotModel;
 use crate::sim::surface::TriSurface;
-use crate::sim::{World, WorldConfig};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -91,7 +92,7 @@ pub fn scene(path: Option<&Path>) -> Result<StomachScene, RlError> {
     let source = path.map_or(SHIPPED_PATH.to_string(), |p| p.display().to_string());
     let world = world_in(wall.clone(), &source)?;
     let settings = SweepSettings::default();
-    let fingerprint = fingerprint(wall.surface(), &world.model().config);
+    let fingerprint = fingerprint(wall.surface(), world.model());
     let cached = match path {
         None => Some(SHIPPED_REACH.to_string()),
         Some(p) => std::fs::read_to_string(cache_path(p)).ok(),
@@ -158,7 +159,7 @@ pub fn compute(
         .share();
     Ok(ReachCache {
         format: REACH_FORMAT.into(),
-        fingerprint: fingerprint(wall.surface(), &world.model().config),
+        fingerprint: fingerprint(wall.surface(), world.model()),
         sweep: *settings,
         visited_tips: tips.len(),
         share_of_wall: share,
@@ -179,8 +180,10 @@ pub fn write_cache(path: &Path, cache: &ReachCache) -> Result<(), RlError> {
     Ok(crate::util::write_atomically(path, text)?)
 }
 
-/// FNV-1a over the wall's numbers and the world configuration.
-pub fn fingerprint(surface: &TriSurface, config: &WorldConfig) -> String {
+/// FNV-1a over the wall's numbers, the world configuration and the robot's model (its rest
+/// nodes and its elements' nodes and quadrature points), so that a cache made with another
+/// robot or another element is not taken for this one's.
+pub fn fingerprint(surface: &TriSurface, model: &RobotModel) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
         for b in bytes {
@@ -197,6 +200,19 @@ pub fn fingerprint(surface: &TriSurface, config: &WorldConfig) -> String {
             eat(&i.to_le_bytes());
         }
     }
-    eat(serde_json::to_string(config).unwrap_or_default().as_bytes());
+    eat(serde_json::to_string(&model.config)
+        .unwrap_or_default()
+        .as_bytes());
+    for x in &model.rest {
+        for c in x.iter() {
+            eat(&c.to_le_bytes());
+        }
+    }
+    for cell in &model.cells {
+        for n in &cell.nodes {
+            eat(&n.to_le_bytes());
+        }
+        eat(&cell.points.len().to_le_bytes());
+    }
     format!("{h:016x}")
 }
