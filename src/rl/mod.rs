@@ -344,9 +344,11 @@
 //! MDP's action scale in episodes of 128 steps from the initial pose; random waypoints reach
 //! the workspace's edges, which independent random actions average away. **Reachable: 5018 of
 //! 35 144 triangles, 15.2 % of the wall's area**, from 100 096 tip positions (304 s on 2
-//! threads, commit `203aec0`, wedge element; the stiffer tet element reached 10.2 %). The
-//! result is cached as `<mesh>.reach.json` beside the mesh (the shipped one is
-//! built into the binary) and recomputed when the mesh or the robot configuration changes:
+//! threads, commit `203aec0`, wedge element; the stiffer tet element reached 10.2 %; the
+//! same triangles again at `5db9bb2`, whose fingerprint covers the robot's elements). The
+//! result is cached as `<mesh>.reach.json` beside the mesh (the shipped one is built into
+//! the binary) and recomputed when the wall, the robot's model (nodes, elements) or its
+//! configuration changes:
 //!
 //! ```sh
 //! cargo run --release -- reach --stomach assets/stomach/stomach.obj   # recompute the shipped cache
