@@ -17,6 +17,7 @@
 //! radius r at height z needs r within the range of both directions there.
 
 use super::RlError;
+use super::environment::for_each_parallel;
 use crate::sim::{Controls, TetMesh, World, WorldConfig};
 
 /// How the map is made.
@@ -108,37 +109,21 @@ pub fn sweep(
     config.material.rayleigh_mass_per_s = settings.settle_damping_per_s;
     let [lo, hi] = config.box_pose.insert_range_mm;
     let count = ((hi - lo) / settings.insert_step_mm).floor() as usize + 1;
-    let tasks: Vec<(Direction, f64)> = [Direction::Tendon, Direction::Between]
-        .into_iter()
-        .flat_map(|d| (0..count).map(move |k| (d, lo + k as f64 * settings.insert_step_mm)))
-        .collect();
-    let base = World::new(config, mesh)?;
-    let chunk = tasks.len().div_ceil(threads.max(1));
-    let results: Vec<Result<Vec<WorkspacePoint>, RlError>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = tasks
-            .chunks(chunk.max(1))
-            .map(|part| {
-                let base = &base;
-                scope.spawn(move || {
-                    let mut out = Vec::new();
-                    for &(direction, insert_mm) in part {
-                        out.extend(curve(base, settings, direction, insert_mm)?);
-                    }
-                    Ok(out)
-                })
+    // One curve per (direction, insertion), each with the slot its points go into.
+    let mut curves: Vec<(Direction, f64, Result<Vec<WorkspacePoint>, RlError>)> =
+        [Direction::Tendon, Direction::Between]
+            .into_iter()
+            .flat_map(|d| {
+                (0..count)
+                    .map(move |k| (d, lo + k as f64 * settings.insert_step_mm, Ok(Vec::new())))
             })
             .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join().unwrap_or_else(|_| {
-                    Err(RlError::Settings("a workspace thread panicked".into()))
-                })
-            })
-            .collect()
+    let base = World::new(config, mesh)?;
+    for_each_parallel(&mut curves, threads, |(direction, insert_mm, out)| {
+        *out = curve(&base, settings, *direction, *insert_mm);
     });
     let mut points = Vec::new();
-    for r in results {
+    for (_, _, r) in curves {
         points.extend(r?);
     }
     Ok(points)
