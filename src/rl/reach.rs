@@ -58,6 +58,17 @@ pub fn sweep_tips(
 ) -> Vec<[f64; 3]> {
     let episodes = settings.steps.div_ceil(settings.episode_steps.max(1));
     let threads = threads.clamp(1, episodes.max(1));
+    if threads == 1 {
+        // In place: the browser has no threads to spawn.
+        let mut world = world.clone();
+        return (0..episodes)
+            .flat_map(|e| {
+                let tips = sweep_episode(&mut world, settings, e as u64);
+                progress(e + 1, episodes);
+                tips
+            })
+            .collect();
+    }
     let done = std::sync::atomic::AtomicUsize::new(0);
     let chunks: Vec<Vec<[f64; 3]>> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)

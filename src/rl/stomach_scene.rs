@@ -182,7 +182,9 @@ pub fn write_cache(path: &Path, cache: &ReachCache) -> Result<(), RlError> {
 
 /// FNV-1a over the wall's numbers, the world configuration and the robot's model (its rest
 /// nodes and its elements' nodes and quadrature points), so that a cache made with another
-/// robot or another element is not taken for this one's.
+/// robot or another element is not taken for this one's. Indices are hashed as `u64` and
+/// rest nodes to the nanometre, so that the browser (32-bit `usize`, its own `libm`) reads
+/// the same fingerprint as the desktop.
 pub fn fingerprint(surface: &TriSurface, model: &RobotModel) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
@@ -205,14 +207,14 @@ pub fn fingerprint(surface: &TriSurface, model: &RobotModel) -> String {
         .as_bytes());
     for x in &model.rest {
         for c in x.iter() {
-            eat(&c.to_le_bytes());
+            eat(&((c * 1e9).round() as i64).to_le_bytes());
         }
     }
     for cell in &model.cells {
         for n in &cell.nodes {
-            eat(&n.to_le_bytes());
+            eat(&(*n as u64).to_le_bytes());
         }
-        eat(&cell.points.len().to_le_bytes());
+        eat(&(cell.points.len() as u64).to_le_bytes());
     }
     format!("{h:016x}")
 }
