@@ -159,11 +159,10 @@
 //!     solve 0.4, rotations 0.9 (commit `203aec0`).
 //!   - A constant factorization in rotating frames was tried and diverged (see
 //!     `src/sim/solver.rs`).
-//! - **Locking.** Linear tets still lock somewhat. The default cross-section is about 25 %
-//!   too stiff in pure bending, and the tendon-bending angle is about 9 % short of the rod
-//!   reference.
-//!   - Loaded meshes use patches of three face-adjacent tets; the 4 mm Gmsh rod reaches 0.71
-//!     of Euler–Bernoulli.
+//! - **Loaded meshes are slower.** A Gmsh robot is integrated with quadratic tets, which do
+//!   not lock (within 5 % of the rod reference, `endonav validate --mesh`), but carry about
+//!   six times the file's nodes: the shipped 1073-node fixture steps at roughly 60 ms,
+//!   against 4–5 ms for the generated wedges.
 #![warn(missing_docs)]
 
 pub mod app;

@@ -55,10 +55,25 @@ fn sim_reports_a_loaded_meshs_size() {
         "2",
         "--json",
     ]);
-    assert_eq!(
-        (v["nodes"].as_u64(), v["tets"].as_u64()),
-        (Some(1073), Some(3345))
-    );
+    // The file's nodes and tets, and a node at the middle of each distinct edge: the
+    // quadratic tets the loaded robot is integrated with.
+    let msh =
+        endonav::sim::gmsh::read_msh(std::path::Path::new("tests/fixtures/gmsh_robot_groups.msh"))
+            .unwrap();
+    let mut edges: Vec<[usize; 2]> = msh
+        .tets
+        .iter()
+        .flat_map(|t| {
+            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                .map(|(a, b)| [t[a].min(t[b]), t[a].max(t[b])])
+        })
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    assert_eq!((msh.nodes.len(), msh.tets.len()), (1073, 3345));
+    assert_eq!(v["nodes"].as_u64(), Some((1073 + edges.len()) as u64));
+    assert_eq!(v["tets"].as_u64(), Some(3345));
+    assert_eq!(v["elements"]["kind"], "tet10");
 }
 
 #[test]

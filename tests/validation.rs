@@ -15,6 +15,44 @@ fn tip_angle(world: &World) -> f64 {
     dot(world.tip_dir(), axis).clamp(-1.0, 1.0).acos()
 }
 
+/// The cantilever and the tendon bending of a Gmsh robot against the rod with its own
+/// section (A and I from its tets), each within `endonav validate`'s 5 %.
+fn loaded_robot_matches_the_rod(file: &str) {
+    let path = std::path::Path::new("tests/fixtures").join(file);
+    let mesh = endonav::sim::gmsh::load_robot(&path).unwrap();
+    let section = endonav::cli::validate::mesh_section(&mesh).unwrap();
+    let rows = cantilever(&mesh, section)
+        .unwrap()
+        .into_iter()
+        .chain(tendon_bending(&mesh, section).unwrap());
+    for row in rows {
+        println!(
+            "{file}: {}: {:.4}, rod {:.4}, ratio {:.3}",
+            row.case,
+            row.measured,
+            row.reference,
+            row.measured / row.reference
+        );
+        assert!(row.passes(), "{file}: {row:?}");
+    }
+}
+
+/// Validation 1d. The shipped Gmsh robot (1073 nodes, 3345 linear tets with physical
+/// groups), integrated as quadratic tets, does not lock: its linear tets, grouped three by
+/// three under one dilatation, were 29 % stiff in the cantilever and 8–9.5 % short in
+/// tendon bending.
+#[test]
+fn a_gmsh_robot_does_not_lock() {
+    loaded_robot_matches_the_rod("gmsh_robot_groups.msh");
+}
+
+/// Validation 1d. The 4 mm Gmsh rod without groups (sections by extents) likewise; its
+/// linear tets reached 0.71 of Euler–Bernoulli.
+#[test]
+fn the_4_mm_gmsh_rod_does_not_lock() {
+    loaded_robot_matches_the_rod("gmsh_rod_nogroups.msh");
+}
+
 /// Validation 1. One tendon shortened by Δ (the others released, so they stay slack, gravity
 /// off) bends the tendon section toward it, in its plane, by the rod reference's angle
 /// (`validate::rod`: θ = Δ / (r + I / (A r)) for this load, up to large angles), within

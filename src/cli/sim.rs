@@ -138,7 +138,7 @@ pub fn run(args: &SimArgs) -> Result<String, CliError> {
         "control_dt_s": config.control_dt_s,
         "nodes": model.rest.len(),
         "tets": model.elements.len(),
-        "elements": {"count": model.cells.len(), "kind": if model.cells.iter().all(|c| c.points.iter().all(|p| p.corners.len() == 6)) { "wedge6" } else { "tet_patch" }},
+        "elements": {"count": model.cells.len(), "kind": if model.cells.iter().all(|c| c.points.iter().all(|p| p.corners.len() == 6)) { "wedge6" } else { "tet10" }},
         "steps": w.steps,
         "sim_time_s": round(r.sim_time_s),
         "wall_time_s": round(wall),

@@ -173,12 +173,17 @@ fn tip_angle(world: &World) -> f64 {
         .acos()
 }
 
-/// Tendon bending at Δ = 0.5, 2, 4 and 7 mm, tendons 0 to 3 in turn.
+/// Tendon bending at Δ = 0.5, 2, 4 and 7 mm, tendons 0 to 3 in turn. The pull is a step
+/// from rest and the reference is static, so the robot is damped ten times the default to
+/// settle within the hold (damping does not move the equilibrium): at the default damping the
+/// loaded Gmsh robot was still 22 % short after 230 steps (0.49 rad against the 0.63 rad a
+/// slow ramp reaches).
 pub fn tendon_bending(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison>, CliError> {
-    let config = WorldConfig {
+    let mut config = WorldConfig {
         gravity_m_s2: 0.0,
         ..WorldConfig::default()
     };
+    config.material.rayleigh_stiffness_s = 0.05; // settle: only the statics matter
     let mut world = World::new(config.clone(), mesh).map_err(|e| CliError::input(e.to_string()))?;
     let free = clamped_length_m(&world);
     let rod = rod_of(&config, section, world.model().tendon_offset_m, free)?

@@ -140,7 +140,6 @@ impl RobotGeometry {
         let tendon_end = mm_to_m(self.back_mm + self.tendon_mm);
         let mut tets = Vec::with_capacity(3 * triangles.len() * (z.len() - 1));
         let mut sections = Vec::with_capacity(tets.capacity());
-        let mut patches = Vec::with_capacity(tets.capacity());
         let mut prisms = Vec::with_capacity(triangles.len() * (z.len() - 1));
         for l in 0..z.len() - 1 {
             let mid = 0.5 * (z[l] + z[l + 1]);
@@ -154,20 +153,16 @@ impl RobotGeometry {
             for tri in &triangles {
                 let bottom = tri.map(|i| l * per_layer + i);
                 let top = tri.map(|i| (l + 1) * per_layer + i);
-                let prism = patches.last().map_or(0, |p| p + 1);
                 let wedge = [bottom[0], bottom[1], bottom[2], top[0], top[1], top[2]];
                 prisms.push((wedge, section));
                 for tet in split_prism(wedge) {
                     tets.push(orient(tet, &nodes));
                     sections.push(section);
-                    patches.push(prism);
                 }
             }
         }
         let lengths = [self.back_mm, self.tendon_mm, self.front_mm].map(mm_to_m);
-        TetMesh::new(nodes, tets, sections, lengths, self.radius_m(), 0.0)?
-            .with_patches(patches)?
-            .with_prisms(prisms)
+        TetMesh::new(nodes, tets, sections, lengths, self.radius_m(), 0.0)?.with_prisms(prisms)
     }
 
     /// Outer radius (m).

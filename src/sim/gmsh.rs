@@ -23,8 +23,9 @@
 //!   proximal end is at the lowest coordinate along it, the front end is the distal 19 mm
 //!   and the tendon section the 68 mm before it, as in the paper (scaled down
 //!   proportionally for meshes shorter than 1.5 × 87 mm).
-//! - Volumetric patches: groups of three face-adjacent tets (`face_adjacent_patches`), the
-//!   counterpart of the generated mesh's prisms against volumetric locking.
+//! - Elements: the robot's model gives each tet a node at the middle of each edge and
+//!   integrates it as a quadratic tet (`cell`), the counterpart of the generated mesh's
+//!   wedges against locking in bending.
 //! - Lateral frame: tendon 0 points along the file's +x projected off the axis (+y when the
 //!   axis is close to x); the axis passes through the centre of the lateral bounding box.
 
@@ -32,7 +33,7 @@ mod clean;
 
 pub use clean::{MIN_TET_QUALITY, Sliver};
 
-use super::mesh::{MeshError, Section, TetMesh, face_adjacent_patches};
+use super::mesh::{MeshError, Section, TetMesh};
 use crate::util::units::{m_to_mm, mm_to_m};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
@@ -474,16 +475,14 @@ fn robot_from_clean_msh(msh: &MshFile) -> Result<TetMesh, MshError> {
         ))
         .into());
     }
-    let mesh = TetMesh::new(
+    Ok(TetMesh::new(
         nodes,
         msh.tets.clone(),
         tet_sections,
         lengths,
         radius,
         lumen_radius,
-    )?;
-    let patches = face_adjacent_patches(&mesh.tets, 3);
-    Ok(mesh.with_patches(patches)?)
+    )?)
 }
 
 fn principal_axis(pts: &[Vector3<f64>], c: &Vector3<f64>) -> Vector3<f64> {

@@ -13,6 +13,7 @@
 //! [`radius_ratio`] is the tet quality measure the loaders use: 3 r_in / r_circ, the
 //! normalised radius ratio (Gmsh's "gamma"), 1 for a regular tet and 0 for a flat one.
 
+use super::cell::TET10_EDGES;
 use crate::util::units::volume_m3_to_mm3;
 use nalgebra::Vector3;
 use std::collections::HashMap;
@@ -90,10 +91,10 @@ pub struct TetMesh {
     pub radius_m: f64,
     /// Radius of an inner lumen (m); 0 for a solid rod.
     pub lumen_radius_m: f64,
-    /// Volumetric patch of each tet: the λ (volumetric) energy is taken on the patch's
-    /// volume-averaged dilatation, which relieves the volumetric locking of linear tets.
-    /// By default every tet is its own patch (the standard element).
-    pub tet_patches: Vec<usize>,
+    /// Quadratic tets (the four corners of `tets[t]`, then the nodes at the middle of
+    /// [`TET10_EDGES`]), after [`TetMesh::with_edge_nodes`]: the integrator's elements for a
+    /// mesh without prisms. Empty otherwise.
+    pub tets10: Vec<[usize; 10]>,
     /// Wedges (bottom triangle, then the top nodes above it) and their sections, when the
     /// mesh was built from prisms (the generated robot): the integrator then uses them as
     /// its elements (see `cell`), and the tets only for display. Empty for loaded meshes.
@@ -186,7 +187,6 @@ impl TetMesh {
             }
         }
         let surface = boundary_triangles(&tets);
-        let tet_patches = (0..tets.len()).collect();
         Ok(Self {
             nodes,
             tets,
@@ -195,7 +195,7 @@ impl TetMesh {
             section_lengths_m,
             radius_m,
             lumen_radius_m,
-            tet_patches,
+            tets10: Vec::new(),
             prisms: Vec::new(),
             notes: Vec::new(),
         })
@@ -206,15 +206,40 @@ impl TetMesh {
         self.section_lengths_m.iter().sum()
     }
 
-    /// Groups tets into volumetric patches (`patches[t]` is tet t's patch id, dense from 0).
-    pub fn with_patches(mut self, patches: Vec<usize>) -> Result<Self, MeshError> {
-        if patches.len() != self.tets.len() {
-            return Err(MeshError::Invalid(
-                "one patch id per tet is required".into(),
-            ));
-        }
-        self.tet_patches = patches;
-        Ok(self)
+    /// The mesh with a node at the middle of every tet edge (appended after the corners,
+    /// in the order the tets first meet the edges) and its quadratic tets in
+    /// [`TetMesh::tets10`]; each boundary triangle is split in four through its edges'
+    /// nodes, so that they draw and touch scenery too. `tets` keep the corners.
+    pub fn with_edge_nodes(mut self) -> Self {
+        let mut edge_node: HashMap<[usize; 2], usize> = HashMap::new();
+        let mut middle = |nodes: &mut Vec<Vector3<f64>>, a: usize, b: usize| {
+            *edge_node.entry([a.min(b), a.max(b)]).or_insert_with(|| {
+                nodes.push((nodes[a] + nodes[b]) * 0.5);
+                nodes.len() - 1
+            })
+        };
+        self.tets10 = self
+            .tets
+            .iter()
+            .map(|t| {
+                let mut t10 = [0; 10];
+                t10[..4].copy_from_slice(t);
+                for (k, [i, j]) in TET10_EDGES.iter().enumerate() {
+                    t10[4 + k] = middle(&mut self.nodes, t[*i], t[*j]);
+                }
+                t10
+            })
+            .collect();
+        self.surface = self
+            .surface
+            .iter()
+            .flat_map(|&[a, b, c]| {
+                let [ab, bc, ca] =
+                    [(a, b), (b, c), (c, a)].map(|(p, q)| middle(&mut self.nodes, p, q));
+                [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+            })
+            .collect();
+        self
     }
 
     /// Attaches the wedges the tets were split from (see [`TetMesh::prisms`]).
@@ -237,56 +262,6 @@ impl TetMesh {
     pub fn surface_triangle_count(&self) -> usize {
         self.surface.len()
     }
-}
-
-/// Groups tets into volumetric patches of up to `size` face-adjacent tets, greedily in tet
-/// order (deterministic). Used for meshes that have no natural prisms (Gmsh files): a patch
-/// of three tets removes two of every three volumetric constraints, as the prisms do.
-pub fn face_adjacent_patches(tets: &[[usize; 4]], size: usize) -> Vec<usize> {
-    let mut faces: HashMap<[usize; 3], Vec<usize>> = HashMap::new();
-    for (t, tet) in tets.iter().enumerate() {
-        for skip in 0..4 {
-            let mut f = [0; 3];
-            let mut k = 0;
-            for (c, &n) in tet.iter().enumerate() {
-                if c != skip {
-                    f[k] = n;
-                    k += 1;
-                }
-            }
-            f.sort_unstable();
-            faces.entry(f).or_default().push(t);
-        }
-    }
-    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); tets.len()];
-    for shared in faces.values().filter(|v| v.len() == 2) {
-        neighbours[shared[0]].push(shared[1]);
-        neighbours[shared[1]].push(shared[0]);
-    }
-    for n in &mut neighbours {
-        n.sort_unstable(); // HashMap order is random: keep the grouping deterministic.
-    }
-    let mut patch = vec![usize::MAX; tets.len()];
-    let mut next = 0;
-    for start in 0..tets.len() {
-        if patch[start] != usize::MAX {
-            continue;
-        }
-        let mut members = vec![start];
-        patch[start] = next;
-        let mut k = 0;
-        while members.len() < size && k < members.len() {
-            for &n in &neighbours[members[k]] {
-                if members.len() < size && patch[n] == usize::MAX {
-                    patch[n] = next;
-                    members.push(n);
-                }
-            }
-            k += 1;
-        }
-        next += 1;
-    }
-    patch
 }
 
 /// Refuses nodes that no tet uses (indices are already known to be in range).
@@ -444,36 +419,5 @@ mod tests {
         assert!(q(&sliver) < 0.05, "{}", q(&sliver));
         let flat = [sliver[0], sliver[1], Vector3::new(1.0, 1.0, 0.0), sliver[3]];
         assert_eq!(q(&flat), 0.0);
-    }
-
-    #[test]
-    fn face_adjacent_patches_group_neighbours() {
-        let m = crate::sim::RobotGeometry {
-            back_mm: 20.0,
-            ..Default::default()
-        }
-        .build()
-        .unwrap();
-        let patches = face_adjacent_patches(&m.tets, 3);
-        let count = patches.iter().max().unwrap() + 1;
-        let mut members = vec![Vec::new(); count];
-        for (t, &p) in patches.iter().enumerate() {
-            members[p].push(t);
-        }
-        assert!(members.iter().all(|g| (1..=3).contains(&g.len())));
-        assert!(
-            count < m.tets.len() / 2,
-            "{count} patches for {} tets",
-            m.tets.len()
-        );
-        for g in members.iter().filter(|g| g.len() > 1) {
-            // Each member shares a face (three nodes) with another member.
-            for &a in g {
-                let shares = g.iter().any(|&b| {
-                    b != a && m.tets[a].iter().filter(|n| m.tets[b].contains(n)).count() == 3
-                });
-                assert!(shares, "tet {a} is not face-adjacent to its patch");
-            }
-        }
     }
 }

@@ -35,9 +35,13 @@
 //!     rest is the in-plane Poisson contraction that linear triangles cannot follow, and it
 //!     shrinks as rings are added), where the linear tets reached 0.70.
 //!
-//!   Loaded Gmsh tets have no prisms: they are grouped into patches of up to three
-//!   face-adjacent tets sharing one mean dilatation (volumetric locking only; they still lock
-//!   in bending).
+//!   Loaded Gmsh tets have no prisms: each gets a node at the middle of each edge and is
+//!   integrated as a 10-node quadratic tet with one mean dilatation (`cell`). On the two
+//!   shipped Gmsh fixtures (`endonav validate --mesh`) the cantilever, the tendon angles and
+//!   the hanging frequencies are then within 5 % of the rod, where their linear tets, even
+//!   grouped three by three under one dilatation, were 29 % stiff and 8–9.5 % short. A
+//!   loaded mesh's cable points are coupled to a slab one element thick (it has no node
+//!   layers); see `model`.
 //! - **Material.** E = 1 MPa: the paper's "1000" in SOFA's mm/kg/s units, a soft silicone.
 //!   ν = 0.45, density 1100 kg/m³. Rayleigh damping is α = 0.1 /s and β_K = 0.005 s.
 //! - **Tendons.** The four tendons are at r = 4.5 mm. Each cable's points are coupled to whole
@@ -154,7 +158,7 @@
 //! - [`mesh`]: validated tet meshes in the robot's material frame, with surface extraction.
 //! - [`generate`]: the paper's robot as a graded layered tet mesh.
 //! - [`gmsh`]: loader for Gmsh MSH 4.1 ASCII files.
-//! - [`cell`]: the integrator's elements: corotational wedges and tet patches.
+//! - [`cell`]: the integrator's elements: corotational wedges and quadratic tets.
 //! - [`fem`]: mesh tets' rest data and the polar rotation.
 //! - [`tendon`]: cables through the mesh and their pull-only complementarity solve.
 //! - [`lcp`]: the complementarity solve of cables and contacts together.

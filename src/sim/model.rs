@@ -45,7 +45,7 @@ pub struct RobotModel {
     /// The mesh's tets (world node order), for display and strain views: the integrator
     /// uses `cells`.
     pub elements: Vec<Element>,
-    /// The finite elements of the integrator (wedges, or tet patches for loaded meshes),
+    /// The finite elements of the integrator (wedges, or quadratic tets for loaded meshes),
     /// sorted by their smallest node index.
     pub cells: Vec<Cell>,
     /// Smallest node index of each cell.
@@ -114,6 +114,14 @@ impl RobotModel {
     /// Builds the model: renumbers, places, and precomputes masses, cables and the pattern.
     pub fn new(config: WorldConfig, mesh: &TetMesh) -> Result<Self, SimError> {
         config.validate()?;
+        // A mesh without wedges is integrated with quadratic tets (see `cell`).
+        let quadratic;
+        let mesh = if mesh.prisms.is_empty() && mesh.tets10.is_empty() {
+            quadratic = mesh.clone().with_edge_nodes();
+            &quadratic
+        } else {
+            mesh
+        };
         let length_m = mesh.length_m();
         let b = &config.box_pose;
         let free_max_m = mm_to_m(b.free_length_mm + b.insert_range_mm[1]);
@@ -178,13 +186,23 @@ impl RobotModel {
 
         let tendon_offset_m = mm_to_m(config.tendon_offset_mm).min(0.9 * mesh.radius_m);
         let [back, tendon, front] = mesh.section_lengths_m;
-        let locate_mat = |p: Vector3<f64>| section_point(&robot_frame, mesh.radius_m, p);
-        let mut cables = Vec::new();
         // One cable point per axial element length of the tendon section (the layers of a
         // generated mesh): finer points would couple to two layers at once for no gain.
         let spacing =
             median_axial_extent(&robot_frame, &elements, &mesh.tet_sections, Section::Tendon)
                 .max(MIN_CABLE_SPACING_M);
+        // A generated mesh's layers lie in planes, so the thinnest slab holds one. An
+        // unstructured mesh has no layers: a slab one element thick spreads each cable
+        // point over its cross-section (coupled to the few nodes of a thin slab, the
+        // cable's pull dented the 4 mm Gmsh rod and its bending fell 14-17 % short).
+        let first_half_width = if mesh.prisms.is_empty() {
+            0.5 * spacing
+        } else {
+            FIRST_SLAB_HALF_WIDTH_M
+        };
+        let locate_mat =
+            |p: Vector3<f64>| section_point(&robot_frame, mesh.radius_m, first_half_width, p);
+        let mut cables = Vec::new();
         let n_pts = ((tendon / spacing - 1e-6).ceil() as usize).max(2);
         for k in 0..4 {
             let angle = std::f64::consts::FRAC_PI_2 * k as f64;
@@ -304,7 +322,8 @@ impl RobotModel {
 /// Smallest spacing of a cable's points (m; 0.5 mm), whatever the mesh's element length.
 const MIN_CABLE_SPACING_M: f64 = 0.5e-3;
 
-/// Half-width of the first slab searched for a material point's cross-section (m; 0.1 mm).
+/// Half-width of the first slab searched for a material point's cross-section on a
+/// generated mesh (m; 0.1 mm).
 const FIRST_SLAB_HALF_WIDTH_M: f64 = 0.1e-3; // a literal in metres, not a conversion
 
 /// The slab search gives up at this half-width (m; 20 mm).
@@ -314,14 +333,16 @@ const LAST_SLAB_HALF_WIDTH_M: f64 = 20e-3;
 const FALLBACK_AXIAL_EXTENT_M: f64 = 1.5e-3;
 
 /// Attaches a material point (robot frame `p`) to the cross-section of nodes around its
-/// axial coordinate: the thinnest slab that holds at least 8 nodes (one layer of a
-/// generated mesh), with linear-field-reproducing weights (see [`MaterialPoint::coupling`]).
+/// axial coordinate: the thinnest slab, from `first_half_width` (m) on, that holds at
+/// least 8 nodes (one layer of a generated mesh), with linear-field-reproducing weights
+/// (see [`MaterialPoint::coupling`]).
 fn section_point(
     robot_frame: &[Vector3<f64>],
     radius: f64,
+    first_half_width: f64,
     p: Vector3<f64>,
 ) -> Result<MaterialPoint, SimError> {
-    let mut half_width = FIRST_SLAB_HALF_WIDTH_M;
+    let mut half_width = first_half_width;
     while half_width < LAST_SLAB_HALF_WIDTH_M {
         let nodes: Vec<usize> = (0..robot_frame.len())
             .filter(|&i| (robot_frame[i].z - p.z).abs() <= half_width)
@@ -367,45 +388,35 @@ fn median_axial_extent(
 }
 
 /// The integrator's cells in world node order, sorted by their smallest node, each with the
-/// offset of its first quadrature point: the mesh's wedges if it has them, else its tet
-/// patches.
+/// offset of its first quadrature point: the mesh's wedges if it has them, else its
+/// quadratic tets.
 fn build_cells(
     mesh: &TetMesh,
     new_index: &[usize],
     rest: &[Vector3<f64>],
 ) -> Result<Vec<Cell>, SimError> {
+    let bad = |kind: &str, k: usize, det: f64| {
+        SimError::Mesh(format!(
+            "{kind} {k} is inverted or degenerate (Jacobian determinant {det:.3e} m^3)"
+        ))
+    };
     let mut cells = if mesh.prisms.is_empty() {
-        let mut by_patch: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-        for (t, &p) in mesh.tet_patches.iter().enumerate() {
-            by_patch.entry(p).or_default().push(t);
-        }
-        by_patch
-            .into_values()
-            .flat_map(|members| {
-                // A patch holds at most `MAX_POINTS` tets: larger groups are split.
-                members
-                    .chunks(crate::sim::cell::MAX_POINTS)
-                    .map(|chunk| {
-                        let tets: Vec<[usize; 4]> = chunk
-                            .iter()
-                            .map(|&t| mesh.tets[t].map(|i| new_index[i]))
-                            .collect();
-                        Cell::tet_patch(&tets, rest, mesh.tet_sections[chunk[0]])
-                    })
-                    .collect::<Vec<_>>()
+        mesh.tets10
+            .iter()
+            .zip(&mesh.tet_sections)
+            .enumerate()
+            .map(|(k, (nodes, section))| {
+                Cell::tet10(nodes.map(|i| new_index[i]), rest, *section)
+                    .map_err(|b| bad("tet", k, b.det))
             })
-            .collect()
+            .collect::<Result<Vec<_>, _>>()?
     } else {
         mesh.prisms
             .iter()
             .enumerate()
             .map(|(k, (nodes, section))| {
-                Cell::prism(nodes.map(|i| new_index[i]), rest, *section).map_err(|bad| {
-                    SimError::Mesh(format!(
-                        "prism {k} is inverted or degenerate (Jacobian determinant {:.3e} m^3)",
-                        bad.det
-                    ))
-                })
+                Cell::prism(nodes.map(|i| new_index[i]), rest, *section)
+                    .map_err(|b| bad("prism", k, b.det))
             })
             .collect::<Result<Vec<_>, _>>()?
     };

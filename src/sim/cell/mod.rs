@@ -1,7 +1,7 @@
 //! The finite elements the integrator uses ("cells"): corotational quadrature points with a
 //! mean-dilatation volumetric energy.
 //!
-//! A cell has up to six nodes and a few quadrature points p, each with its shape-function
+//! A cell has up to ten nodes and a few quadrature points p, each with its shape-function
 //! gradients g_pa = ∇N_a (rest frame, 1/m) and its weight w_p (m³). Its energy is
 //!
 //! ψ = Σ_p w_p μ ‖F_p − R_p‖² + λ/2 V θ̄²,  θ̄ = (1/V) Σ_p w_p tr(R_pᵀ F_p − I),
@@ -20,21 +20,31 @@
 //!   parasitic transverse shear of pure bending (γ_xz ∝ z − z_mid vanishes there), as
 //!   reduced integration does for the bilinear quad, and three in-plane points still leave
 //!   only the six rigid modes (`prism_has_only_rigid_zero_modes` checks it).
-//! - **Tet patch** (loaded Gmsh tets): up to three face-adjacent linear tets, one point each
-//!   (its constant gradient), sharing one mean dilatation: the volumetric treatment the
-//!   prisms get, on meshes that have no prisms.
+//! - **Quadratic tet** (loaded Gmsh tets, `tet10`): each linear tet of the file gets a node
+//!   at the middle of each edge, and the 10-node tet's linear strain holds the bending
+//!   field. Linear tets, even grouped three by three under one dilatation (the treatment
+//!   they had before), lock: on the shipped Gmsh robot the cantilever was 29 % too stiff
+//!   and the tendon angle 8–9.5 % short. The price is about five times the nodes of the
+//!   file, so a loaded mesh steps slower than the generated wedges of the same size.
 
 #![allow(non_snake_case)] // F, R: the notation of the derivation
 
 mod prism;
+#[cfg(test)]
+mod tests;
+mod tet10;
+
+pub use tet10::TET10_EDGES;
 
 use super::mesh::Section;
 use nalgebra::{Matrix3, Vector3};
 use prism::{TRIANGLE_POINTS, prism_jacobian, prism_node_volumes, prism_shape_derivatives};
 
-/// Most quadrature points of a cell: three in a wedge, one per tet in a patch of at most
-/// three tets.
-pub const MAX_POINTS: usize = 3;
+/// Most quadrature points of a cell: three in a wedge, four in a quadratic tet.
+pub const MAX_POINTS: usize = 4;
+
+/// Most nodes of a cell: six in a wedge, ten in a quadratic tet.
+pub const MAX_NODES: usize = 10;
 
 /// One quadrature point: the gradient of each of its cell's shape functions that is not
 /// zero there (by node slot in the cell), and its weight.
@@ -119,49 +129,6 @@ impl Cell {
         })
     }
 
-    /// A patch of positively oriented linear tets sharing one mean dilatation; only the
-    /// first [`MAX_POINTS`] tets are used (callers group at most that many).
-    pub fn tet_patch(tets: &[[usize; 4]], positions: &[Vector3<f64>], section: Section) -> Self {
-        let tets = &tets[..tets.len().min(MAX_POINTS)];
-        let mut nodes: Vec<usize> = tets.iter().flatten().copied().collect();
-        nodes.sort_unstable();
-        nodes.dedup();
-        let mut node_volume_m3 = vec![0.0; nodes.len()];
-        let points = tets
-            .iter()
-            .map(|tet| {
-                let x = tet.map(|i| positions[i]);
-                let Dm = Matrix3::from_columns(&[x[1] - x[0], x[2] - x[0], x[3] - x[0]]);
-                let volume = Dm.determinant() / 6.0;
-                let Dm_inv = Dm.try_inverse().unwrap_or_else(Matrix3::zeros);
-                let g: [Vector3<f64>; 3] = [0, 1, 2].map(|r| Dm_inv.row(r).transpose());
-                let grads = [-(g[0] + g[1] + g[2]), g[0], g[1], g[2]];
-                let corners = tet
-                    .iter()
-                    .zip(grads)
-                    .map(|(n, grad)| {
-                        let slot = nodes.binary_search(n).unwrap_or(0);
-                        node_volume_m3[slot] += volume / 4.0;
-                        (slot, grad)
-                    })
-                    .collect();
-                QuadPoint {
-                    corners,
-                    weight_m3: volume,
-                }
-            })
-            .collect::<Vec<_>>();
-        Self {
-            rest: nodes.iter().map(|&i| positions[i]).collect(),
-            volume_m3: points.iter().map(|p| p.weight_m3).sum(),
-            nodes,
-            points,
-            node_volume_m3,
-            first_point: 0,
-            section,
-        }
-    }
-
     /// Deformation gradient F_p = Σ_a x_a ⊗ g_pa at point `p`.
     #[inline]
     pub fn deformation_gradient(&self, p: &QuadPoint, x: &[Vector3<f64>]) -> Matrix3<f64> {
@@ -228,7 +195,7 @@ impl Cell {
     ) {
         let n = self.nodes.len();
         for (p, R) in self.points.iter().zip(rots) {
-            let g_hat: [Vector3<f64>; 6] =
+            let g_hat: [Vector3<f64>; MAX_NODES] =
                 std::array::from_fn(|k| p.corners.get(k).map_or(Vector3::zeros(), |(_, g)| R * g));
             let coef = coef * mu * p.weight_m3;
             for (i, (sa, ga)) in p.corners.iter().enumerate() {
@@ -313,261 +280,5 @@ impl Cell {
             theta += p.weight_m3 * eps.trace();
         }
         deviatoric + 0.5 * lambda * theta * theta / self.volume_m3
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::sim::fem::{extract_rotation, lame};
-    use nalgebra::{DMatrix, Rotation3, UnitQuaternion};
-    use rand::{Rng, SeedableRng};
-
-    /// A right wedge of about 2 mm with a slightly irregular triangle (metre literals).
-    fn wedge() -> Vec<Vector3<f64>> {
-        let tri = [[0.0, 0.0], [2.1e-3, 0.2e-3], [0.4e-3, 1.9e-3]];
-        let mut x: Vec<_> = tri.iter().map(|p| Vector3::new(p[0], p[1], 0.0)).collect();
-        x.extend(tri.iter().map(|p| Vector3::new(p[0], p[1], 1.8e-3)));
-        x
-    }
-
-    fn polar_rotations(cell: &Cell, x: &[Vector3<f64>]) -> Vec<Matrix3<f64>> {
-        cell.points
-            .iter()
-            .map(|p| {
-                let mut q = UnitQuaternion::identity();
-                extract_rotation(&cell.deformation_gradient(p, x), &mut q, 200);
-                *q.to_rotation_matrix().matrix()
-            })
-            .collect()
-    }
-
-    fn energy_at(cell: &Cell, x: &[Vector3<f64>], mu: f64, lambda: f64) -> f64 {
-        cell.energy(x, &polar_rotations(cell, x), mu, lambda)
-    }
-
-    fn forces_at(cell: &Cell, x: &[Vector3<f64>], mu: f64, lambda: f64) -> Vec<Vector3<f64>> {
-        let rots = polar_rotations(cell, x);
-        let mut out = vec![Vector3::zeros(); cell.nodes.len()];
-        cell.add_stress_forces(&rots, |a| x[cell.nodes[a]], 1.0, mu, lambda, &mut out);
-        out.iter().map(|f| -f).collect()
-    }
-
-    /// Block (a, b) of the whole stiffness from the upper block triangle and the λ/V c cᵀ
-    /// coupling.
-    fn full_block(
-        blocks: &[Matrix3<f64>],
-        c: &[Vector3<f64>],
-        n: usize,
-        lambda_per_volume: f64,
-        a: usize,
-        b: usize,
-    ) -> Matrix3<f64> {
-        let k = if a <= b {
-            blocks[a * n + b]
-        } else {
-            blocks[b * n + a].transpose()
-        };
-        k + c[a] * c[b].transpose() * lambda_per_volume
-    }
-
-    fn cells() -> Vec<(Cell, Vec<Vector3<f64>>)> {
-        let x = wedge();
-        let prism = Cell::prism([0, 1, 2, 3, 4, 5], &x, Section::Tendon).unwrap();
-        // The same wedge as three tets sharing one dilatation.
-        let tets = [[0, 1, 2, 5], [0, 1, 5, 4], [0, 4, 5, 3]];
-        let patch = Cell::tet_patch(&tets, &x, Section::Tendon);
-        vec![(prism, x.clone()), (patch, x)]
-    }
-
-    /// Finite differences of the energy, the patch's mean dilatation included: the forces
-    /// the integrator uses are its exact gradient under large rotation.
-    #[test]
-    fn forces_are_minus_the_energy_gradient() {
-        let (mu, lambda) = lame(1e6, 0.45);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        for (cell, rest) in cells() {
-            for _ in 0..10 {
-                let rot = Rotation3::from_scaled_axis(Vector3::from_fn(|_, _| {
-                    rng.random_range(-2.0..2.0)
-                }));
-                let x: Vec<_> = rest
-                    .iter()
-                    .map(|p| rot * p + Vector3::from_fn(|_, _| rng.random_range(-2e-4..2e-4)))
-                    .collect();
-                let f = forces_at(&cell, &x, mu, lambda);
-                let scale = f.iter().map(|v| v.norm()).fold(0.0, f64::max);
-                let h = 1e-9;
-                for a in 0..cell.nodes.len() {
-                    for c in 0..3 {
-                        let (mut xp, mut xm) = (x.clone(), x.clone());
-                        xp[cell.nodes[a]][c] += h;
-                        xm[cell.nodes[a]][c] -= h;
-                        let fd = -(energy_at(&cell, &xp, mu, lambda)
-                            - energy_at(&cell, &xm, mu, lambda))
-                            / (2.0 * h);
-                        assert!(
-                            (fd - f[a][c]).abs() < 1e-5 * scale,
-                            "node {a} axis {c}: fd {fd} vs {}",
-                            f[a][c]
-                        );
-                    }
-                }
-            }
-        }
-    }
-
-    /// With the rotations held fixed, the stiffness blocks (with the λ coupling) are the
-    /// Jacobian of the stress forces: the system matrix is the residual's derivative.
-    #[test]
-    fn stiffness_blocks_are_the_jacobian_at_fixed_rotations() {
-        let (mu, lambda) = lame(1e6, 0.45);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        for (cell, rest) in cells() {
-            let rot = Rotation3::from_scaled_axis(Vector3::new(0.4, -1.3, 0.8));
-            let x: Vec<_> = rest
-                .iter()
-                .map(|p| rot * p + Vector3::from_fn(|_, _| rng.random_range(-2e-4..2e-4)))
-                .collect();
-            let n = cell.nodes.len();
-            let rots = polar_rotations(&cell, &x);
-            let mut blocks = vec![Matrix3::zeros(); n * n];
-            let mut c = vec![Vector3::zeros(); n];
-            cell.add_stiffness_blocks(&rots, mu, 1.0, &mut blocks, &mut c);
-            let block =
-                |a: usize, b: usize| full_block(&blocks, &c, n, lambda / cell.volume_m3, a, b);
-            let forces = |y: &[Vector3<f64>]| {
-                let mut out = vec![Vector3::zeros(); n];
-                cell.add_stress_forces(&rots, |a| y[cell.nodes[a]], 1.0, mu, lambda, &mut out);
-                out
-            };
-            let h = 1e-8;
-            let scale = (0..n).map(|a| block(a, a).norm()).fold(0.0, f64::max);
-            for b in 0..n {
-                for col in 0..3 {
-                    let (mut xp, mut xm) = (x.clone(), x.clone());
-                    xp[cell.nodes[b]][col] += h;
-                    xm[cell.nodes[b]][col] -= h;
-                    let (fp, fm) = (forces(&xp), forces(&xm));
-                    for a in 0..n {
-                        let fd = (fp[a] - fm[a]) / (2.0 * h);
-                        let k = block(a, b).column(col).into_owned();
-                        assert!(
-                            (fd - k).norm() < 1e-6 * scale,
-                            "block ({a},{b}) column {col}: fd {fd} vs {k}"
-                        );
-                    }
-                }
-            }
-        }
-    }
-
-    /// Material plus stress stiffness plus the λ coupling is the exact Jacobian of the
-    /// forces (finite differences), stretched or compressed, under large rotation.
-    #[test]
-    fn material_and_stress_stiffness_are_the_force_jacobian() {
-        let (mu, lambda) = lame(1e6, 0.45);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        for (cell, rest) in cells() {
-            for stretch in [1.02, 0.97] {
-                let rot = Rotation3::from_scaled_axis(Vector3::from_fn(|_, _| {
-                    rng.random_range(-2.0..2.0)
-                }));
-                let f = Matrix3::identity() * stretch
-                    + Matrix3::from_fn(|_, _| rng.random_range(-0.01..0.01));
-                let x: Vec<_> = rest.iter().map(|p| rot * (f * p)).collect();
-                let n = cell.nodes.len();
-                let rots = polar_rotations(&cell, &x);
-                let mut blocks = vec![Matrix3::zeros(); n * n];
-                let mut c = vec![Vector3::zeros(); n];
-                cell.add_stiffness_blocks(&rots, mu, 1.0, &mut blocks, &mut c);
-                cell.add_stress_stiffness_blocks(&rots, &x, mu, lambda, 1.0, &mut blocks);
-                let block =
-                    |a: usize, b: usize| full_block(&blocks, &c, n, lambda / cell.volume_m3, a, b);
-                let h = 1e-8;
-                let scale = (0..n).map(|a| block(a, a).norm()).fold(0.0, f64::max);
-                for b in 0..n {
-                    for col in 0..3 {
-                        let (mut xp, mut xm) = (x.clone(), x.clone());
-                        xp[cell.nodes[b]][col] += h;
-                        xm[cell.nodes[b]][col] -= h;
-                        let fp = forces_at(&cell, &xp, mu, lambda);
-                        let fm = forces_at(&cell, &xm, mu, lambda);
-                        for a in 0..n {
-                            let fd = -(fp[a] - fm[a]) / (2.0 * h);
-                            let k = block(a, b).column(col).into_owned();
-                            assert!(
-                                (fd - k).norm() < 1e-5 * scale,
-                                "stretch {stretch} block ({a},{b}) column {col}: fd {fd} vs {k}"
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// The rest stiffness (the Jacobian of the stress forces at rest) of one wedge, by
-    /// columns.
-    fn rest_stiffness(cell: &Cell, mu: f64, lambda: f64) -> DMatrix<f64> {
-        let n = 3 * cell.nodes.len();
-        let rots = vec![Matrix3::identity(); cell.points.len()];
-        DMatrix::from_fn(n, n, |r, c| {
-            let mut out = vec![Vector3::zeros(); cell.nodes.len()];
-            let unit = |a: usize| {
-                let mut v = Vector3::zeros();
-                if a == c / 3 {
-                    v[c % 3] = 1.0;
-                }
-                v
-            };
-            cell.add_stress_forces(&rots, unit, 0.0, mu, lambda, &mut out);
-            out[r / 3][r % 3]
-        })
-    }
-
-    /// Reduced axial integration must not admit hourglass modes: exactly six zero
-    /// eigenvalues (the rigid motions), the rest clearly positive.
-    #[test]
-    fn prism_has_only_rigid_zero_modes() {
-        let (mu, lambda) = lame(1e6, 0.45);
-        let (cell, _) = cells().remove(0);
-        let k = rest_stiffness(&cell, mu, lambda);
-        assert!(
-            (&k - k.transpose()).norm() < 1e-9 * k.norm(),
-            "not symmetric"
-        );
-        let mut eig: Vec<f64> = k.symmetric_eigenvalues().iter().copied().collect();
-        eig.sort_by(f64::total_cmp);
-        let largest = eig[eig.len() - 1];
-        assert!(eig[..6].iter().all(|e| e.abs() < 1e-9 * largest), "{eig:?}");
-        assert!(eig[6] > 1e-3 * largest, "a spurious soft mode: {eig:?}");
-    }
-
-    /// The wedge holds pure bending (u_z = −κ x z, u_x = κ z²/2 at the nodes, ν = 0) at its
-    /// exact energy: no parasitic shear, so it does not lock in bending.
-    #[test]
-    fn prism_bends_without_parasitic_shear() {
-        let (mu, lambda) = lame(1e6, 0.0);
-        let x0 = wedge();
-        let kappa = 1.0; // 1/m: a gentle curvature
-        let bent: Vec<_> = x0
-            .iter()
-            .map(|p| p + Vector3::new(0.5 * kappa * p.z * p.z, 0.0, -kappa * p.x * p.z))
-            .collect();
-        let (prism, _) = cells().remove(0);
-        let rots = vec![Matrix3::identity(); 3];
-        // Exact energy of the bending field ε_zz = −κ x (ν = 0): ∫ E/2 κ² x² dV.
-        let young = 1e6;
-        let exact: f64 = {
-            let tri = [x0[0], x0[1], x0[2]];
-            let area = 0.5 * (tri[1] - tri[0]).cross(&(tri[2] - tri[0])).norm();
-            let xx = (tri.iter().map(|p| p.x * p.x).sum::<f64>()
-                + (tri[0].x * tri[1].x + tri[1].x * tri[2].x + tri[0].x * tri[2].x))
-                / 6.0;
-            0.5 * young * kappa * kappa * xx * area * 1.8e-3
-        };
-        let e = prism.energy(&bent, &rots, mu, lambda);
-        assert!((e / exact - 1.0).abs() < 0.02, "wedge {e} vs exact {exact}");
     }
 }
