@@ -58,9 +58,8 @@
 //! # Measured
 //!
 //! On a 2-core machine, release build. `endonav` is `cargo run --release --` or
-//! `target/release/endonav`. Rows marked † were measured at commit `ee758e8`, on the linear
-//! tet element the wedges replaced, and wait to be re-measured on the new model; the others
-//! give their commit, or are checked by the test beside them at every commit.
+//! `target/release/endonav`. Each row gives its commit, or is checked by the test beside it
+//! at every commit.
 //!
 //! | what | figure | how |
 //! |---|---|---|
@@ -74,8 +73,8 @@
 //! | Headless training throughput, 2 threads (π1's run at `3a3eb8e`, wedge element) | a median of 309 env steps/s per update including updates (76–349), 1 200 128 steps in 1 h 25 min, with builds sharing the cores; on the tet element a quiet machine gave 527 (`ee758e8`) | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv` |
 //! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread (commit `203aec0`) | stomach 1.12× the free-space median over 4096 steps (5.75 against 5.12 ms); steps with contact 8 %, their median 1.12×; `contacts_median` 0, max 4; no unsure contact solve | `cargo run --release -- bench --scene stomach --steps 4096 --json` (`assets/measurements/bench-stomach.json`) |
 //! | Reachable stomach wall (commits `203aec0` and `5db9bb2`, the same triangles) | 15.2 % of the area (5018 of 35 144 triangles; 10.2 % on the tet) from a 100 000-step sweep, 304–329 s on 2 threads | `cargo run --release -- reach` |
-//! | App frame rate, 1280×800 window under Xvfb, lavapipe † | training 31–32 FPS, teleoperation 40–46, π3 in the stomach 30–31.5 (medians of two runs, quiet host) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
-//! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 † | 150–190 control steps/s back to back, 30 steps/s real time, 13–14 FPS (teleoperation), 12.3 FPS while training; bundle 14.8 MB, 5.1 MB gzipped | `web/test.sh` |
+//! | App frame rate, 1280×800 window under Xvfb, lavapipe (commit `e27abd6`) | training 32.2–32.3 FPS, teleoperation 30.6–36.2, π1 29.4–36.4, π3 in the stomach 23.3–28.0 (medians of two runs, quiet host; drawing 21–28 ms of a frame, the step 6 ms) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
+//! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 (commit `e27abd6`) | 119 control steps/s back to back, 29.6 steps/s real time, 9.1 FPS (teleoperation), 10.6 FPS while training; bundle 15.2 MB, 5.2 MB gzipped (the tet element of `ee758e8`: 150–190 steps/s, 13–14 FPS, 12.3 FPS) | `web/test.sh` |
 //! | Step time, default robot (1599 nodes, 1464 wedges), random RL-scale commands (commit `203aec0`, 5 runs) | median 4.20–4.77 ms, p95 4.84–6.38 ms, 210–238 steps/s; phases: assembly 1.48–1.68 ms, factorization 1.42–1.70, constraint solve 0.38–0.44, rotations 0.89–0.95 | `cargo run --release -- bench --json` (`assets/measurements/bench.jsonl`) |
 //!
 //! More measurements sit with what they measure: contact penetration and friction in
@@ -120,8 +119,8 @@
 //! - **The shipped policies are built into the binary.** A folder in `assets/policies/` of
 //!   the working directory (or of the build checkout) takes precedence on the desktop, so a
 //!   retrained policy saved there is used without a rebuild.
-//! - **The browser page on a software WebGL draws 13–14 FPS at 1280×800** (headless
-//!   Chromium on SwiftShader), 12 FPS while training, and trains slowly there (about 230
+//! - **The browser page on a software WebGL draws 9–14 FPS at 1280×800** (headless
+//!   Chromium on SwiftShader; 9.1 at `e27abd6`), 10–12 FPS while training, and trains slowly there (about 230
 //!   environment steps in 200 frames; with the frame at 11 FPS, pressing T and waiting 242 s
 //!   gave 4912 steps and 2 updates, the first plot points after about 2 minutes); a GPU
 //!   browser is not limited this way. The bundle is 14.8 MB (5.1 MB gzipped): the wasm is

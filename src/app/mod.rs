@@ -316,9 +316,9 @@
 //!
 //! On that machine the page is limited by drawing, not simulation. Headless Chromium's
 //! software WebGL costs about 55 ms per million canvas pixels a frame: at 1280×800 the page
-//! draws 13–14 FPS (about 10 with π3 in the stomach, whose wall fills the view), at 640×400
-//! 32 FPS. The simulator itself does 150–190 control steps/s in the page (about half the
-//! native rate), so the default free scene runs in real time (30 steps/s) with room to spare.
+//! drew 13–14 FPS on the tet element (about 10 with π3 in the stomach, whose wall fills the
+//! view), at 640×400 32 FPS; on the wedges 9.1 (`e27abd6`). The simulator itself does 119
+//! control steps/s in the page there (150–190 on the tet; about half the native rate), so the default free scene runs in real time (30 steps/s) with room to spare.
 //! When drawing alone takes more than a 1/30 s frame in the browser, training takes the frame
 //! down to 12 FPS instead of getting one slice a frame; on a GPU browser the desktop's rule
 //! (whatever a 30 FPS frame leaves) applies.
