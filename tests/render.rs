@@ -291,7 +291,10 @@ fn the_browser_autotest_script_has_its_effects_in_the_headless_app_too() {
         num(reached, "distance_mm") < num(clicked, "distance_mm"),
         "the policy did not approach the target: {clicked} → {reached}"
     );
-    assert!(at("train 200")["training"]["global_step"].as_u64().unwrap() > 0);
+    let trained = |e: &serde_json::Value| e["training"]["global_step"].as_u64().unwrap();
+    assert!(trained(at("train 200")) > 0);
+    // Hidden, the training environment is not drawn and training goes on.
+    assert!(trained(at("frames 60")) > trained(at("train 200")));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

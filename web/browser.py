@@ -249,7 +249,15 @@ def check_report(report):
     train = entry(log, "train 200")
     t = train.get("training") or {}
     figures["training: environment steps in 200 frames"] = t.get("global_step", 0)
+    figures["training: environment steps per second"] = round(
+        t.get("global_step", 0) / max(train.get("wall_s", 0), 1e-9), 1)
     figures["frame rate while training (FPS)"] = fps(train)
+    hidden = entry(log, "frames 60")
+    shown_steps = log[log.index(hidden) - 1].get("training") or {}
+    steps = (hidden.get("training") or {}).get("global_step", 0) - shown_steps.get("global_step", 0)
+    figures["training, environment hidden: environment steps per second"] = round(
+        steps / max(hidden.get("wall_s", 0), 1e-9), 1)
+    figures["frame rate, training environment hidden (FPS)"] = fps(hidden)
     if not t.get("global_step"):
         fails.append("training did not advance")
     return fails, figures

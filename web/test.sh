@@ -58,6 +58,20 @@ echo "== web: the autotest in headless Chromium"
 python3 web/browser.py autotest "http://127.0.0.1:$port/index.html?autotest=1" "$out"
 phase autotest
 
+echo "== web: the page's timed steps again in the native app (release, headless), for the ratio"
+cargo build --release --quiet --bin endonav
+"${CARGO_TARGET_DIR:-target}/release/endonav" --autotest web/native-bench.txt --out "$out/native" --headless >/dev/null
+python3 - "$out/autotest.json" "$out/native/autotest.json" <<'PY'
+import json, sys
+def rate(path):
+    log = json.load(open(path))["log"]
+    return next(e["bench_steps_per_s"] for e in log if e["instruction"].startswith("bench"))
+page, native = rate(sys.argv[1]), rate(sys.argv[2])
+print(f"control steps per second, 60 back to back: page {page:.1f}, native {native:.1f}, "
+      f"page / native {page / native:.2f}")
+PY
+phase native
+
 echo "== web: loading progress over a throttled connection"
 python3 web/browser.py loading "http://127.0.0.1:$port/index.html" "$out"
 phase loading

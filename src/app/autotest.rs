@@ -21,6 +21,7 @@
 //! train 200              start training (from the loaded policy) and run 200 frames
 //! train-scratch 200      the same from scratch
 //! seed 7                 seed of the next training run
+//! training-env hidden    hide (or show) the training environment: training gets more time
 //! resolution 1           3D view resolution relative to the window (0.25 to 1)
 //! screenshot NAME        save DIR/NAME.png (the whole window)
 //! bench 60               time 60 control steps of a copy of the scene, back to back
@@ -167,7 +168,7 @@ fn arity(head: &str) -> Option<usize> {
         "real-time" | "release" => 0,
         "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "waypoint-point"
         | "grab-point" | "drag-point" | "open-recording" | "target" | "wait-policy" | "train"
-        | "train-scratch" | "seed" | "resolution" | "screenshot" | "bench" => 1,
+        | "train-scratch" | "seed" | "resolution" | "screenshot" | "bench" | "training-env" => 1,
         _ => return None,
     })
 }
@@ -272,6 +273,11 @@ fn parse_line(line: &str) -> Result<Instr, AppError> {
             Instr::Resolution(r)
         }
         "bench" => Instr::Bench(count(arg, "bench")?.max(1)),
+        "training-env" => Instr::Command(Command::ShowTrainingEnv(match need(head, arg)? {
+            "shown" => true,
+            "hidden" => false,
+            other => return Err(AppError::Input(format!("not shown or hidden: '{other}'"))),
+        })),
         "real-time" => Instr::RealTime,
         "screenshot" => {
             let name = need(head, arg)?;

@@ -184,6 +184,8 @@ pub enum Command {
     Load(PathBuf),
     /// Draw the training environment or not.
     ToggleTrainingView,
+    /// Draw the training environment (true) or hide it (false).
+    ShowTrainingEnv(bool),
 }
 
 /// Input for one frame.

@@ -340,6 +340,11 @@ impl AppCore {
                     t.show_env = !t.show_env;
                 }
             }
+            Command::ShowTrainingEnv(show) => {
+                if let Some(t) = &mut self.training {
+                    t.show_env = *show;
+                }
+            }
         }
         Ok(())
     }

@@ -19,6 +19,11 @@ pub const HIDDEN_TARGET_FPS: f64 = 10.0;
 /// software WebGL, as in headless Chromium), training still gets what keeps the page at
 /// this frame rate; otherwise it would get one slice a frame and hardly move.
 pub const WEB_SLOW_DRAWING_TRAINING_FPS: f64 = 12.0;
+/// With the training environment hidden, training gets at least this share of each frame
+/// (s), however long drawing takes: on a software WebGL drawing alone outlasts the hidden
+/// frame, and the trainer would get one slice a frame (8 environment steps/s in headless
+/// Chromium).
+pub const HIDDEN_MIN_TRAIN_S: f64 = 0.05;
 
 impl AppCore {
     /// With the automatic budget on, gives training what the last frame left of a
@@ -37,9 +42,11 @@ impl AppCore {
             }
         });
         // With the training environment hidden, the user asked for speed: aim lower.
-        let fps = match &self.training {
-            Some(t) if !t.show_env => HIDDEN_TARGET_FPS,
-            _ => TARGET_FPS,
+        let hidden = matches!(&self.training, Some(t) if !t.show_env);
+        let fps = if hidden {
+            HIDDEN_TARGET_FPS
+        } else {
+            TARGET_FPS
         };
         let other = (frame_s - self.last_frame.train_s).max(0.0);
         let slow_drawing = other + slice >= 1.0 / fps;
@@ -48,7 +55,8 @@ impl AppCore {
         } else {
             fps
         };
-        let left = (1.0 / fps - other - slice).clamp(0.0, 0.1);
+        let floor = if hidden { HIDDEN_MIN_TRAIN_S } else { 0.0 };
+        let left = (1.0 / fps - other - slice).max(floor).clamp(0.0, 0.1);
         self.train_budget = Duration::from_secs_f64(left);
     }
 
