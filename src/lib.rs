@@ -125,13 +125,13 @@
 //! - **The shipped policies are built into the binary.** A folder in `assets/policies/` of
 //!   the working directory (or of the build checkout) takes precedence on the desktop, so a
 //!   retrained policy saved there is used without a rebuild.
-//! - **The browser page on a software WebGL draws 9–14 FPS at 1280×800** (headless
-//!   Chromium on SwiftShader; 9.1 at `e27abd6`), 10–12 FPS while training, and trains slowly there (about 230
-//!   environment steps in 200 frames; with the frame at 11 FPS, pressing T and waiting 242 s
-//!   gave 4912 steps and 2 updates, the first plot points after about 2 minutes); a GPU
-//!   browser is not limited this way. The bundle is 14.8 MB (5.1 MB gzipped): the wasm is
-//!   built without wasm-opt or LTO, and 1.4 MB of it is the function-name section. Saving,
-//!   loading and screenshots in the page are left to the desktop app.
+//! - **The browser page on a software WebGL draws 8–14 FPS at 1280×800** (headless
+//!   Chromium on SwiftShader), 8–12 FPS while training, and trains slowly there with the
+//!   training environment drawn: one environment step a frame, 8–10 steps/s. Hidden, the
+//!   environment gets at least 50 ms of every frame: 41.7 steps/s at 7.1 FPS. A GPU browser
+//!   is not limited this way. The bundle is 12.6 MB (4.6 MB gzipped) after LTO and wasm-opt,
+//!   3.55 MB of it data built in (`web/README.md`). Saving, loading and screenshots in the
+//!   page are left to the desktop app.
 //! - **The cut view's plane is vertical and faces the camera**; orbit to cut another way.
 //!   The strain colour scale follows each frame's maximum.
 //! - **The tendons are drawn over everything**, as if the robot were glass, so all four show.

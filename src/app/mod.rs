@@ -155,7 +155,8 @@
 //! usable by `eval` and `--init-from`), load one, and switch to policy mode with what was
 //! trained. The trainer runs in slices (one environment step or one minibatch) within a
 //! per-frame budget; "auto" gives it what is left of a 1/30 s frame after drawing, less one
-//! slice (1/10 s with the environment hidden). With the same seed and step count it gives the
+//! slice (1/10 s with the environment hidden, and then at least 50 ms however long drawing
+//! takes). With the same seed and step count it gives the
 //! same metrics as `endonav train`, bit for bit (a test checks it).
 //!
 //! ## Headless rendering and autotests
@@ -243,13 +244,15 @@
 //! on a software WebGL the trainer's share of a frame (below).
 //!
 //! ```sh
-//! web/serve.sh     # installs trunk + wasm-bindgen-cli if missing, builds, serves http://127.0.0.1:8080
+//! web/serve.sh     # installs trunk, wasm-bindgen-cli, wasm-opt if missing, builds, serves http://127.0.0.1:8080
 //! web/test.sh      # builds the release bundle and tests it in headless Chromium (installs chromium)
 //! ```
 //!
-//! The first `web/serve.sh` on a fresh machine installs trunk 0.21.14 (about 6.5 min) and the
-//! wasm-bindgen-cli that matches `Cargo.lock` (about 2.5 min) into `/var/cache/endonav-tools`
-//! (or `~/.cache/endonav-tools`), then builds (about 7 min from clean on 2 cores). The shipped
+//! The first `web/serve.sh` on a fresh machine installs trunk 0.21.14 (about 6.5 min), the
+//! wasm-bindgen-cli that matches `Cargo.lock` (about 2.5 min) and binaryen's wasm-opt from npm
+//! (seconds) into `/var/cache/endonav-tools` (or `~/.cache/endonav-tools`), then builds: about
+//! 8 min from clean on 2 cores with the `web` profile's LTO, and wasm-opt (binaryen.js) a few
+//! minutes more (`web/README.md` has the bundle's make-up). The shipped
 //! policies π1, π2, π3 and the stomach are built in, so a click drives to a target at once.
 //! Everything runs on the page's main thread (the web has no threads): the simulator's
 //! control steps and the trainer's slices fit into each frame as on the desktop. Keys are the
@@ -273,55 +276,70 @@
 //! say so). The same script runs natively in `cargo test` (`tests/render.rs`), so a change
 //! that breaks it fails without a browser too.
 //!
-//! Its output on a 2-core VM (headless Chromium 156, WebGL2 on SwiftShader: no GPU, no WebGPU
-//! adapter; the build phase was incremental; from clean, `.ci/run` took 35 min in all, of
-//! which the tools 10 min and the wasm build 7 min):
+//! Its output on a 2-core VM at commit `e0b9b5b` (headless Chromium 156, WebGL2 on
+//! SwiftShader: no GPU, no WebGPU adapter; the build phase relinked endonav with LTO and ran
+//! wasm-opt; from clean, `.ci/run` took 35 min in all before LTO, of which the tools 10 min
+//! and the wasm build 7 min):
 //!
 //! ```text
 //! == web: tools
-//! trunk 0.21.14, wasm-bindgen 0.2.130, Chromium 156.0.8078.149 built on Debian GNU/Linux 12 (bookworm)
-//! -- phase 'tools': 0 s
+//! trunk 0.21.14, wasm-bindgen 0.2.130, Chromium 156.0.8078.159 built on Debian GNU/Linux 12 (bookworm)
+//! -- phase 'tools': 2 s
 //! == web: trunk build --release
-//! -- phase 'build': 3 s
+//! -- phase 'build': 311 s
 //! == web: bundle
-//! bundle (wasm + js): 14.83 MB raw, 5.10 MB gzipped
-//!   wasm 14.68 MB raw, 5.08 MB gzipped; js 0.15 MB raw, 0.02 MB gzipped
+//! bundle (wasm + js): 12.59 MB raw, 4.57 MB gzipped
+//!   wasm 12.44 MB raw, 4.55 MB gzipped; js 0.16 MB raw, 0.02 MB gzipped
 //! -- phase 'bundle': 3 s
 //! == web: the autotest in headless Chromium
-//! page: FEM mesh: 1599 nodes, 4392 tetrahedra, the desktop app's (the paper's: 1920 and 4728)
-//! autotest in the browser: 39 s, 7 console lines
-//!   tendon key W: tip y change (mm): -34.5
-//!   control steps per second (60 back to back, free scene): 191.1
+//! page: FEM mesh: 1599 nodes, 1464 elements (4392 tetrahedra drawn), the desktop app's (the paper's: 1920 nodes, 4728 tetrahedra)
+//! autotest in the browser: 63 s, 8 console lines
+//!   tendon key W: tip y change (mm): -32.5
+//!   control steps per second (60 back to back, free scene): 135.8
 //!   control steps per second in the real-time loop: 30.0
-//!   frame rate, real-time teleoperation (FPS): 13.8
+//!   frame rate, real-time teleoperation (FPS): 11.2
 //!   clicked wall point to target (mm): 0.01
-//!   policy: final distance to the clicked target (mm): 4.9729
-//!   policy: control steps: 63
-//!   training: environment steps in 200 frames: 224
-//!   frame rate while training (FPS): 12.3
-//!   screenshot web/test-out/teleop.png: 1283 colours, the commonest covers 64 %
-//!   screenshot web/test-out/tets.png: 935 colours, the commonest covers 63 %
-//!   screenshot web/test-out/cut.png: 1097 colours, the commonest covers 63 %
-//!   screenshot web/test-out/stomach-policy.png: 2226 colours, the commonest covers 55 %
-//!   screenshot web/test-out/training.png: 1248 colours, the commonest covers 51 %
-//! -- phase 'autotest': 39 s
+//!   policy: final distance to the clicked target (mm): 13.4685
+//!   policy: control steps: 126
+//!   training: environment steps in 200 frames: 200
+//!   training: environment steps per second: 10.0
+//!   frame rate while training (FPS): 10.2
+//!   training, environment hidden: environment steps per second: 41.7
+//!   frame rate, training environment hidden (FPS): 7.1
+//!   screenshot web/test-out/teleop.png: 1324 colours, the commonest covers 64 %
+//!   screenshot web/test-out/tets.png: 952 colours, the commonest covers 63 %
+//!   screenshot web/test-out/cut.png: 1082 colours, the commonest covers 63 %
+//!   screenshot web/test-out/stomach-policy.png: 2108 colours, the commonest covers 55 %
+//!   screenshot web/test-out/stomach-tip-camera.png: 2875 colours, the commonest covers 49 %
+//!   screenshot web/test-out/training.png: 1199 colours, the commonest covers 51 %
+//! -- phase 'autotest': 63 s
+//! == web: the page's timed steps again in the native app (release, headless), for the ratio
+//! control steps per second, 60 back to back: page 135.8, native 138.3, page / native 0.98
+//! -- phase 'native': 54 s
 //! == web: loading progress over a throttled connection
-//! while loading at 2 MB/s the page says: downloading endonav: 0.6 of 14.7 MB | downloading endonav: 1.6 of 14.7 MB | downloading endonav: 2.5 of 14.7 MB
+//! while loading at 2 MB/s the page says: downloading endonav: 0.5 of 13.8 MB | downloading endonav: 1.3 of 13.8 MB | downloading endonav: 2.1 of 13.8 MB
 //! -- phase 'loading': 3 s
+//! == web: a recording given in the page's URL
+//! the page, given a recording in its URL, says: recording played: 21 steps, largest tip deviation 1.599e-11 mm
+//! -- phase 'recording': 5 s
 //! == web: the page without WebGL and WebGPU
 //! without WebGL and WebGPU the page says: This browser cannot draw endonav's 3D view: neither WebGPU nor WebGL2 could start. Turn on hardware acceleration or WebGL in the browser's settings, or run the desktop app (cargo run --release).
-//! -- phase 'no-webgl': 1 s
+//! -- phase 'no-webgl': 2 s
 //! web test passed; report, console and screenshots in web/test-out
 //! ```
 //!
 //! On that machine the page is limited by drawing, not simulation. Headless Chromium's
 //! software WebGL costs about 55 ms per million canvas pixels a frame: at 1280×800 the page
 //! drew 13–14 FPS on the tet element (about 10 with π3 in the stomach, whose wall fills the
-//! view), at 640×400 32 FPS; on the wedges 9.1 (`e27abd6`). The simulator itself does 119
-//! control steps/s in the page there (150–190 on the tet; about half the native rate), so the default free scene runs in real time (30 steps/s) with room to spare.
+//! view), at 640×400 32 FPS; on the wedges 8–11. The simulator itself does 86–136 control
+//! steps/s in the page (0.6–1.0 of the native app's in the same session; 60-step samples are
+//! noisy on this VM), so the default free scene runs in real time (30 steps/s) with room to
+//! spare.
 //! When drawing alone takes more than a 1/30 s frame in the browser, training takes the frame
-//! down to 12 FPS instead of getting one slice a frame; on a GPU browser the desktop's rule
-//! (whatever a 30 FPS frame leaves) applies.
+//! down to 12 FPS instead of getting one slice a frame (8–10 environment steps/s); hiding the
+//! training environment gives it at least 50 ms of every frame (41.7 steps/s at 7.1 FPS in
+//! the run above). On a GPU browser the desktop's rule (whatever a 30 FPS frame leaves)
+//! applies.
 
 pub mod autotest;
 pub mod core;
