@@ -59,9 +59,12 @@ python3 web/browser.py autotest "http://127.0.0.1:$port/index.html?autotest=1" "
 phase autotest
 
 echo "== web: the page's timed steps again in the native app (release, headless), for the ratio"
+# A report, not a check: without a Vulkan or GL adapter (lavapipe) the headless app cannot
+# start, and the page's own checks above stand.
 cargo build --release --quiet --bin endonav
-"${CARGO_TARGET_DIR:-target}/release/endonav" --autotest web/native-bench.txt --out "$out/native" --headless >/dev/null
-python3 - "$out/autotest.json" "$out/native/autotest.json" <<'PY'
+if "${CARGO_TARGET_DIR:-target}/release/endonav" --autotest web/native-bench.txt \
+    --out "$out/native" --headless >"$out/native.txt" 2>&1; then
+    python3 - "$out/autotest.json" "$out/native/autotest.json" <<'PY'
 import json, sys
 def rate(path):
     log = json.load(open(path))["log"]
@@ -70,6 +73,9 @@ page, native = rate(sys.argv[1]), rate(sys.argv[2])
 print(f"control steps per second, 60 back to back: page {page:.1f}, native {native:.1f}, "
       f"page / native {page / native:.2f}")
 PY
+else
+    echo "the native app did not run headless here ($out/native.txt): no ratio"
+fi
 phase native
 
 echo "== web: loading progress over a throttled connection"
