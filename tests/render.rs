@@ -269,7 +269,7 @@ fn the_browser_autotest_script_has_its_effects_in_the_headless_app_too() {
     let dy = at("hold W 30")["tip_mm"][1].as_f64().unwrap()
         - at("frames 5")["tip_mm"][1].as_f64().unwrap();
     assert!(dy < -5.0, "W bends the tip toward -y: {dy} mm");
-    assert!(num(at("bench 60"), "bench_steps_per_s") > 30.0);
+    assert!(num(at("bench 300"), "bench_steps_per_s") > 30.0);
     let clicked = at("click-point 10.71,-33.84,-133.21");
     assert_eq!(clicked["scene"], "stomach");
     let miss: f64 = [10.71, -33.84, -133.21]

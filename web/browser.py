@@ -215,9 +215,9 @@ def check_report(report):
     figures["tendon key W: tip y change (mm)"] = round(dy, 1)
     if not (dy < -5 and held["tendons_mm"][1] > 5):
         fails.append(f"W did not bend the tip toward -y (dy {dy:.1f} mm, tendons {held['tendons_mm']})")
-    bench = entry(log, "bench 60")
+    bench = entry(log, "bench 300")
     rate = bench.get("bench_steps_per_s", 0)
-    figures["control steps per second (60 back to back, free scene)"] = round(rate, 1)
+    figures["control steps per second (300 back to back, free scene)"] = round(rate, 1)
     if rate < 30:
         fails.append(f"the free scene steps at {rate:.1f} steps/s, under real time (30)")
     rt = entry(log, "frames 90")

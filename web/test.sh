@@ -70,7 +70,7 @@ def rate(path):
     log = json.load(open(path))["log"]
     return next(e["bench_steps_per_s"] for e in log if e["instruction"].startswith("bench"))
 page, native = rate(sys.argv[1]), rate(sys.argv[2])
-print(f"control steps per second, 60 back to back: page {page:.1f}, native {native:.1f}, "
+print(f"control steps per second, 300 back to back: page {page:.1f}, native {native:.1f}, "
       f"page / native {page / native:.2f}")
 PY
 else

@@ -24,7 +24,7 @@
 //! training-env hidden    hide (or show) the training environment: training gets more time
 //! resolution 1           3D view resolution relative to the window (0.25 to 1)
 //! screenshot NAME        save DIR/NAME.png (the whole window)
-//! bench 60               time 60 control steps of a copy of the scene, back to back
+//! bench 300              time 300 control steps of a copy of the scene, back to back
 //! real-time              from here on frames advance by the real clock, not 1/30 s
 //! ```
 //!
@@ -542,7 +542,7 @@ mod tests {
     fn the_browser_script_parses_with_its_timing_instructions() {
         let s = Script::parse(include_str!("../../web/autotest.txt")).unwrap();
         let instrs: Vec<&Instr> = s.lines.iter().map(|(_, _, i)| i).collect();
-        assert!(instrs.contains(&&Instr::Bench(60)));
+        assert!(instrs.contains(&&Instr::Bench(300)));
         assert!(instrs.contains(&&Instr::RealTime));
     }
 
