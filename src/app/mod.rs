@@ -333,8 +333,9 @@
 //! drew 13–14 FPS on the tet element (about 10 with π3 in the stomach, whose wall fills the
 //! view), at 640×400 32 FPS; on the wedges 8–11. The simulator itself does 86–136 control
 //! steps/s in the page over 60 steps (0.6–1.0 of the native app's in the same session; such
-//! short samples are noisy on this VM), 133.9 over 300 steps against the native 173.2 (0.77), so the default free scene runs in real time (30 steps/s) with room to
-//! spare.
+//! short samples are noisy on this VM), 133.9 over 300 steps against the native 173.2
+//! (0.77, at `a847634`), so the default free scene runs in real time (30 steps/s) with room
+//! to spare.
 //! When drawing alone takes more than a 1/30 s frame in the browser, training takes the frame
 //! down to 12 FPS instead of getting one slice a frame (8–10 environment steps/s); hiding the
 //! training environment gives it at least 50 ms of every frame (41.7 steps/s at 7.1 FPS in
