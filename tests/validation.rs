@@ -9,6 +9,7 @@ use endonav::cli::validate::{
     cantilever, energy_drift_at, frequencies, swing_decay, tendon_bending,
 };
 use endonav::sim::{Controls, RobotGeometry, World, WorldConfig};
+use endonav::util::units::mm_to_m;
 
 fn tip_angle(world: &World) -> f64 {
     let axis = world.model().axis;
@@ -217,7 +218,7 @@ fn random_command_energy_bound_j(world: &World) -> f64 {
     let (area, inertia) = polygon_section(12, m.radius_m);
     let e = cfg.material.young_modulus_pa;
     let (r, l_t) = (m.tendon_offset_m, m.section_lengths_m[1]);
-    let delta = cfg.tendon_limit_mm * 1e-3;
+    let delta = mm_to_m(cfg.tendon_limit_mm);
     let compliance = |i: usize, j: usize| {
         let angle = std::f64::consts::FRAC_PI_2 * (i as f64 - j as f64);
         l_t * (r * r * angle.cos() / (e * inertia) + 1.0 / (e * area))
@@ -236,9 +237,9 @@ fn random_command_energy_bound_j(world: &World) -> f64 {
     }
     let line_mass = cfg.material.density_kg_m3 * area;
     let [_, max_insert_mm] = cfg.box_pose.insert_range_mm;
-    let free_length = (cfg.box_pose.free_length_mm + max_insert_mm) * 1e-3;
+    let free_length = mm_to_m(cfg.box_pose.free_length_mm + max_insert_mm);
     let gravity_j = line_mass * free_length * cfg.gravity_m_s2.abs() * free_length;
-    let box_speed = cfg.insert_rate_mm_per_step * 1e-3 / cfg.control_dt_s;
+    let box_speed = mm_to_m(cfg.insert_rate_mm_per_step) / cfg.control_dt_s;
     let box_j = 0.5 * line_mass * m.length_m * box_speed * box_speed;
     cables_j + gravity_j + box_j
 }

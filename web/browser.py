@@ -249,18 +249,25 @@ def check_report(report):
     train = entry(log, "train 200")
     t = train.get("training") or {}
     figures["training: environment steps in 200 frames"] = t.get("global_step", 0)
-    figures["training: environment steps per second"] = round(
-        t.get("global_step", 0) / max(train.get("wall_s", 0), 1e-9), 1)
+    figures["training: environment steps per second"] = training_rate(train, None)
     figures["frame rate while training (FPS)"] = fps(train)
     hidden = entry(log, "frames 60")
-    shown_steps = log[log.index(hidden) - 1].get("training") or {}
-    steps = (hidden.get("training") or {}).get("global_step", 0) - shown_steps.get("global_step", 0)
-    figures["training, environment hidden: environment steps per second"] = round(
-        steps / max(hidden.get("wall_s", 0), 1e-9), 1)
+    figures["training, environment hidden: environment steps per second"] = training_rate(
+        hidden, log[log.index(hidden) - 1])
     figures["frame rate, training environment hidden (FPS)"] = fps(hidden)
     if not t.get("global_step"):
         fails.append("training did not advance")
     return fails, figures
+
+
+def trained_steps(e):
+    return (e.get("training") or {}).get("global_step", 0) if e else 0
+
+
+def training_rate(e, before):
+    """Environment steps per second over a log entry's frames, from the entry `before` it
+    (None: from the start of training)."""
+    return round((trained_steps(e) - trained_steps(before)) / max(e.get("wall_s", 0), 1e-9), 1)
 
 
 def fps(e):

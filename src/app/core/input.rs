@@ -182,8 +182,6 @@ pub enum Command {
     SaveRun(PathBuf),
     /// Load a run folder (resume its training) or a policy folder (drive with it).
     Load(PathBuf),
-    /// Draw the training environment or not.
-    ToggleTrainingView,
     /// Draw the training environment (true) or hide it (false).
     ShowTrainingEnv(bool),
 }

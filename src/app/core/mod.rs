@@ -335,11 +335,6 @@ impl AppCore {
             Command::UseTrainedPolicy => self.use_trained_policy()?,
             Command::SaveRun(dir) => self.save_run(dir)?,
             Command::Load(dir) => self.load(dir)?,
-            Command::ToggleTrainingView => {
-                if let Some(t) = &mut self.training {
-                    t.show_env = !t.show_env;
-                }
-            }
             Command::ShowTrainingEnv(show) => {
                 if let Some(t) = &mut self.training {
                     t.show_env = *show;

@@ -337,7 +337,7 @@ impl AppUi {
                 .button(if show { "hide env" } else { "show env" })
                 .clicked()
             {
-                self.pending.push(Command::ToggleTrainingView);
+                self.pending.push(Command::ShowTrainingEnv(!show));
             }
         });
         if ui.button("use trained policy").clicked() {
