@@ -9,7 +9,7 @@
 //! f = -λ ∇L, i.e. each middle point is pulled along unit(prev - cur) + unit(next - cur) as
 //! through frictionless eyelets.
 
-use nalgebra::{Matrix4, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
 /// A point attached to the material as a weighted combination of nodes.
 ///
@@ -38,41 +38,56 @@ impl MaterialPoint {
     }
 
     /// Minimum-norm weights over the cross-section `nodes` (robot-frame rest positions
-    /// `section`, axis +z) that place the point at the lateral position `p` of the section
-    /// and reproduce every linear field across it: Σ w = 1, Σ w (x, y) = (p.x, p.y). Only the
-    /// in-plane spread enters, so a thin slab of an unstructured mesh stays well conditioned.
+    /// `section`, axis +z) that place the point at `p` and reproduce every linear field
+    /// across it: Σ w = 1, Σ w x = p. A section whose nodes share one axial coordinate (a
+    /// layer of the generated mesh) fixes only the lateral position, Σ w (x, y) = (p.x, p.y),
+    /// and the point lies in that layer. A slab of an unstructured mesh also fixes z: the
+    /// slab's mean z is not p.z in general (at the distal face of a quadratic-tet mesh the
+    /// slab holds the face's nodes and the mid-edge nodes behind it, and the tip sat 0.55 mm
+    /// short of the face of the 120 mm Gmsh fixture).
     pub fn coupling(nodes: Vec<usize>, section: &[Vector3<f64>], p: &Vector3<f64>) -> Self {
-        let (mean, m) = in_plane_moments(&nodes, section);
         let n = nodes.len() as f64;
-        let t = m.try_inverse().unwrap_or_else(nalgebra::Matrix2::zeros) * (p.xy() - mean);
-        let weights = nodes
-            .iter()
-            .map(|&i| 1.0 / n + (section[i].xy() - mean).dot(&t))
-            .collect();
+        let (mean, m) = moments(&nodes, section);
+        let in_plane = m.fixed_view::<2, 2>(0, 0).into_owned();
+        let lateral_spread = in_plane.symmetric_eigenvalues().min().max(0.0);
+        let weights = if m[(2, 2)] > AXIAL_SPREAD_FLOOR * lateral_spread {
+            let t = m.try_inverse().unwrap_or_else(Matrix3::zeros) * (p - mean);
+            nodes
+                .iter()
+                .map(|&i| 1.0 / n + (section[i] - mean).dot(&t))
+                .collect()
+        } else {
+            let t = in_plane
+                .try_inverse()
+                .unwrap_or_else(nalgebra::Matrix2::zeros)
+                * (p.xy() - mean.xy());
+            nodes
+                .iter()
+                .map(|&i| 1.0 / n + (section[i].xy() - mean.xy()).dot(&t))
+                .collect()
+        };
         Self { nodes, weights }
     }
 
     /// Smallest in-plane spread (m) of a cross-section: √(λ_min / n) of its second moment.
     pub fn section_spread(nodes: &[usize], section: &[Vector3<f64>]) -> f64 {
-        let (_, m) = in_plane_moments(nodes, section);
-        (m.symmetric_eigenvalues().min().max(0.0) / nodes.len().max(1) as f64).sqrt()
+        let (_, m) = moments(nodes, section);
+        let in_plane = m.fixed_view::<2, 2>(0, 0).into_owned();
+        (in_plane.symmetric_eigenvalues().min().max(0.0) / nodes.len().max(1) as f64).sqrt()
     }
 }
 
-/// Centroid and second moment of the nodes' lateral (x, y) positions.
-fn in_plane_moments(
-    nodes: &[usize],
-    section: &[Vector3<f64>],
-) -> (nalgebra::Vector2<f64>, nalgebra::Matrix2<f64>) {
+/// Axial second moment, relative to the smallest lateral one, below which a section counts
+/// as one layer (a millionth of the spread, squared: rounding, not geometry).
+const AXIAL_SPREAD_FLOOR: f64 = 1e-12;
+
+/// Centroid and second moment of the nodes' positions.
+fn moments(nodes: &[usize], section: &[Vector3<f64>]) -> (Vector3<f64>, Matrix3<f64>) {
     let n = nodes.len().max(1) as f64;
-    let mean = nodes
-        .iter()
-        .map(|&i| section[i].xy())
-        .sum::<nalgebra::Vector2<f64>>()
-        / n;
-    let mut m = nalgebra::Matrix2::zeros();
+    let mean = nodes.iter().map(|&i| section[i]).sum::<Vector3<f64>>() / n;
+    let mut m = Matrix3::zeros();
     for &i in nodes {
-        let d = section[i].xy() - mean;
+        let d = section[i] - mean;
         m += d * d.transpose();
     }
     (mean, m)
