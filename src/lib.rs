@@ -68,7 +68,7 @@
 //! | Hanging bending frequencies vs the rod (linearised eigenproblem) | 120 mm free: 3.847, 21.030 Hz (rod 3.795, 20.712); full insertion, 206 mm free as the mesh clamps it: 1.799, 7.881 Hz (rod 1.788, 7.798) | `... --test validation hanging -- --nocapture` or `endonav validate` |
 //! | Swing of the released robot, 206 mm free, tendon 0 at 4 mm let go at once | period 0.5625 s (rod 0.5592 s); amplitude ×0.983 per period against the rod's ×0.904 with the same damping (open: the explicit stress stiffness offsets the damping) | `endonav validate` (`swing_decay`) |
 //! | Undamped energy after that release, E from the hanging pose, 10 s | default θ = 0.65 at 1 MPa: never grows over a period; θ = 0.5 diverges within 0.6–0.83 s at 0.1, 1 and 10 MPa; θ = 0.65 diverges after 5.7 s at 0.1 MPa and grows at 10 MPa (open) | `endonav validate` (`energy_drift`) |
-//! | 10 000 random steps, extremes included | no error; kinetic + elastic energy, sampled at every step, up to 1.41 J against the rod's bound of 0.084 J (open, below) | `cargo test --release --test validation random_command -- --include-ignored --nocapture` |
+//! | 10 000 random steps, extremes included | no error; kinetic + elastic energy, sampled at every step, at most 0.052 J against the rod's bound of 0.084 J (1.41 J before steps were split where a point turns over 0.2 rad: [`sim::MAX_TURN_RAD`]) | `cargo test --release --test validation random_command -- --nocapture` |
 //! | Trainer slices, free-cylinder, 1 thread (commit `203aec0`, 5 runs) | one environment step 4.51–5.09 ms, one minibatch update of 512 16.3–17.8 ms (medians over one update) | `cargo run --release -- bench --json --trainer` (`assets/measurements/bench.jsonl`) |
 //! | Headless training throughput, 2 threads (π1's run at `3a3eb8e`, wedge element) | a median of 309 env steps/s per update including updates (76–349), 1 200 128 steps in 1 h 25 min, with builds sharing the cores; on the tet element a quiet machine gave 527 (`ee758e8`) | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv` |
 //! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread (commit `203aec0`) | stomach 1.12× the free-space median over 4096 steps (5.75 against 5.12 ms); steps with contact 8 %, their median 1.12×; `contacts_median` 0, max 4; no unsure contact solve | `cargo run --release -- bench --scene stomach --steps 4096 --json` (`assets/measurements/bench-stomach.json`) |
@@ -103,19 +103,6 @@
 //!   globalised Newton (a line search on the step's incremental potential, the taut set held
 //!   within a step) with an energy-consistent (discrete-gradient) force average, then θ near
 //!   0.5.
-//! - **Random commands kick stiff modes.** Under the random and extreme commands of
-//!   `tests/validation.rs`, kinetic + elastic energy peaks at about 1.4 J for a step or two,
-//!   where the tendons' work can store about 0.04–0.09 J. The energy is real (the stored
-//!   rotations are polar), spread over the distal cells, and goes without turning kinetic: a
-//!   stiff mode kicked and damped within a step or two. Cables wholly implicit do not remove
-//!   it (1.1 and 2.8 J with seeds 42 and 7). The bound the tests hold it to is physical, from
-//!   the rod of the same section: the cables' static energy at their worst corner of
-//!   [-7, 7]⁴, plus m g ℓ of the free part, plus the box's kinetic energy, 0.084 J; sampled at
-//!   every step, seed 42 reaches 1.41 J at step 1165 (the free part dilated, det F from 1.0
-//!   at the exit to 1.34 at the tip), so that test is ignored until this is fixed. An
-//!   energy-consistent step (a discrete gradient on the trapezoidal rule, iterated on the
-//!   start's factorization: branch `lever/energy-consistent`) diverges in its first step
-//!   after the release, as the chord iteration above did.
 //! - **The app on a CPU rasteriser is at the 30 FPS line.** On lavapipe at 1280×800 it holds
 //!   30–32 FPS while training and in the stomach, 39–46 FPS otherwise, on a quiet host; a busy
 //!   host takes it under 30. A GPU has no such problem.

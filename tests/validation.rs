@@ -283,14 +283,12 @@ fn random_commands_stay_stable() {
 }
 
 /// Issue 14, point 7: the energy of those steps stays below the rod's bound
-/// ([`random_command_energy_bound_j`]). Open: the largest is 1.41 J against a bound of
-/// 0.084 J. At step 1165, with three cables taut, the free part comes out of one step
-/// dilated (det F from 1.0 at the exit to 1.34 at the tip, kinetic energy 0.0003 J) and is
-/// back to 0.03 J a step later. The cause is open (the rotations frozen within a step are
-/// the first suspect); this test's former sampling, every 100 steps under a 0.5 J bound,
-/// missed it.
+/// ([`random_command_energy_bound_j`]). Without the turn-limited sub-steps of
+/// `World::step` it reached 1.41 J: at step 1165, with three cables taut, points near the
+/// tendons' anchor turned 0.53 rad in one step (the tip's direction 0.09 rad), and the
+/// frozen rotations took that turn along its tangent, dilating the free part (det F up to
+/// 1.34). The same step in 8 sub-steps turns them 0.34 rad and stores 0.023 J.
 #[test]
-#[ignore = "open: a one-step dilation reaches 1.41 J against the rod's 0.084 J bound"]
 fn random_command_energy_stays_within_the_rods_bound() {
     let mut world = default_world(WorldConfig::default());
     let max_energy = random_commands_largest_energy_j(&mut world);

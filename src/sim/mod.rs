@@ -62,6 +62,13 @@
 //!   Cholesky. The rotations are frozen over the step, so the stress (geometric) part of the
 //!   stiffness acts explicitly; making it implicit (Newton iterations with the corotational
 //!   stress stiffness) is open work.
+//!   - A fast turn is split. Frozen rotations take a turn φ within a sub-step along its
+//!     tangent, which stretches the fibres across it by about φ²/2. Where a point turns by
+//!     more than [`MAX_TURN_RAD`] (0.2 rad, 2 %), the step is taken again in twice as many
+//!     sub-steps, up to [`MAX_SPLIT`] times. Under random RL-scale commands 0.3 % of steps
+//!     split (`endonav bench` prints the share). Unsplit, 10 000 random and extreme commands
+//!     peaked at 1.41 J, where the rod of the same section bounds the motion at 0.084 J;
+//!     split, they peak at 0.052 J.
 //!   - The factorization costs about 1.2 ms, not the 7–11 ms of a general 5760-unknown
 //!     system: only nodes outside the box enter it, and numbering them along the axis keeps
 //!     the factor banded.
@@ -189,4 +196,6 @@ pub use error::{Divergence, SimError};
 pub use generate::RobotGeometry;
 pub use mesh::{MeshError, Section, TetMesh};
 pub use model::RobotModel;
-pub use world::{Controls, Energy, StepPhases, StepReport, World, WorldState};
+pub use world::{
+    Controls, Energy, MAX_SPLIT, MAX_TURN_RAD, StepPhases, StepReport, World, WorldState,
+};

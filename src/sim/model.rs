@@ -90,14 +90,8 @@ pub struct RobotModel {
     pub mu: f64,
     /// Lamé λ (Pa).
     pub lambda: f64,
-    /// Sub-step length (s).
-    pub h: f64,
-    /// Implicit coefficient β = θh of x_{n+1} = x_n + h(1 - θ) v_n + β v_{n+1}.
-    pub beta: f64,
-    /// Mass coefficient of the system matrix, 1 + βα.
-    pub mass_coef: f64,
-    /// Stiffness coefficient of the system matrix, β β_K + β².
-    pub stiff_coef: f64,
+    /// The configured sub-step (`config.substeps` to a control step) and its coefficients.
+    pub step: StepSize,
     /// Gravity acceleration vector (m/s²).
     pub gravity: Vector3<f64>,
     /// Nodes that can ever leave the box (the solver's size / 3).
@@ -215,10 +209,7 @@ impl RobotModel {
         let tip = locate_mat(Vector3::new(0.0, 0.0, back + tendon + front))?;
         let front_base = locate_mat(Vector3::new(0.0, 0.0, back + tendon))?;
 
-        let h = config.control_dt_s / config.substeps as f64;
-        let beta = config.theta * h;
-        let mass_coef = 1.0 + beta * config.material.rayleigh_mass_per_s;
-        let stiff_coef = beta * config.material.rayleigh_stiffness_s + beta * beta;
+        let step = StepSize::new(&config, config.substeps);
         let s_exit_min = s_exit0 - mm_to_m(b.insert_range_mm[1]);
         let max_free_nodes = s.partition_point(|&si| si > s_exit_min + 1e-9);
         if max_free_nodes == 0 {
@@ -284,10 +275,7 @@ impl RobotModel {
             tendon_offset_m,
             mu,
             lambda,
-            h,
-            beta,
-            mass_coef,
-            stiff_coef,
+            step,
             max_free_nodes,
             pattern,
         })
@@ -427,4 +415,31 @@ fn build_cells(
         first += c.points.len();
     }
     Ok(cells)
+}
+
+/// A sub-step's length and the θ-method's coefficients that follow from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepSize {
+    /// Sub-step length (s).
+    pub h: f64,
+    /// Implicit coefficient β = θh of x_{n+1} = x_n + h(1 - θ) v_n + β v_{n+1}.
+    pub beta: f64,
+    /// Mass coefficient of the system matrix, 1 + βα.
+    pub mass_coef: f64,
+    /// Stiffness coefficient of the system matrix, β β_K + β².
+    pub stiff_coef: f64,
+}
+
+impl StepSize {
+    /// The sub-step of a control period split into `pieces`.
+    pub fn new(config: &WorldConfig, pieces: usize) -> Self {
+        let h = config.control_dt_s / pieces as f64;
+        let beta = config.theta * h;
+        Self {
+            h,
+            beta,
+            mass_coef: 1.0 + beta * config.material.rayleigh_mass_per_s,
+            stiff_coef: beta * config.material.rayleigh_stiffness_s + beta * beta,
+        }
+    }
 }

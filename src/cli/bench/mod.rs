@@ -19,7 +19,7 @@ use crate::rl::stomach_scene::{SHIPPED_PATH, load_wall, world_in};
 use crate::rl::tasks::{Task, nav_env};
 use crate::rl::{Budget, PpoConfig, Trainer};
 use crate::sim::contact::ContactUnsure;
-use crate::sim::{Controls, RobotGeometry, StepPhases, World, WorldConfig};
+use crate::sim::{Controls, MAX_TURN_RAD, RobotGeometry, StepPhases, World, WorldConfig};
 use crate::util::median;
 use crate::util::stats::quantile;
 use crate::util::units::s_to_ms;
@@ -258,6 +258,9 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
         ("solve_ms", phase(|p| p.solve_ms)),
         ("rotations_ms", phase(|p| p.rotations_ms)),
     ];
+    let configured = world.model().config.substeps;
+    let split_share =
+        phases.iter().filter(|p| p.substeps > configured).count() as f64 / phases.len() as f64;
     let median = median(&times);
     let p95 = quantile(&times, 0.95);
     let (nodes, tets) = (world.model().rest.len(), world.model().elements.len());
@@ -270,6 +273,7 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
         let mut v = serde_json::json!({
             "step_ms_median": median, "step_ms_p95": p95, "steps_per_s": 1e3 / median,
             "nodes": nodes, "tets": tets, "steps": times.len(), "threads": 1, "seed": seed,
+            "split_step_share": split_share,
         });
         for (name, ms) in split {
             v[name] = ms.into();
@@ -282,10 +286,11 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
     }
     let mut text = format!(
         "endonav bench: default robot ({nodes} nodes, {tets} tets), free space, {} random steps, 1 thread\n\
-         step median {median:.3} ms, p95 {p95:.3} ms, {:.0} steps/s\n\
+         step median {median:.3} ms, p95 {p95:.3} ms, {:.0} steps/s, {:.1} % of steps split (a point turned over {MAX_TURN_RAD} rad)\n\
          medians of its phases: {}",
         times.len(),
         1e3 / median,
+        100.0 * split_share,
         split
             .map(|(name, ms)| format!("{} {ms:.3} ms", name.trim_end_matches("_ms")))
             .join(", ")

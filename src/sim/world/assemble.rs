@@ -13,7 +13,7 @@
 use super::{Work, WorldState};
 use crate::sim::cell::Cell;
 use crate::sim::contact::FrictionDamping;
-use crate::sim::model::RobotModel;
+use crate::sim::model::{RobotModel, StepSize};
 use crate::util::units::mm_to_m;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
 
@@ -69,13 +69,14 @@ fn subtract_stress_forces(
 /// The momentum terms that do not change over the Newton iterations, into `w.base`.
 pub(super) fn fixed_terms(
     m: &RobotModel,
+    dt: StepSize,
     st: &WorldState,
     w: &mut Work,
     external: &[(usize, Vector3<f64>)],
     free: usize,
     explicit: f64,
 ) {
-    let h = m.h;
+    let h = dt.h;
     let alpha = m.config.material.rayleigh_mass_per_s;
     for i in 0..free {
         w.base[i] = m.mass[i] * (st.v[i] * (1.0 - explicit * alpha) + h * m.gravity);
@@ -111,13 +112,19 @@ pub(super) fn fixed_terms(
 }
 
 /// The residual at `w.v_guess` with the start's rotations `w.start_rot`, into `w.residual`.
-pub(super) fn residual(m: &RobotModel, w: &mut Work, friction: &[FrictionDamping], free: usize) {
+pub(super) fn residual(
+    m: &RobotModel,
+    dt: StepSize,
+    w: &mut Work,
+    friction: &[FrictionDamping],
+    free: usize,
+) {
     for i in 0..free {
-        w.residual[i] = w.base[i] - m.mass[i] * m.mass_coef * w.v_guess[i];
+        w.residual[i] = w.base[i] - m.mass[i] * dt.mass_coef * w.v_guess[i];
     }
     // θ share at the end: −β f(x̂ + β v) − β β_K K v, as one generalised displacement
     // y = β x̂ + (β² + β β_K) v with rest coefficient β.
-    let (x_hat, v, beta, s) = (&w.x_hat, &w.v_guess, m.beta, m.stiff_coef);
+    let (x_hat, v, beta, s) = (&w.x_hat, &w.v_guess, dt.beta, dt.stiff_coef);
     subtract_stress_forces(
         m,
         &w.start_rot,
@@ -129,7 +136,7 @@ pub(super) fn residual(m: &RobotModel, w: &mut Work, friction: &[FrictionDamping
     );
     for f in friction {
         if f.node < free {
-            w.residual[f.node] -= f.damping * w.v_guess[f.node] * m.h;
+            w.residual[f.node] -= f.damping * w.v_guess[f.node] * dt.h;
         }
     }
 }
@@ -139,13 +146,14 @@ pub(super) fn residual(m: &RobotModel, w: &mut Work, friction: &[FrictionDamping
 /// caller.
 pub(super) fn assemble_matrix(
     m: &RobotModel,
+    dt: StepSize,
     x: &[Vector3<f64>],
     tension_n: &[f64; 4],
     w: &mut Work,
     friction: &[FrictionDamping],
     free: usize,
 ) {
-    w.matrix.begin(&m.pattern, 3 * free, &m.mass, m.mass_coef);
+    w.matrix.begin(&m.pattern, 3 * free, &m.mass, dt.mass_coef);
     for (k, cell) in m.cells[..m.active_cells(free)].iter().enumerate() {
         let r = cell_rotations(cell, &w.start_rot);
         cell_blocks(
@@ -153,14 +161,14 @@ pub(super) fn assemble_matrix(
             (&mut w.cell_blocks, &mut w.cell_c),
             cell,
             r,
-            m.stiff_coef,
+            dt.stiff_coef,
         );
-        scatter_cell(m, w, k, cell, m.stiff_coef * m.lambda);
+        scatter_cell(m, w, k, cell, dt.stiff_coef * m.lambda);
     }
-    assemble_cable_stiffness(m, x, tension_n, m.beta * m.beta, w);
+    assemble_cable_stiffness(m, x, tension_n, dt.beta * dt.beta, w);
     for f in friction {
         w.matrix
-            .add_node_block(&m.pattern, f.node, &(f.damping * m.h));
+            .add_node_block(&m.pattern, f.node, &(f.damping * dt.h));
     }
 }
 
@@ -245,11 +253,12 @@ pub(super) fn assemble_cable_stiffness(
 /// cable's linearised target g = (L_target − L(at) − J (x̂ + β v_guess − at)) / β.
 pub(super) fn linearise_cables(
     m: &RobotModel,
+    dt: StepSize,
     at: &[Vector3<f64>],
     w: &mut Work,
     tendon_mm: [f64; 4],
 ) -> Vector4<f64> {
-    let beta = m.beta;
+    let beta = dt.beta;
     let mut g = Vector4::zeros();
     for (k, cable) in m.cables.iter().enumerate() {
         let length = cable.length_and_gradient(at, &mut w.grads[k]);

@@ -13,7 +13,7 @@
 use super::Work;
 use crate::sim::contact::{Candidate, Contact, ContactUnsure, Obstacle, probe};
 use crate::sim::lcp::{Lcp, solve_lcp};
-use crate::sim::model::RobotModel;
+use crate::sim::model::{RobotModel, StepSize};
 use crate::sim::tendon::solve_cable_lcp;
 use crate::util::units::{m_to_mm, mm_to_m};
 use faer::MatRef;
@@ -42,8 +42,9 @@ pub(super) struct Solved {
 
 /// Contact candidates: surface nodes outside the box whose free-motion prediction
 /// x̂ + β v_guess comes within the contact margin of the wall.
-pub(super) fn contact_candidates(
+fn contact_candidates(
     m: &RobotModel,
+    dt: StepSize,
     w: &mut Work,
     wall: Option<&Obstacle>,
     free: usize,
@@ -52,7 +53,7 @@ pub(super) fn contact_candidates(
     if let Some(wall) = wall {
         let margin = mm_to_m(m.config.contact.margin_mm);
         for &i in m.free_surface_nodes(free) {
-            let p = w.x_hat[i] + w.v_guess[i] * m.beta;
+            let p = w.x_hat[i] + w.v_guess[i] * dt.beta;
             candidates.extend(probe(wall, &mut w.wall[i], i, p, margin));
         }
     }
@@ -67,21 +68,22 @@ struct ConstraintSet {
     waiting: Vec<Candidate>,
 }
 
-/// Solves the constraints with cable targets `g` and integrates the result into `w.v_new`
-/// and `w.x_new`. Repeated, at most `contact.max_rounds` more times, while a node ends
+/// Solves the constraints with cable targets `g` and the contact candidates of the free
+/// motion, and integrates the result into `w.v_new` and `w.x_new`. Repeated, at most `contact.max_rounds` more times, while a node ends
 /// beyond the wall: it becomes a candidate, or its candidate is re-linearised. The
 /// candidates of the nodes that pushed in the last sub-step (`last`) start active: they
 /// mostly push again, and without them the robot's free fall onto the wall violates every
 /// candidate within the margin.
 pub(super) fn solve_constraints(
     m: &RobotModel,
+    dt: StepSize,
     w: &mut Work,
     wall: Option<&Obstacle>,
     free: usize,
     g: Vector4<f64>,
-    candidates: Vec<Candidate>,
     last: &[Contact],
 ) -> Solved {
+    let candidates = contact_candidates(m, dt, w, wall, free);
     let contact = &m.config.contact;
     let bound_m = mm_to_m(contact.penetration_bound_mm);
     let threshold = TUNNEL_SLACK_M.min(bound_m);
@@ -94,7 +96,7 @@ pub(super) fn solve_constraints(
     solve_contact_columns(w, free, &set.active, 0..set.active.len());
     let mut round = 0;
     loop {
-        let (tension_n, impulses, capped) = solve_active_set(m.beta, w, free, g, &mut set);
+        let (tension_n, impulses, capped) = solve_active_set(dt.beta, w, free, g, &mut set);
         unsure.lcp_capped += capped;
         let hits = match wall {
             None => Vec::new(),

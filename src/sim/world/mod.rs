@@ -47,13 +47,25 @@ use crate::sim::config::WorldConfig;
 use crate::sim::contact::{Contact, ContactSummary, ContactUnsure, Obstacle, WallSample, mm};
 use crate::sim::error::SimError;
 use crate::sim::mesh::TetMesh;
-use crate::sim::model::RobotModel;
+use crate::sim::model::{RobotModel, StepSize};
 use crate::sim::solver::SystemMatrix;
 use crate::sim::tendon::CableGradient;
 use crate::util::units::{m_to_mm, m3_to_mm, mm_to_m};
 use faer::Mat;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use std::sync::Arc;
+
+/// The largest turn of a point's rotation over one sub-step (rad) that the step accepts.
+/// The system is linearised with the rotations frozen at the sub-step's start, so a turn
+/// φ within it is taken along its tangent: fibres across the turn stretch by √(1 + φ²) − 1
+/// ≈ φ²/2 (2 % at 0.2 rad) and the element stores that as elastic energy. With three
+/// cables taut, points near the tendons' anchor turned 0.53 rad in one step and left
+/// 1.41 J in the free part, seventeen times the rod's bound for the whole motion
+/// (`tests/validation.rs`).
+pub const MAX_TURN_RAD: f64 = 0.2;
+
+/// The most sub-steps a step is split into, as a multiple of `config.substeps`.
+pub const MAX_SPLIT: usize = 16;
 
 /// Commanded absolute actuator values for one control step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -460,10 +472,13 @@ impl World {
         }
     }
 
-    /// Advances one control period toward the commanded values. On divergence the world
-    /// keeps the state it had before the step and returns the reason.
+    /// Advances one control period toward the commanded values, in `config.substeps`
+    /// sub-steps; where a point's rotation turns by more than [`MAX_TURN_RAD`] in one, the
+    /// period is taken again in twice as many (up to [`MAX_SPLIT`] times as many). On
+    /// divergence the world keeps the state it had before the step and returns the reason.
     pub fn step(&mut self, controls: &Controls) -> Result<StepReport, SimError> {
-        let cfg = &self.model.config;
+        let model = self.model.clone();
+        let cfg = &model.config;
         if !controls.tendon_mm.iter().all(|v| v.is_finite()) || !controls.insert_mm.is_finite() {
             return Err(SimError::Config("controls must be finite numbers".into()));
         }
@@ -480,21 +495,35 @@ impl World {
         let target_insert = start_insert
             + (controls.insert_mm.clamp(lo, hi) - start_insert).clamp(-ins_rate, ins_rate);
         let before = self.state.clone();
-        self.state.unsure = ContactUnsure::default();
         self.work.phases = StepPhases::default();
-        let substeps = cfg.substeps;
-        for j in 1..=substeps {
-            let t = j as f64 / substeps as f64;
-            let tendon =
-                [0, 1, 2, 3].map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
-            let insert = start_insert + (target_insert - start_insert) * t;
-            if let Err(reason) = self.substep(tendon, insert) {
-                self.state = before;
-                return Err(SimError::Diverged {
-                    step: self.state.steps,
-                    reason: reason.to_string(),
-                });
+        let mut pieces = cfg.substeps;
+        loop {
+            self.state.unsure = ContactUnsure::default();
+            let dt = StepSize::new(cfg, pieces);
+            let mut turn_rad: f64 = 0.0;
+            for j in 1..=pieces {
+                let t = j as f64 / pieces as f64;
+                let tendon = [0, 1, 2, 3]
+                    .map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
+                let insert = start_insert + (target_insert - start_insert) * t;
+                match self.substep(dt, tendon, insert) {
+                    Ok(turn) => turn_rad = turn_rad.max(turn),
+                    Err(reason) => {
+                        self.state = before;
+                        return Err(SimError::Diverged {
+                            step: self.state.steps,
+                            reason: reason.to_string(),
+                        });
+                    }
+                }
             }
+            self.work.phases.substeps = pieces;
+            if turn_rad <= MAX_TURN_RAD || pieces >= cfg.substeps * MAX_SPLIT {
+                break;
+            }
+            // Too far for rotations frozen over a sub-step: the step again in twice as many.
+            self.state.clone_from(&before);
+            pieces *= 2;
         }
         self.state.insert_step_mm = target_insert - start_insert;
         self.state.steps += 1;

@@ -7,17 +7,18 @@
 //! The step is linearly implicit, as SOFA's: the elastic forces at the end of the step are
 //! linearised with the points' rotations frozen at the start, so the stress (geometric)
 //! part of the stiffness acts explicitly (making it implicit is open work, see the crate
-//! docs).
+//! docs). A sub-step reports how far its points turned, so that [`World::step`] can take a
+//! fast turn in shorter sub-steps.
 
 use super::assemble::{
     assemble_matrix, fixed_terms, linearise_cables, residual, rotation_matrices,
 };
-use super::constraints::{Solved, contact_candidates, solve_constraints};
+use super::constraints::{Solved, solve_constraints};
 use super::{Work, World, WorldState};
 use crate::sim::contact::{Contact, FrictionDamping, Obstacle, clearance_at, lagged_friction, mm};
 use crate::sim::error::Divergence;
 use crate::sim::fem::extract_rotation;
-use crate::sim::model::RobotModel;
+use crate::sim::model::{RobotModel, StepSize};
 use crate::util::units::mm_to_m;
 use nalgebra::{Vector3, Vector4};
 use web_time::Instant;
@@ -35,6 +36,9 @@ pub struct StepPhases {
     pub solve_ms: f64,
     /// The new polar rotations of the cells' points, with the inversion check.
     pub rotations_ms: f64,
+    /// The sub-steps the step was taken in at last (`config.substeps`, or more where a
+    /// point turned too far: see [`World::step`]).
+    pub substeps: usize,
 }
 
 /// Milliseconds since `since`, restarting the clock.
@@ -46,46 +50,47 @@ fn lap(since: &mut Instant) -> f64 {
 }
 
 impl World {
-    /// One θ-method sub-step (θ = `config.theta`) to tendon values `tendon_mm` and
-    /// insertion `insert_mm`. On failure the state is untouched.
+    /// One θ-method sub-step (θ = `config.theta`) of length `dt.h` to tendon values
+    /// `tendon_mm` and insertion `insert_mm`; returns the largest turn of a point's rotation
+    /// in it (rad). On failure the state is untouched.
     pub(super) fn substep(
         &mut self,
+        dt: StepSize,
         tendon_mm: [f64; 4],
         insert_mm: f64,
-    ) -> Result<(), Divergence> {
+    ) -> Result<f64, Divergence> {
         let model = self.model.clone();
         let m = &*model;
         // θ-method: x_{n+1} = x̂ + β v_{n+1} with x̂ = x_n + h(1-θ) v_n, β = θh, and the
         // forces weighted θ at n+1 (linearised, rotations frozen) and 1-θ at n.
-        let explicit = m.h * (1.0 - m.config.theta);
+        let explicit = dt.h * (1.0 - m.config.theta);
         let free = m.free_nodes(insert_mm);
         let wall = self.obstacle.as_deref();
         let (st, w) = (&mut self.state, &mut self.work);
 
         let mut clock = Instant::now();
-        prescribe_motion(m, st, w, insert_mm, free, explicit);
+        prescribe_motion(m, dt, st, w, insert_mm, free, explicit);
         let friction = lagged_friction(&st.contacts, &st.v, free, &m.config.contact);
         rotation_matrices(m, &st.point_rot, free, &mut w.start_rot);
-        fixed_terms(m, st, w, &self.external, free, explicit);
+        fixed_terms(m, dt, st, w, &self.external, free, explicit);
         w.rot_new.clone_from(&st.point_rot);
-        residual(m, w, &friction, free);
-        assemble_matrix(m, &st.x, &st.tension_n, w, &friction, free);
-        let g = linearise_cables(m, &st.x, w, tendon_mm);
+        residual(m, dt, w, &friction, free);
+        assemble_matrix(m, dt, &st.x, &st.tension_n, w, &friction, free);
+        let g = linearise_cables(m, dt, &st.x, w, tendon_mm);
         w.phases.assembly_ms += lap(&mut clock);
         w.matrix.factorize(&m.pattern)?;
         w.phases.factor_ms += lap(&mut clock);
-        let candidates = contact_candidates(m, w, wall, free);
-        let solved = solve_constraints(m, w, wall, free, g, candidates, &st.contacts);
+        let solved = solve_constraints(m, dt, w, wall, free, g, &st.contacts);
         w.phases.solve_ms += lap(&mut clock);
 
         check_motion(w, free, &solved)?;
         // Cells that entered the box in this sub-step turn back with it too.
-        update_rotations(m, w, free.max(m.free_nodes(st.insert_mm)))?;
+        let turn_rad = update_rotations(m, w, free.max(m.free_nodes(st.insert_mm)))?;
         w.phases.rotations_ms += lap(&mut clock);
-        st.contacts = wall_contacts(wall, w, &solved, &friction, m.h);
+        st.contacts = wall_contacts(wall, w, &solved, &friction, dt.h);
         st.unsure.add(&solved.unsure);
-        commit(st, w, solved.tension_n, tendon_mm, insert_mm, m.h);
-        Ok(())
+        commit(st, w, solved.tension_n, tendon_mm, insert_mm, dt.h);
+        Ok(turn_rad)
     }
 }
 
@@ -93,6 +98,7 @@ impl World {
 /// its velocity, a node inside gets its prescribed position and velocity along the axis.
 fn prescribe_motion(
     m: &RobotModel,
+    dt: StepSize,
     st: &WorldState,
     w: &mut Work,
     insert_mm: f64,
@@ -100,7 +106,7 @@ fn prescribe_motion(
     explicit: f64,
 ) {
     let n = m.rest.len();
-    let box_velocity = m.axis * (mm_to_m(insert_mm - st.insert_mm) / m.h);
+    let box_velocity = m.axis * (mm_to_m(insert_mm - st.insert_mm) / dt.h);
     for i in 0..n {
         w.x_hat[i] = st.x[i] + st.v[i] * explicit;
         if i < free {
@@ -108,7 +114,7 @@ fn prescribe_motion(
         } else {
             let prescribed = m.rest[i] + m.axis * mm_to_m(insert_mm);
             w.x_new[i] = prescribed;
-            w.v_guess[i] = (prescribed - w.x_hat[i]) / m.beta;
+            w.v_guess[i] = (prescribed - w.x_hat[i]) / dt.beta;
             w.v_new[i] = box_velocity;
         }
     }
@@ -139,7 +145,10 @@ fn check_motion(w: &Work, free: usize, solved: &Solved) -> Result<(), Divergence
 /// The polar rotations (into `w.rot_new`, warm-started from it) of every point of the
 /// cells that touch a free node, at the new positions `w.x_new`. Cells wholly in the box
 /// move rigidly along its axis and keep their rotations. Refuses an inverted point.
-fn update_rotations(m: &RobotModel, w: &mut Work, free: usize) -> Result<(), Divergence> {
+/// Returns the largest angle (rad) between a point's old and new rotation.
+fn update_rotations(m: &RobotModel, w: &mut Work, free: usize) -> Result<f64, Divergence> {
+    // cos(φ/2) = |q_old · q_new|: the smallest dot product is the largest turn.
+    let mut least_dot: f64 = 1.0;
     for (ci, c) in m.cells[..m.active_cells(free)].iter().enumerate() {
         for (k, p) in c.points.iter().enumerate() {
             let f = c.deformation_gradient(p, &w.x_new);
@@ -148,10 +157,13 @@ fn update_rotations(m: &RobotModel, w: &mut Work, free: usize) -> Result<(), Div
             if det.is_nan() || det <= 0.0 {
                 return Err(Divergence::Inverted { element: ci, det });
             }
-            extract_rotation(&f, &mut w.rot_new[c.first_point + k], 8);
+            let q = &mut w.rot_new[c.first_point + k];
+            let old = *q;
+            extract_rotation(&f, q, 8);
+            least_dot = least_dot.min(old.coords.dot(&q.coords).abs());
         }
     }
-    Ok(())
+    Ok(2.0 * least_dot.min(1.0).acos())
 }
 
 /// The contacts that pushed (positive impulse), at the new positions `w.x_new`. The
