@@ -110,7 +110,10 @@ fn a_solve_stopped_at_its_round_cap_is_reported_unsure() {
     for _ in 0..30 {
         let report = world.step(&PUSH).unwrap();
         let unsure = report.contact.unsure;
-        assert!(unsure.substeps <= 1 && unsure.capped_rounds <= unsure.substeps);
+        // The buckling turns points fast, so a step may be split (`sim::MAX_TURN_RAD`):
+        // only the sub-steps of the accepted split count.
+        let pieces = world.last_step_phases().substeps;
+        assert!(unsure.substeps as usize <= pieces && unsure.capped_rounds <= unsure.substeps);
         total.add(&unsure);
         worst = worst.max(deepest_penetration_mm(&world, &wall));
     }

@@ -3,7 +3,8 @@
 //! (0.5 mm of tendon and 2 mm of insertion per step at most), single thread, with the
 //! medians of the step's phases ([`crate::sim::StepPhases`]: assembly, factorization,
 //! constraint solve, rotations; `assembly_ms`, `factor_ms`, `solve_ms`, `rotations_ms` in
-//! the JSON).
+//! the JSON) and the share of steps split because a point turned fast
+//! ([`crate::sim::MAX_TURN_RAD`]; `split_step_share`).
 //! `--scene stomach` compares free space and the stomach under the reachability sweep's
 //! waypoint commands, which press the robot on the wall; `--scene floor` (`floor.rs`) the
 //! robot pressed along a floor, tens of contacts at once, against free space. `--soak N`
