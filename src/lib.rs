@@ -70,7 +70,7 @@
 //! | Undamped energy after that release, E from the hanging pose, 10 s | default θ = 0.65 at 1 MPa: never grows over a period; θ = 0.5 diverges within 0.6–0.83 s at 0.1, 1 and 10 MPa; θ = 0.65 diverges after 5.7 s at 0.1 MPa and grows at 10 MPa (open) | `endonav validate` (`energy_drift`) |
 //! | 10 000 random steps, extremes included | no error; kinetic + elastic energy, sampled at every step, at most 0.052 J against the rod's bound of 0.084 J (1.41 J before steps were split where a point turns over 0.2 rad: [`sim::MAX_TURN_RAD`]) | `cargo test --release --test validation random_command -- --nocapture` |
 //! | Trainer slices, free-cylinder, 1 thread (commit `203aec0`, 5 runs) | one environment step 4.51–5.09 ms, one minibatch update of 512 16.3–17.8 ms (medians over one update) | `cargo run --release -- bench --json --trainer` (`assets/measurements/bench.jsonl`) |
-//! | Headless training throughput, 2 threads (π1's run at `3a3eb8e`, wedge element) | a median of 309 env steps/s per update including updates (76–349), 1 200 128 steps in 1 h 25 min, with builds sharing the cores; on the tet element a quiet machine gave 527 (`ee758e8`) | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv` |
+//! | Headless training throughput, 2 threads (π1's run at `7f9283d`, wedge element, split steps) | a median of 271 env steps/s per update including updates (127–337), 1 200 128 steps in 1 h 22 min, with tests sharing the cores for its first 37 min; on the tet element a quiet machine gave 527 (`ee758e8`) | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv` |
 //! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread (commit `203aec0`) | stomach 1.12× the free-space median over 4096 steps (5.75 against 5.12 ms); steps with contact 8 %, their median 1.12×; `contacts_median` 0, max 4; no unsure contact solve | `cargo run --release -- bench --scene stomach --steps 4096 --json` (`assets/measurements/bench-stomach.json`) |
 //! | Reachable stomach wall (commits `203aec0` and `5db9bb2`, the same triangles) | 15.2 % of the area (5018 of 35 144 triangles; 10.2 % on the tet) from a 100 000-step sweep, 304–329 s on 2 threads | `cargo run --release -- reach` |
 //! | App frame rate, 1280×800 window under Xvfb, lavapipe (commit `e27abd6`) | training 32.2–32.3 FPS, teleoperation 30.6–36.2, π1 29.4–36.4, π3 in the stomach 23.3–28.0 (medians of two runs, quiet host; drawing 21–28 ms of a frame, the step 6 ms) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
@@ -142,8 +142,8 @@
 //!   wedge element a 50 mm horizontal circle fits at no height (`endonav workspace`: 37.1 mm
 //!   at z = −150 mm, 42.9 mm at most).
 //! - **Training time.** π1 took 38 minutes on a quiet 2-core machine on the tet element,
-//!   and 1 h 25 min on the wedge element (commit `3a3eb8e`), on a slower, busy host with
-//!   builds beside it. The simulator's step is nearly all of it.
+//!   and 1 h 22 min on the wedge element (commit `7f9283d`), with tests beside it for its
+//!   first 37 min. The simulator's step is nearly all of it.
 //! - **Step time.** On the wedge element it is 4.2–4.8 ms (210–238 steps/s, commit
 //!   `203aec0`). That misses the 300 steps/s bar the tet element met, and is far from the
 //!   1 ms aim (issue "Speed").

@@ -212,7 +212,8 @@
 //! ## π1: free-cylinder
 //!
 //! `assets/policies/pi1-free-cylinder`, trained on `free-cylinder` with a 3 mm tolerance, on
-//! the wedge element, from the clean tree of commit `3a3eb8e` in one uninterrupted run:
+//! the wedge element with steps split at fast turns, from the clean tree of commit `7f9283d`
+//! in one uninterrupted run:
 //!
 //! ```sh
 //! endonav train --env free-cylinder --config assets/configs/navigation.toml --out runs/pi1 --steps 1200000 --seed 1
@@ -232,8 +233,8 @@
 //! 100.0 % and 99.9 % within 3 mm.
 //!
 //! Evaluation on 1000 fresh targets (`assets/policies/pi1-free-cylinder/eval/eval.json`),
-//! Fig. 6a and 6b, each tolerance its own episodes, measured at commit `ef9df24` (the eval
-//! code of `996e5bd`) on the wedge element:
+//! Fig. 6a and 6b, each tolerance its own episodes, measured at commit `14b68cf` on the
+//! wedge element:
 //!
 //! ```sh
 //! endonav eval --policy assets/policies/pi1-free-cylinder --targets 1000 --seed 2024 --out assets/policies/pi1-free-cylinder/eval
@@ -241,28 +242,30 @@
 //!
 //! | noise | ≤ 1 mm | ≤ 2 mm | ≤ 3 mm | ≤ 5 mm | ≤ 10 mm | ≤ 20 mm | median final distance | mean steps |
 //! |---|---|---|---|---|---|---|---|---|
-//! | 0 % | 40.1 % | 80.3 % | 92.3 % | 99.3 % | 100.0 % | 100.0 % | 2.64 mm | 38.4 |
-//! | 15 % | 41.7 % | 83.3 % | 94.3 % | 99.2 % | 100.0 % | 100.0 % | 2.65 mm | 37.1 |
-//! | 30 % | 43.0 % | 83.1 % | 95.9 % | 99.6 % | 100.0 % | 100.0 % | 2.57 mm | 37.0 |
-//! | 45 % | 37.5 % | 85.7 % | 96.3 % | 99.7 % | 100.0 % | 100.0 % | 2.54 mm | 37.8 |
-//! | 60 % | 35.9 % | 85.9 % | 96.7 % | 99.9 % | 100.0 % | 100.0 % | 2.46 mm | 38.8 |
+//! | 0 % | 66.9 % | 89.1 % | 96.0 % | 100.0 % | 100.0 % | 100.0 % | 2.64 mm | 30.2 |
+//! | 15 % | 68.9 % | 93.6 % | 98.0 % | 100.0 % | 100.0 % | 100.0 % | 2.64 mm | 28.8 |
+//! | 30 % | 68.6 % | 95.1 % | 99.7 % | 100.0 % | 100.0 % | 100.0 % | 2.57 mm | 28.0 |
+//! | 45 % | 59.0 % | 96.5 % | 99.6 % | 100.0 % | 100.0 % | 100.0 % | 2.53 mm | 29.6 |
+//! | 60 % | 48.4 % | 93.5 % | 99.4 % | 100.0 % | 100.0 % | 100.0 % | 2.52 mm | 32.5 |
 //!
-//! 1000 targets, seed 2024, final distances and steps at 3.0 mm; 480 822 steps in 1289 s (373 steps/s).
+//! 1000 targets, seed 2024, final distances and steps at 3.0 mm; 386 050 steps in 1124 s
+//! (343 steps/s).
 //!
-//! The pass mark (≥ 90 % within 3 mm at noise 0, 15 and 30 %) holds, but this π1 is less
-//! precise than the one it replaces (100.0 % within 3 mm and 68.3 % within 1 mm at noise 0).
-//! That one was trained on the tet element and by older trainers, with a resume partway. Its
-//! near misses go on towards the target, and noise helps them get in (92.3 % at noise 0,
-//! 95.9 % at 30 %). Figures: `assets/policies/pi1-free-cylinder/eval/success_vs_tolerance.png`
+//! The pass mark (≥ 90 % within 3 mm at noise 0, 15 and 30 %) holds. The π1 this run
+//! replaced (trained at `3a3eb8e`, without the split steps) had 92.3 / 94.3 / 95.9 % within
+//! 3 mm and 40.1 % within 1 mm at noise 0; the tet-trained one before it 100.0 % and 68.3 %.
+//! Near misses go on towards the target, and noise helps them get in (96.0 % at noise 0,
+//! 99.7 % at 30 %). Figures: `assets/policies/pi1-free-cylinder/eval/success_vs_tolerance.png`
 //! (success versus tolerance) and
 //! `assets/policies/pi1-free-cylinder/eval/final_distance_density.png` (final distance
 //! densities).
 //!
 //! Training (`assets/policies/pi1-free-cylinder/metrics.csv`): 1 200 128 environment steps,
-//! 21 688 episodes (the paper: 52 634) and 586 updates. It took 1 h 25 min of wall time on
-//! this 2-core machine, beside builds, the Pendulum runs and tests: a median of 310 env steps/s
-//! including the updates. The training success rate (stochastic policy) passed 90 % after
-//! 311 k steps (29 min) and 95 % after 461 k steps, and ended at 98 %. Curve:
+//! 26 707 episodes (the paper: 52 634) and 586 updates. It took 1 h 22 min of wall time on
+//! this 2-core machine, with the test suite beside it for its first 37 min: a median of
+//! 271 env steps/s including the updates. The training success rate (stochastic policy,
+//! mean of 10 updates) passed 90 % after 360 k steps (29 min) and 95 % after 512 k steps
+//! (42 min), and ended at 99.3 %. Curve:
 //! `assets/policies/pi1-free-cylinder/training.png`.
 //!
 //! ## π2: free-sphere, and the Fig. 8 circle
