@@ -11,9 +11,12 @@
 //! Nodes are numbered by decreasing distance from the proximal end (no fill-reducing
 //! reordering: for a slender body that numbering is already banded, and it measured faster
 //! than AMD here), so the nodes outside the box are always a prefix and the system for any
-//! insertion is a leading principal block of one fixed upper-triangular CSC pattern: column
-//! j holds rows <= j only, so the first m columns are exactly the m×m block. Symbolic
-//! analyses are cached per block size and shared by all worlds of a model.
+//! insertion is a leading principal block of one fixed lower-triangular CSC pattern: column
+//! j holds rows >= j in increasing order, so the m×m block is the first m columns, each cut
+//! where its rows reach m (faer's per-column entry counts). The lower triangle is what the
+//! supernodal factorization reads, so it takes the values as they are assembled (an upper
+//! pattern cost a transposed copy, 12 % of a step). Symbolic analyses are cached per block
+//! size and shared by all worlds of a model.
 
 use super::error::Divergence;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -29,9 +32,6 @@ use nalgebra::Matrix3;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
-/// Marks an element entry that falls outside the system (a node that never leaves the box).
-const OUTSIDE: u32 = u32::MAX;
-
 /// The fixed sparsity pattern of the system over every node that can leave the box, with
 /// each stencil's scatter positions and cached symbolic factorizations. A stencil is a set
 /// of nodes coupled by one term of the energy (an element, a volumetric patch).
@@ -42,13 +42,23 @@ pub struct SystemPattern {
     row_idx: Vec<usize>,
     /// Position of each unknown's diagonal entry.
     diag: Vec<usize>,
-    /// Per node, the positions of its 3×3 diagonal block (row-major; OUTSIDE below the
-    /// diagonal), for terms that act on one node alone (contact friction).
+    /// Per node, the positions of its 3×3 diagonal block (row-major; the spare slot below
+    /// the diagonal), for terms that act on one node alone (contact friction).
     node_slots: Vec<[u32; 9]>,
     /// Per stencil: its node count and the offset of its n×n×9 slot table in `slots`.
     stencils: Vec<(usize, usize)>,
+    /// Value positions; an entry outside the system (a node that never leaves the box)
+    /// goes to the spare slot past the stored entries, which nothing reads.
     slots: Vec<u32>,
-    symbolic: Mutex<HashMap<usize, Arc<SymbolicCholesky<usize>>>>,
+    symbolic: Mutex<HashMap<usize, Arc<LeadingBlock>>>,
+}
+
+/// The leading block of one size: its entry count per column and its symbolic
+/// factorization.
+#[derive(Debug)]
+struct LeadingBlock {
+    col_nnz: Vec<usize>,
+    cholesky: SymbolicCholesky<usize>,
 }
 
 impl SystemPattern {
@@ -62,7 +72,7 @@ impl SystemPattern {
                     for r in 0..3 {
                         for c in 0..3 {
                             let (i, j) = (3 * a + r, 3 * b + c);
-                            if i <= j && j < dim {
+                            if i >= j && i < dim {
                                 columns[j].push(i);
                             }
                         }
@@ -78,20 +88,21 @@ impl SystemPattern {
             row_idx.extend_from_slice(col);
             col_ptr.push(row_idx.len());
         }
+        let spare = row_idx.len() as u32;
         let find = |i: usize, j: usize| -> u32 {
-            let (i, j) = (i.min(j), i.max(j));
-            if j >= dim {
-                return OUTSIDE;
+            let (i, j) = (i.max(j), i.min(j));
+            if i >= dim {
+                return spare;
             }
             let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
             rows.binary_search(&i)
                 .map(|p| (col_ptr[j] + p) as u32)
-                .unwrap_or(OUTSIDE)
+                .unwrap_or(spare)
         };
         let diag = (0..dim).map(|j| find(j, j) as usize).collect();
         let node_slots = (0..free_nodes)
             .map(|i| {
-                let mut slots = [OUTSIDE; 9];
+                let mut slots = [spare; 9];
                 for r in 0..3 {
                     for c in r..3 {
                         slots[r * 3 + c] = find(3 * i + r, 3 * i + c);
@@ -126,9 +137,9 @@ impl SystemPattern {
         }
     }
 
-    /// Number of stored entries of the block of the first `dim` unknowns.
-    pub fn nnz(&self, dim: usize) -> usize {
-        self.col_ptr[dim]
+    /// Number of stored entries, with the spare slot.
+    fn slots_len(&self) -> usize {
+        self.row_idx.len() + 1
     }
 
     /// Largest system size.
@@ -136,34 +147,59 @@ impl SystemPattern {
         self.dim
     }
 
-    fn block(&self, dim: usize) -> SymbolicSparseColMatRef<'_, usize> {
+    /// The pattern of the leading `dim` block, with each column's entry count `col_nnz`.
+    fn block<'a>(&'a self, dim: usize, col_nnz: &'a [usize]) -> SymbolicSparseColMatRef<'a, usize> {
         SymbolicSparseColMatRef::new_checked(
             dim,
             dim,
             &self.col_ptr[..=dim],
-            None,
+            Some(col_nnz),
             &self.row_idx[..self.col_ptr[dim]],
         )
     }
 
-    /// The symbolic factorization of the leading `dim` block (computed once, then cached).
-    pub fn symbolic(&self, dim: usize) -> Result<Arc<SymbolicCholesky<usize>>, Divergence> {
+    /// The upper-triangular pattern (column pointers, rows) of the leading `dim` block,
+    /// whose columns have `col_nnz` entries: the transpose of the stored lower one.
+    fn upper_pattern(&self, dim: usize, col_nnz: &[usize]) -> (Vec<usize>, Vec<usize>) {
+        let mut columns: Vec<Vec<usize>> = vec![Vec::new(); dim];
+        for (j, &count) in col_nnz.iter().enumerate() {
+            for &i in &self.row_idx[self.col_ptr[j]..][..count] {
+                columns[i].push(j);
+            }
+        }
+        let mut col_ptr = vec![0];
+        let mut rows = Vec::new();
+        for col in columns {
+            rows.extend(col);
+            col_ptr.push(rows.len());
+        }
+        (col_ptr, rows)
+    }
+
+    /// The leading `dim` block and its symbolic factorization (computed once, then cached).
+    fn leading(&self, dim: usize) -> Result<Arc<LeadingBlock>, Divergence> {
         let mut cache = self.symbolic.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(s) = cache.get(&dim) {
             return Ok(s.clone());
         }
+        let col_nnz: Vec<usize> = (0..dim)
+            .map(|j| {
+                let rows = &self.row_idx[self.col_ptr[j]..self.col_ptr[j + 1]];
+                rows.partition_point(|&i| i < dim)
+            })
+            .collect();
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let s = factorize_symbolic_cholesky(
-            self.block(dim),
-            Side::Upper,
-            SymmetricOrdering::Identity,
-            params,
-        )
-        .map_err(|e| Divergence::Symbolic(format!("{e:?}")))?;
-        let s = Arc::new(s);
+        // With the identity ordering faer's symbolic analysis reads the upper triangle
+        // whatever side it is told, so it gets the block's transpose.
+        let (upper_ptr, upper_rows) = self.upper_pattern(dim, &col_nnz);
+        let upper = SymbolicSparseColMatRef::new_checked(dim, dim, &upper_ptr, None, &upper_rows);
+        let cholesky =
+            factorize_symbolic_cholesky(upper, Side::Upper, SymmetricOrdering::Identity, params)
+                .map_err(|e| Divergence::Symbolic(format!("{e:?}")))?;
+        let s = Arc::new(LeadingBlock { col_nnz, cholesky });
         cache.insert(dim, s.clone());
         Ok(s)
     }
@@ -175,10 +211,8 @@ pub struct SystemMatrix {
     values: Vec<f64>,
     factor: Vec<f64>,
     mem: Option<MemBuffer>,
-    symbolic: Option<Arc<SymbolicCholesky<usize>>>,
+    symbolic: Option<Arc<LeadingBlock>>,
     dim: usize,
-    /// Stored entries of the leading block being assembled.
-    used: usize,
 }
 
 impl std::fmt::Debug for SystemMatrix {
@@ -193,11 +227,11 @@ impl std::fmt::Debug for SystemMatrix {
 impl SystemMatrix {
     /// Starts an assembly of the leading `dim` block: clears it and adds `mass_coef` M.
     pub fn begin(&mut self, pattern: &SystemPattern, dim: usize, mass: &[f64], mass_coef: f64) {
-        // Only the leading block is assembled and factorized: entries of columns >= dim
-        // (nodes inside the box) are neither cleared nor written.
-        self.values.resize(pattern.nnz(pattern.max_dim()), 0.0);
-        self.used = pattern.nnz(dim);
-        self.values[..self.used].fill(0.0);
+        // Only the leading block is factorized: entries of columns >= dim (nodes inside the
+        // box) are neither cleared nor written, and the ones below it in its columns are
+        // written but never read.
+        self.values.resize(pattern.slots_len(), 0.0);
+        self.values[..pattern.col_ptr[dim]].fill(0.0);
         for j in 0..dim {
             self.values[pattern.diag[j]] = mass_coef * mass[j / 3];
         }
@@ -205,7 +239,8 @@ impl SystemMatrix {
     }
 
     /// Adds `block` as the coupling between corners `a` <= `b` of stencil `k` (and, by
-    /// symmetry, its transpose between `b` and `a`). Entries outside the system are skipped.
+    /// symmetry, its transpose between `b` and `a`). Entries outside the system go to the
+    /// spare slot, and those of nodes inside the box to unread slots, so there is no test.
     pub fn add_block(
         &mut self,
         pattern: &SystemPattern,
@@ -215,16 +250,19 @@ impl SystemMatrix {
         block: &Matrix3<f64>,
     ) {
         let (n, offset) = pattern.stencils[k];
-        let base = offset + (a * n + b) * 9;
-        for r in 0..3 {
-            for c in 0..3 {
-                if a == b && r > c {
-                    continue;
+        let slots: &[u32; 9] = pattern.slots[offset + (a * n + b) * 9..][..9]
+            .try_into()
+            .expect("nine slots a block");
+        if a == b {
+            for r in 0..3 {
+                for c in r..3 {
+                    self.values[slots[r * 3 + c] as usize] += block[(r, c)];
                 }
-                // OUTSIDE (u32::MAX) and slots past the leading block both fail this test.
-                let slot = pattern.slots[base + r * 3 + c] as usize;
-                if slot < self.used {
-                    self.values[slot] += block[(r, c)];
+            }
+        } else {
+            for r in 0..3 {
+                for c in 0..3 {
+                    self.values[slots[r * 3 + c] as usize] += block[(r, c)];
                 }
             }
         }
@@ -238,10 +276,7 @@ impl SystemMatrix {
         };
         for r in 0..3 {
             for c in r..3 {
-                let slot = slots[r * 3 + c] as usize;
-                if slot < self.used {
-                    self.values[slot] += block[(r, c)];
-                }
+                self.values[slots[r * 3 + c] as usize] += block[(r, c)];
             }
         }
     }
@@ -249,8 +284,12 @@ impl SystemMatrix {
     /// Factorizes the assembled block.
     pub fn factorize(&mut self, pattern: &SystemPattern) -> Result<(), Divergence> {
         let dim = self.dim;
-        let symbolic = pattern.symbolic(dim)?;
-        let a = SparseColMatRef::new(pattern.block(dim), &self.values[..pattern.nnz(dim)]);
+        let block = pattern.leading(dim)?;
+        let symbolic = &block.cholesky;
+        let a = SparseColMatRef::new(
+            pattern.block(dim, &block.col_nnz),
+            &self.values[..pattern.col_ptr[dim]],
+        );
         self.factor.resize(symbolic.len_val(), 0.0);
         let req = symbolic
             .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
@@ -263,22 +302,23 @@ impl SystemMatrix {
             .factorize_numeric_llt(
                 &mut self.factor,
                 a,
-                Side::Upper,
+                Side::Lower,
                 LltRegularization::default(),
                 Par::Seq,
                 MemStack::new(mem),
                 Spec::default(),
             )
             .map_err(|e| Divergence::NotPositiveDefinite(format!("{e:?}")))?;
-        self.symbolic = Some(symbolic);
+        self.symbolic = Some(block.clone());
         Ok(())
     }
 
     /// Solves A X = B in place with the last factorization.
     pub fn solve_in_place(&mut self, rhs: MatMut<'_, f64>) {
-        let (Some(symbolic), Some(mem)) = (&self.symbolic, &mut self.mem) else {
+        let (Some(block), Some(mem)) = (&self.symbolic, &mut self.mem) else {
             return;
         };
+        let symbolic = &block.cholesky;
         // More right-hand sides than the factorization reserved for: grow the scratch.
         let req = symbolic.solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
         if mem.len() < req.unaligned_bytes_required() {
