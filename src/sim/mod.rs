@@ -69,9 +69,10 @@
 //!     split (`endonav bench` prints the share). Unsplit, 10 000 random and extreme commands
 //!     peaked at 1.41 J, where the rod of the same section bounds the motion at 0.084 J;
 //!     split, they peak at 0.052 J.
-//!   - The factorization costs about 1.2 ms, not the 7–11 ms of a general 5760-unknown
-//!     system: only nodes outside the box enter it, and numbering them along the axis keeps
-//!     the factor banded.
+//!   - The factorization costs about 1.0 ms (`bench` at `a8918f2`), not the 7–11 ms of a
+//!     general 5760-unknown system: only nodes outside the box enter it, numbering them
+//!     along the axis keeps the factor banded, and the lower triangle is stored as the
+//!     supernodal factorization reads it (see `solver`).
 //!   - Backward Euler at 1/30 s damps the swing numerically by about half per period.
 //!   - At θ = 0.65 the decay matches a time-converged reference (8 sub-steps, θ = 0.55), so
 //!     what remains is the material's damping.
