@@ -66,8 +66,8 @@
 //! | Tendon bending vs the rod reference (`validate::rod`), others released, gravity off | tip angle ratio 0.996, 0.994, 0.992, 0.989, 0.983 at Δ = 0.5, 1.5, 2.5, 4, 7 mm (tendons 0–3) | `cargo test --release --test validation tendon -- --nocapture` |
 //! | 87 mm horizontal cantilever vs the rod reference | sag ratio 0.958 (default, 2 or 1 mm layers), 0.964 (3 rings) | `... --test validation cantilever -- --nocapture` |
 //! | Hanging bending frequencies vs the rod (linearised eigenproblem) | 120 mm free: 3.847, 21.030 Hz (rod 3.795, 20.712); full insertion, 206 mm free as the mesh clamps it: 1.799, 7.881 Hz (rod 1.788, 7.798) | `... --test validation hanging -- --nocapture` or `endonav validate` |
-//! | Swing of the released robot, 206 mm free, tendon 0 at 4 mm let go at once | period 0.5625 s (rod 0.5592 s); amplitude ×0.983 per period against the rod's ×0.904 with the same damping (open: the explicit stress stiffness offsets the damping) | `endonav validate` (`swing_decay`) |
-//! | Undamped energy after that release, E from the hanging pose, 10 s | default θ = 0.65 at 1 MPa: never grows over a period; θ = 0.5 diverges within 0.6–0.83 s at 0.1, 1 and 10 MPa; θ = 0.65 diverges after 5.7 s at 0.1 MPa and grows at 10 MPa (open) | `endonav validate` (`energy_drift`) |
+//! | Swing of the released robot, 206 mm free, tendon 0 at 4 mm let go at once | period 0.5626 s (rod 0.5592 s); amplitude ×0.981 per period against the rod's ×0.904 with the same damping (open: the explicit stress stiffness offsets the damping; commit `ea93cee`) | `endonav validate` (`swing_decay`) |
+//! | Undamped energy after that release, E from the hanging pose, 10 s | default θ = 0.65 at 1 MPa: never grows over a period; θ = 0.5 diverges within 0.2–0.77 s at 0.1, 1 and 10 MPa; θ = 0.65 gains up to 2.7 E(0) over a period at 0.1 MPa and 0.85 E(0) at 10 MPa (open; commit `ea93cee`: since the split of `7f9283d` the 0.1 MPa run no longer diverges) | `endonav validate` (`energy_drift`) |
 //! | 10 000 random steps, extremes included | no error; kinetic + elastic energy, sampled at every step, at most 0.052 J against the rod's bound of 0.084 J (1.41 J before steps were split where a point turns over 0.2 rad: [`sim::MAX_TURN_RAD`]) | `cargo test --release --test validation random_command -- --nocapture` |
 //! | Trainer slices, free-cylinder, 1 thread (commit `a8918f2`, 5 runs) | one environment step 3.87–4.04 ms, one minibatch update of 512 16.2–25.3 ms (medians over one update) | `cargo run --release -- bench --json --trainer` (`assets/measurements/bench.jsonl`) |
 //! | Headless training throughput, 2 threads (π1's run at `7f9283d`, wedge element, split steps) | a median of 271 env steps/s per update including updates (127–337), 1 200 128 steps in 1 h 22 min, with tests sharing the cores for its first 37 min; on the tet element a quiet machine gave 527 (`ee758e8`) | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv` |
@@ -86,13 +86,17 @@
 //! These are the next steps.
 //!
 //! - **The stress stiffness is explicit.** Rotations are frozen within a sub-step (see
-//!   [`sim::World`]), so the released swing decays ×0.983 per period against the rod's ×0.904,
-//!   and undamped runs diverge at θ = 0.5 and at 0.1 / 10 MPa (`endonav validate`). Tried:
+//!   [`sim::World`]), so the released swing decays ×0.981 per period against the rod's ×0.904,
+//!   and undamped runs diverge at θ = 0.5 and gain energy at 0.1 / 10 MPa (`endonav validate`). Tried:
 //!   BDF2 (diverged); a chord iteration (rotations updated at each iterate, the same
 //!   factorization, the constraints re-solved), which converges in two solves with the cables
 //!   slack but does not contract under a taut tendon: the 0.3 N load is above the 120 mm
 //!   cantilever's Euler load (about 0.16 N), and only the follower cable holds the compressed
-//!   body, a coupling the frozen-rotation matrix lacks. Then full Newton (the iterate's polar
+//!   body, a coupling the frozen-rotation matrix lacks. Re-measured at `ea93cee`: in the
+//!   first step of a 1 mm pull from rest (points turn up to 0.13 rad), the second solve's
+//!   residual at the tip node is 0.23 N·s with the new polar rotations against 0.0075 N·s
+//!   with the start's (the rotations converged to 2e-5 rad), and the tension jumps from 1.7
+//!   to 30.5 N; with the start's rotations the second solve moves nothing (3e-14 m). Then full Newton (the iterate's polar
 //!   rotations, the cells' stress stiffness and the cables' follower stiffness at the
 //!   iterate's tension, refactorized, the cables wholly implicit): converges quadratically
 //!   with the cables slack and holds θ = 0.65 undamped at 0.1, 1 and 10 MPa, but the exact

@@ -7,10 +7,10 @@
 //! With the rotations frozen, the stress (geometric) part of the stiffness, and with it the
 //! coupling of gravity and the tendons' load with rotation, acts explicitly and feeds energy
 //! into a swing. Measured by `endonav validate` against the rod reference: the released
-//! robot (206 mm free) swings at the rod's period (0.5625 s against 0.5592 s) but keeps
-//! ×0.983 of its amplitude per period where the rod with the same damping keeps ×0.904;
-//! undamped, θ = 0.5 diverges within a second, and θ = 0.65 diverges at E = 100 kPa and gains
-//! energy at 10 MPa (it holds at the default 1 MPa). Making the stress stiffness implicit is
+//! robot (206 mm free) swings at the rod's period (0.5626 s against 0.5592 s) but keeps
+//! ×0.981 of its amplitude per period where the rod with the same damping keeps ×0.904;
+//! undamped, θ = 0.5 diverges within a second, and θ = 0.65 gains energy at E = 100 kPa and
+//! at 10 MPa (it holds at the default 1 MPa; commit `ea93cee`). Making the stress stiffness implicit is
 //! open; what was tried is in the crate docs' known limits.
 //!
 //! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
