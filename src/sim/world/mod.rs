@@ -45,7 +45,7 @@ pub use substep::StepPhases;
 use crate::sim::cell::MAX_POINTS;
 use crate::sim::config::WorldConfig;
 use crate::sim::contact::{Contact, ContactSummary, ContactUnsure, Obstacle, WallSample, mm};
-use crate::sim::error::SimError;
+use crate::sim::error::{Divergence, SimError};
 use crate::sim::mesh::TetMesh;
 use crate::sim::model::{RobotModel, StepSize};
 use crate::sim::solver::SystemMatrix;
@@ -472,6 +472,33 @@ impl World {
         }
     }
 
+    /// The control period in `pieces` sub-steps from the tendon values and insertion `start`
+    /// to `target`, interpolated linearly. Returns false, without the remaining sub-steps,
+    /// where a point turned by more than [`MAX_TURN_RAD`] in one and `may_split`; the
+    /// caller restores the state then, and on a divergence.
+    fn attempt(
+        &mut self,
+        pieces: usize,
+        may_split: bool,
+        (start_tendon, start_insert): ([f64; 4], f64),
+        (target_tendon, target_insert): ([f64; 4], f64),
+    ) -> Result<bool, Divergence> {
+        self.state.unsure = ContactUnsure::default();
+        let dt = StepSize::new(&self.model.config, pieces);
+        self.work.phases.substeps = pieces;
+        for j in 1..=pieces {
+            let t = j as f64 / pieces as f64;
+            let tendon =
+                [0, 1, 2, 3].map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
+            let insert = start_insert + (target_insert - start_insert) * t;
+            let turn_rad = self.substep(dt, tendon, insert)?;
+            if turn_rad > MAX_TURN_RAD && may_split {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
     /// Advances one control period toward the commanded values, in `config.substeps`
     /// sub-steps; where a point's rotation turns by more than [`MAX_TURN_RAD`] in one, the
     /// period is taken again in twice as many (up to [`MAX_SPLIT`] times as many). On
@@ -496,34 +523,26 @@ impl World {
             + (controls.insert_mm.clamp(lo, hi) - start_insert).clamp(-ins_rate, ins_rate);
         let before = self.state.clone();
         self.work.phases = StepPhases::default();
+        let start = (start_tendon, start_insert);
+        let target = (target_tendon, target_insert);
         let mut pieces = cfg.substeps;
         loop {
-            self.state.unsure = ContactUnsure::default();
-            let dt = StepSize::new(cfg, pieces);
-            let mut turn_rad: f64 = 0.0;
-            for j in 1..=pieces {
-                let t = j as f64 / pieces as f64;
-                let tendon = [0, 1, 2, 3]
-                    .map(|k| start_tendon[k] + (target_tendon[k] - start_tendon[k]) * t);
-                let insert = start_insert + (target_insert - start_insert) * t;
-                match self.substep(dt, tendon, insert) {
-                    Ok(turn) => turn_rad = turn_rad.max(turn),
-                    Err(reason) => {
-                        self.state = before;
-                        return Err(SimError::Diverged {
-                            step: self.state.steps,
-                            reason: reason.to_string(),
-                        });
-                    }
+            let may_split = pieces < cfg.substeps * MAX_SPLIT;
+            match self.attempt(pieces, may_split, start, target) {
+                Ok(true) => break,
+                // Too far for rotations frozen over a sub-step: the step again in twice as many.
+                Ok(false) => {
+                    self.state.clone_from(&before);
+                    pieces *= 2;
+                }
+                Err(reason) => {
+                    self.state = before;
+                    return Err(SimError::Diverged {
+                        step: self.state.steps,
+                        reason: reason.to_string(),
+                    });
                 }
             }
-            self.work.phases.substeps = pieces;
-            if turn_rad <= MAX_TURN_RAD || pieces >= cfg.substeps * MAX_SPLIT {
-                break;
-            }
-            // Too far for rotations frozen over a sub-step: the step again in twice as many.
-            self.state.clone_from(&before);
-            pieces *= 2;
         }
         self.state.insert_step_mm = target_insert - start_insert;
         self.state.steps += 1;
