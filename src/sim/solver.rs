@@ -227,9 +227,9 @@ impl std::fmt::Debug for SystemMatrix {
 impl SystemMatrix {
     /// Starts an assembly of the leading `dim` block: clears it and adds `mass_coef` M.
     pub fn begin(&mut self, pattern: &SystemPattern, dim: usize, mass: &[f64], mass_coef: f64) {
-        // Only the leading block is factorized: entries of columns >= dim (nodes inside the
-        // box) are neither cleared nor written, and the ones below it in its columns are
-        // written but never read.
+        // Only the leading block is cleared and factorized. Entries of columns >= dim (nodes
+        // inside the box) are written but not cleared, and neither they nor the ones below
+        // the block in its columns are read; a column is cleared once it joins the block.
         self.values.resize(pattern.slots_len(), 0.0);
         self.values[..pattern.col_ptr[dim]].fill(0.0);
         for j in 0..dim {
