@@ -15,7 +15,7 @@
 //! j holds rows >= j in increasing order, so the m×m block is the first m columns, each cut
 //! where its rows reach m (faer's per-column entry counts). The lower triangle is what the
 //! supernodal factorization reads, so it takes the values as they are assembled (an upper
-//! pattern cost a transposed copy, 12 % of a step). Symbolic analyses are cached per block
+//! pattern cost a transposed copy, 11 % of a step). Symbolic analyses are cached per block
 //! size and shared by all worlds of a model.
 
 use super::error::Divergence;
@@ -250,20 +250,12 @@ impl SystemMatrix {
         block: &Matrix3<f64>,
     ) {
         let (n, offset) = pattern.stencils[k];
-        let slots: &[u32; 9] = pattern.slots[offset + (a * n + b) * 9..][..9]
-            .try_into()
-            .expect("nine slots a block");
-        if a == b {
-            for r in 0..3 {
-                for c in r..3 {
-                    self.values[slots[r * 3 + c] as usize] += block[(r, c)];
-                }
-            }
-        } else {
-            for r in 0..3 {
-                for c in 0..3 {
-                    self.values[slots[r * 3 + c] as usize] += block[(r, c)];
-                }
+        let slots = &pattern.slots[offset + (a * n + b) * 9..][..9];
+        for r in 0..3 {
+            // A diagonal block adds its upper triangle only: its lower one is the same entries.
+            let first = if a == b { r } else { 0 };
+            for c in first..3 {
+                self.values[slots[r * 3 + c] as usize] += block[(r, c)];
             }
         }
     }

@@ -10,8 +10,8 @@
 //! robot (206 mm free) swings at the rod's period (0.5626 s against 0.5592 s) but keeps
 //! ×0.981 of its amplitude per period where the rod with the same damping keeps ×0.904;
 //! undamped, θ = 0.5 diverges within a second, and θ = 0.65 gains energy at E = 100 kPa and
-//! at 10 MPa (it holds at the default 1 MPa; commit `ea93cee`). Making the stress stiffness implicit is
-//! open; what was tried is in the crate docs' known limits.
+//! at 10 MPa (it holds at the default 1 MPa; commit `ea93cee`). Making the stress stiffness
+//! implicit is open; what was tried is in the crate docs' known limits.
 //!
 //! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
 //! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
