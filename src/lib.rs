@@ -88,25 +88,21 @@
 //! - **The stress stiffness is explicit.** Rotations are frozen within a sub-step (see
 //!   [`sim::World`]), so the released swing decays ×0.981 per period against the rod's
 //!   ×0.904, and undamped runs diverge at θ = 0.5 and gain energy at 0.1 / 10 MPa (`endonav
-//!   validate`). Tried: BDF2 (diverged); a chord iteration (rotations updated at each
-//!   iterate, the same factorization, the constraints re-solved), which converges in two
-//!   solves with the cables slack but does not contract under a taut tendon: the 0.3 N load
-//!   is above the 120 mm cantilever's Euler load (about 0.16 N), and only the follower
-//!   cable holds the compressed body, a coupling the frozen-rotation matrix lacks.
-//!   Re-measured at `ea93cee`: in the first step of a 1 mm pull from rest (points turn up
-//!   to 0.13 rad), the second solve's residual at the tip node is 0.23 N·s with the new
-//!   polar rotations against 0.0075 N·s with the start's (the rotations converged to 2e-5
-//!   rad), and the tension jumps from 1.7 to 30.5 N; with the start's rotations the second
-//!   solve moves nothing (3e-14 m). Then full Newton (the iterate's polar rotations, the
-//!   cells' stress stiffness and the cables' follower stiffness at the iterate's tension,
-//!   refactorized, the cables wholly implicit): converges quadratically with the cables
-//!   slack and holds θ = 0.65 undamped at 0.1, 1 and 10 MPa, but the exact tangent of a
-//!   tendon-compressed body is indefinite (its projection converges only linearly), random
-//!   commands make the taut set switch between iterates until an element inverts, θ = 0.5
-//!   still loses 37 % of the energy in the release step, and at θ = 0.65 the swing decays
-//!   ×0.64 per period (the θ-method alone damps the 1.8 Hz mode ×0.71). Next: a globalised
-//!   Newton (a line search on the step's incremental potential, the taut set held within a
-//!   step) with an energy-consistent (discrete-gradient) force average, then θ near 0.5.
+//!   validate`). Tried: BDF2 (diverged); a chord iteration (rotations updated, the same
+//!   factorization), which does not contract under a taut tendon: the 0.3 N load is above
+//!   the 120 mm cantilever's Euler load (about 0.16 N) and only the follower cable holds
+//!   the compressed body, a coupling the frozen-rotation matrix lacks (in the first step of
+//!   a 1 mm pull from rest the tension jumps from 1.7 to 30.5 N); full Newton (the iterate's
+//!   rotations, stress and follower stiffness, refactorized), quadratic with the cables
+//!   slack, but the tendon-compressed tangent is indefinite, random commands switch the
+//!   taut set until an element inverts, and θ = 0.65 damps the swing ×0.64 per period.
+//!   Landed as the experimental `WorldConfig::implicit_stress` (`validate
+//!   --implicit-stress`): one linearisation with the full tangent, projected where it is
+//!   indefinite; θ = 0.65 then never gains energy at 0.1–10 MPa and θ = 0.5 no longer
+//!   diverges, but drifts by up to 2.8 E(0) and the swing keeps ×0.56 per period (figures
+//!   in [`sim::world`]). Next: a globalised Newton (a line search on the step's incremental
+//!   potential, the taut set held within a step) and a second-order integrator that damps
+//!   the stiff modes, then the policies retrained on it.
 //! - **The app on a CPU rasteriser is at the 30 FPS line.** On lavapipe at 1280×800 it holds
 //!   30–32 FPS while training and in the stomach, 39–46 FPS otherwise, on a quiet host; a busy
 //!   host takes it under 30. A GPU has no such problem.

@@ -22,10 +22,10 @@ fn loaded_robot_matches_the_rod(file: &str) {
     let path = std::path::Path::new("tests/fixtures").join(file);
     let mesh = endonav::sim::gmsh::load_robot(&path).unwrap();
     let section = endonav::cli::validate::mesh_section(&mesh).unwrap();
-    let rows = cantilever(&mesh, section)
+    let rows = cantilever(&mesh, section, &WorldConfig::default())
         .unwrap()
         .into_iter()
-        .chain(tendon_bending(&mesh, section).unwrap());
+        .chain(tendon_bending(&mesh, section, &WorldConfig::default()).unwrap());
     for row in rows {
         println!(
             "{file}: {}: {:.4}, rod {:.4}, ratio {:.3}",
@@ -63,7 +63,7 @@ fn the_4_mm_gmsh_rod_does_not_lock() {
 fn tendon_bending_matches_the_rod_reference() {
     let mesh = RobotGeometry::default().build().unwrap();
     let section = polygon_section(12, mesh.radius_m);
-    for row in tendon_bending(&mesh, section).unwrap() {
+    for row in tendon_bending(&mesh, section, &WorldConfig::default()).unwrap() {
         println!(
             "{}: {:.4}, rod {:.4}, ratio {:.3}",
             row.case,
@@ -122,7 +122,9 @@ fn cantilever_sags_like_the_rod_reference() {
         };
         let mesh = geometry.build().unwrap();
         let section = polygon_section(rings * segments, mesh.radius_m);
-        let row = cantilever(&mesh, section).unwrap().remove(0);
+        let row = cantilever(&mesh, section, &WorldConfig::default())
+            .unwrap()
+            .remove(0);
         println!(
             "cantilever rings {rings} segments {segments} spacing {spacing} mm ({} nodes): {}: {:.3} mm, rod {:.3} mm, ratio {:.3}",
             mesh.nodes.len(),
@@ -146,7 +148,12 @@ fn cantilever_sags_like_the_rod_reference() {
 #[test]
 fn hanging_frequencies_match_the_rod_reference() {
     let mesh = RobotGeometry::default().build().unwrap();
-    let rows = frequencies(&mesh, polygon_section(12, mesh.radius_m)).unwrap();
+    let rows = frequencies(
+        &mesh,
+        polygon_section(12, mesh.radius_m),
+        &WorldConfig::default(),
+    )
+    .unwrap();
     assert_eq!(rows.len(), 4, "{rows:?}");
     for row in rows {
         println!(
@@ -336,7 +343,7 @@ fn insertion_moves_the_tip_along_the_axis() {
 fn released_robot_swings_at_the_rods_period() {
     let mesh = RobotGeometry::default().build().unwrap();
     let section = polygon_section(12, mesh.radius_m);
-    let rows = swing_decay(&mesh, section).unwrap();
+    let rows = swing_decay(&mesh, section, &WorldConfig::default()).unwrap();
     for row in &rows {
         println!(
             "{}: {:.4}, rod {:.4}",
@@ -359,7 +366,7 @@ fn released_robot_swings_at_the_rods_period() {
 fn released_robot_decays_like_the_rod() {
     let mesh = RobotGeometry::default().build().unwrap();
     let section = polygon_section(12, mesh.radius_m);
-    let rows = swing_decay(&mesh, section).unwrap();
+    let rows = swing_decay(&mesh, section, &WorldConfig::default()).unwrap();
     let decay = rows.iter().find(|r| r.case.contains("ratio")).unwrap();
     println!(
         "{}: {:.4}, rod {:.4}",
@@ -374,13 +381,44 @@ fn released_robot_decays_like_the_rod() {
 #[test]
 fn undamped_energy_does_not_grow_at_the_default_setting() {
     let mesh = RobotGeometry::default().build().unwrap();
-    let rows = energy_drift_at(&mesh, WorldConfig::default().material.young_modulus_pa).unwrap();
+    let rows = energy_drift_at(
+        &mesh,
+        WorldConfig::default().material.young_modulus_pa,
+        &WorldConfig::default(),
+    )
+    .unwrap();
     let default = rows.last().unwrap();
     println!(
         "{}: {:.3e} J against E(0) {:.3e} J",
         default.case, default.measured, default.reference
     );
     assert!(default.passes(), "{default:?}");
+}
+
+/// With the stress stiffness implicit (`WorldConfig::implicit_stress`), the default θ never
+/// gains more than 1 % of E(0) over a period at any modulus from 100 kPa to 10 MPa, where
+/// the explicit stress stiffness gains 2.7 E(0) at 100 kPa and 0.85 E(0) at 10 MPa. An
+/// undamped body cannot gain energy once the cable has let go, so the bound is physical.
+#[test]
+fn implicit_stress_stiffness_never_gains_energy_at_the_default_theta() {
+    let mesh = RobotGeometry::default().build().unwrap();
+    let implicit = WorldConfig {
+        implicit_stress: true,
+        ..WorldConfig::default()
+    };
+    let rows = endonav::cli::validate::energy_drift(&mesh, &implicit).unwrap();
+    let configured: Vec<_> = rows
+        .iter()
+        .filter(|r| r.case.contains(&format!("θ = {}:", implicit.theta)))
+        .collect();
+    assert_eq!(configured.len(), 3, "{rows:?}");
+    for row in &configured {
+        println!(
+            "{}: {:.3e} J against E(0) {:.3e} J",
+            row.case, row.measured, row.reference
+        );
+        assert!(row.passes(), "{row:?}");
+    }
 }
 
 /// The same for every θ allowed and from 100 kPa to 10 MPa, and energy kept within 1 % at
@@ -391,7 +429,7 @@ fn undamped_energy_does_not_grow_at_the_default_setting() {
 #[ignore = "open: the explicit stress stiffness makes θ = 0.5, 0.1 MPa and 10 MPa gain energy"]
 fn undamped_energy_is_kept_for_every_setting() {
     let mesh = RobotGeometry::default().build().unwrap();
-    let rows = endonav::cli::validate::energy_drift(&mesh).unwrap();
+    let rows = endonav::cli::validate::energy_drift(&mesh, &WorldConfig::default()).unwrap();
     for row in &rows {
         println!(
             "{}: {:.3e} J against E(0) {:.3e} J",

@@ -1,4 +1,4 @@
-//! `endonav validate [--mesh M.msh] [--json]`: the simulator against the independent rod
+//! `endonav validate [--mesh M.msh] [--json] [--implicit-stress]`: the simulator against the independent rod
 //! reference (`validate::rod`), on the default robot or on a user's mesh, each figure beside
 //! its reference with the relative error and the tolerance it must meet.
 //!
@@ -20,7 +20,8 @@
 //! The rod's area, second moment and tendon offset come from the mesh: A and I from the
 //! exact integrals over the tets of the tendon section (I about the axis normal to tendon
 //! 0's direction), the offset from the model. The command exits with 1 when a figure is
-//! outside its tolerance, 2 on bad input.
+//! outside its tolerance, 2 on bad input. Every case starts from the default
+//! configuration, or with `--implicit-stress` from the one with the full tangent.
 
 use super::CliError;
 use super::sim::load_mesh;
@@ -39,6 +40,9 @@ pub struct ValidateArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Take the stress part of the stiffness implicitly (`WorldConfig::implicit_stress`).
+    #[arg(long)]
+    pub implicit_stress: bool,
 }
 
 /// One figure beside its reference.
@@ -178,10 +182,14 @@ fn tip_angle(world: &World) -> f64 {
 /// settle within the hold (damping does not move the equilibrium): at the default damping the
 /// loaded Gmsh robot was still 22 % short after 230 steps (0.49 rad against the 0.63 rad a
 /// slow ramp reaches).
-pub fn tendon_bending(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison>, CliError> {
+pub fn tendon_bending(
+    mesh: &TetMesh,
+    section: (f64, f64),
+    base: &WorldConfig,
+) -> Result<Vec<Comparison>, CliError> {
     let mut config = WorldConfig {
         gravity_m_s2: 0.0,
-        ..WorldConfig::default()
+        ..base.clone()
     };
     config.material.rayleigh_stiffness_s = 0.05; // settle: only the statics matter
     let mut world = World::new(config.clone(), mesh).map_err(|e| CliError::input(e.to_string()))?;
@@ -213,10 +221,14 @@ pub fn tendon_bending(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Compari
 }
 
 /// The horizontal cantilever's sag.
-pub fn cantilever(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison>, CliError> {
+pub fn cantilever(
+    mesh: &TetMesh,
+    section: (f64, f64),
+    base: &WorldConfig,
+) -> Result<Vec<Comparison>, CliError> {
     // 87 mm keeps the sag near a tenth of the length; a short mesh keeps 10 mm clamped.
     let length_mm = 87.0f64.min(m_to_mm(mesh.length_m()) - 10.0);
-    let mut config = WorldConfig::default();
+    let mut config = base.clone();
     config.box_pose.axis = [1.0, 0.0, 0.0];
     config.box_pose.tendon0_dir = [0.0, 0.0, 1.0];
     config.box_pose.free_length_mm = length_mm;
@@ -246,8 +258,12 @@ pub fn cantilever(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison>
 }
 
 /// The hanging robot's two lowest bending frequencies at both ends of the insertion range.
-pub fn frequencies(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison>, CliError> {
-    let mut config = WorldConfig::default();
+pub fn frequencies(
+    mesh: &TetMesh,
+    section: (f64, f64),
+    base: &WorldConfig,
+) -> Result<Vec<Comparison>, CliError> {
+    let mut config = base.clone();
     config.material.rayleigh_stiffness_s = 0.05; // settle to the hanging pose quickly
     let mut world = World::new(config.clone(), mesh).map_err(|e| CliError::input(e.to_string()))?;
     let mut rows = Vec::new();
@@ -289,11 +305,15 @@ pub fn frequencies(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison
 /// bending mode does with the same damping (β_K on the material stiffness, as the FEM
 /// damps; α on the mass). Rows: the amplitude ratio per period (`rel_error` is the absolute
 /// difference of the ratios, tolerance 0.05) and the period (5 %).
-pub fn swing_decay(mesh: &TetMesh, section: (f64, f64)) -> Result<Vec<Comparison>, CliError> {
+pub fn swing_decay(
+    mesh: &TetMesh,
+    section: (f64, f64),
+    base: &WorldConfig,
+) -> Result<Vec<Comparison>, CliError> {
     let config = WorldConfig {
         // Released at once: the motor lets go of the cable in one step.
         tendon_rate_mm_per_step: 20.0,
-        ..WorldConfig::default()
+        ..base.clone()
     };
     let mut world = World::new(config.clone(), mesh).map_err(|e| CliError::input(e.to_string()))?;
     let insert_mm = config.box_pose.insert_range_mm[1];
@@ -378,10 +398,10 @@ fn swing_of(lateral: &[f64]) -> Option<(f64, f64)> {
 
 /// Energy drift without damping after a release from tendon 0 at 4 mm, for Young's moduli
 /// of 100 kPa, 1 MPa and 10 MPa (the range the integrator is checked for).
-pub fn energy_drift(mesh: &TetMesh) -> Result<Vec<Comparison>, CliError> {
+pub fn energy_drift(mesh: &TetMesh, base: &WorldConfig) -> Result<Vec<Comparison>, CliError> {
     let mut rows = Vec::new();
     for young_pa in [1e5, 1e6, 1e7] {
-        rows.extend(energy_drift_at(mesh, young_pa)?);
+        rows.extend(energy_drift_at(mesh, young_pa, base)?);
     }
     Ok(rows)
 }
@@ -389,11 +409,15 @@ pub fn energy_drift(mesh: &TetMesh) -> Result<Vec<Comparison>, CliError> {
 /// [`energy_drift`] at one Young's modulus (Pa): at θ = 0.5, the largest |E(t) − E(0)|; at
 /// the configured θ, the largest growth of E over one first-mode period; each against E(0)
 /// with a tolerance of 1 %.
-pub fn energy_drift_at(mesh: &TetMesh, young_pa: f64) -> Result<Vec<Comparison>, CliError> {
-    let configured = WorldConfig::default().theta;
+pub fn energy_drift_at(
+    mesh: &TetMesh,
+    young_pa: f64,
+    base: &WorldConfig,
+) -> Result<Vec<Comparison>, CliError> {
+    let configured = base.theta;
     let mut rows = Vec::new();
     for theta in [0.5, configured] {
-        let (e0, drift, growth, diverged) = release_energy(mesh, theta, young_pa)?;
+        let (e0, drift, growth, diverged) = release_energy(mesh, theta, young_pa, base)?;
         // A run that diverged fails its figure, with the time it lasted.
         let lasted = diverged.map_or(String::new(), |t| format!(", diverged after {t:.2} s"));
         let e_mpa = young_pa / 1e6; // Pa → MPa
@@ -425,6 +449,7 @@ fn release_energy(
     mesh: &TetMesh,
     theta: f64,
     young_pa: f64,
+    base: &WorldConfig,
 ) -> Result<(f64, f64, f64, Option<f64>), CliError> {
     let build =
         |config: WorldConfig| World::new(config, mesh).map_err(|e| CliError::input(e.to_string()));
@@ -434,7 +459,7 @@ fn release_energy(
             rayleigh_stiffness_s: 0.05,
             ..Material::default()
         },
-        ..WorldConfig::default()
+        ..base.clone()
     };
     let slack = Controls {
         tendon_mm: [-7.0; 4],
@@ -466,7 +491,7 @@ fn release_energy(
         },
         // Released at once: the motor lets go of the cable in one step.
         tendon_rate_mm_per_step: 20.0,
-        ..WorldConfig::default()
+        ..base.clone()
     };
     let mut world = build(free.clone())?;
     world.restore(&bent.snapshot());
@@ -494,12 +519,16 @@ fn release_energy(
 pub fn run(args: &ValidateArgs) -> Result<(String, bool), CliError> {
     let mesh = load_mesh(args.mesh.as_deref())?;
     let section = mesh_section(&mesh)?;
+    let base = WorldConfig {
+        implicit_stress: args.implicit_stress,
+        ..WorldConfig::default()
+    };
     let report = Report {
-        tendon_bending: tendon_bending(&mesh, section)?,
-        cantilever: cantilever(&mesh, section)?,
-        frequencies: frequencies(&mesh, section)?,
-        energy_drift: energy_drift(&mesh)?,
-        swing_decay: swing_decay(&mesh, section)?,
+        tendon_bending: tendon_bending(&mesh, section, &base)?,
+        cantilever: cantilever(&mesh, section, &base)?,
+        frequencies: frequencies(&mesh, section, &base)?,
+        energy_drift: energy_drift(&mesh, &base)?,
+        swing_decay: swing_decay(&mesh, section, &base)?,
     };
     let passes = report.all().all(Comparison::passes);
     if args.json {

@@ -95,6 +95,13 @@ pub struct WorldConfig {
     /// Implicitness θ of the θ-method in [0.5, 1]: 1 is backward Euler (robust, strongly
     /// dissipative), lower values damp less (see `world`).
     pub theta: f64,
+    /// Whether the cells' stress (geometric) stiffness and the turn of the taut cables'
+    /// forces are implicit in the step (the full tangent), rather than explicit with the
+    /// rotations frozen at the step's start (SOFA's linearly implicit step, the default).
+    /// Off by default until the policies are retrained on it (see `world`). Left out of the
+    /// serialized configuration when off, so run folders from before it keep matching.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub implicit_stress: bool,
 
     /// Tendon distance from the axis (mm).
     pub tendon_offset_mm: f64,
@@ -172,6 +179,7 @@ impl Default for WorldConfig {
             control_dt_s: 1.0 / 30.0,
             substeps: 1,
             theta: 0.65,
+            implicit_stress: false,
 
             tendon_offset_mm: 4.5,
             tendon_limit_mm: 7.0,

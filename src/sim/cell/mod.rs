@@ -220,7 +220,9 @@ impl Cell {
     /// (tr S I − S) ω = vee(RᵀδF − δFᵀR), the block between corners a and b, in the point's
     /// rotated frame, is w_p (μ((g_a·g_b) I − g_b g_aᵀ) + (g_a×) T (g_b×)) with
     /// T = (2μ − λθ̄)(tr S I − S)⁻¹: zero at rest, symmetric, and (like the physics)
-    /// negative in compression. `rots` must be polar at `x`.
+    /// negative in compression. `rots` must be polar at `x`. With `positive_only` each
+    /// point's part keeps only its positive semidefinite part (the negative eigenvalues of
+    /// N = μ I − T set to zero), so the blocks are positive semidefinite in any state.
     #[allow(clippy::too_many_arguments)] // the kernel's inputs, each a plain number or slice
     pub fn add_stress_stiffness_blocks(
         &self,
@@ -229,6 +231,7 @@ impl Cell {
         mu: f64,
         lambda: f64,
         coef: f64,
+        positive_only: bool,
         blocks: &mut [Matrix3<f64>],
     ) {
         let n = self.nodes.len();
@@ -239,12 +242,14 @@ impl Cell {
             let Some(m_inv) = (Matrix3::identity() * S.trace() - S).try_inverse() else {
                 continue; // tr S I − S is singular only for a collapsed point
             };
-            let T = m_inv * (2.0 * mu - lambda * theta);
+            // (a×)ᵀ(b×) = (a·b) I − b aᵀ and a× T b× = −(a×)ᵀ T (b×), so the local block
+            // is (g_a×)ᵀ N (g_b×) with N = μ I − T: the point's part is PSD iff N is.
+            let N = Matrix3::identity() * mu - m_inv * (2.0 * mu - lambda * theta);
+            let N = if positive_only { positive_part(N) } else { N };
             let w = coef * p.weight_m3;
             for (i, (sa, ga)) in p.corners.iter().enumerate() {
                 for (sb, gb) in p.corners.iter().skip(i) {
-                    let local = (Matrix3::identity() * ga.dot(gb) - gb * ga.transpose()) * mu
-                        + ga.cross_matrix() * T * gb.cross_matrix();
+                    let local = ga.cross_matrix().transpose() * N * gb.cross_matrix();
                     let block = R * local * R.transpose() * w;
                     if sa <= sb {
                         blocks[sa * n + sb] += block;
@@ -281,4 +286,18 @@ impl Cell {
         }
         deviatoric + 0.5 * lambda * theta * theta / self.volume_m3
     }
+}
+
+/// The positive semidefinite part of a symmetric 3×3 matrix: its negative eigenvalues set
+/// to zero.
+fn positive_part(n: Matrix3<f64>) -> Matrix3<f64> {
+    let eig = n.symmetric_eigen();
+    let mut out = Matrix3::zeros();
+    for (k, &value) in eig.eigenvalues.iter().enumerate() {
+        if value > 0.0 {
+            let e = eig.eigenvectors.column(k);
+            out += e * e.transpose() * value;
+        }
+    }
+    out
 }

@@ -188,7 +188,7 @@ fn material_and_stress_stiffness_are_the_force_jacobian() {
             let mut blocks = vec![Matrix3::zeros(); n * n];
             let mut c = vec![Vector3::zeros(); n];
             cell.add_stiffness_blocks(&rots, mu, 1.0, &mut blocks, &mut c);
-            cell.add_stress_stiffness_blocks(&rots, &x, mu, lambda, 1.0, &mut blocks);
+            cell.add_stress_stiffness_blocks(&rots, &x, mu, lambda, 1.0, false, &mut blocks);
             let block =
                 |a: usize, b: usize| full_block(&blocks, &c, n, lambda / cell.volume_m3, a, b);
             let minus_forces = |y: &[Vector3<f64>]| {

@@ -7,7 +7,11 @@
 //!   the θ share of the elastic and damping forces at x̂ + β v with the rotations
 //!   the start's rotations, and the lagged friction.
 //! - [`assemble_matrix`]: the system matrix: inertia, the warped material stiffness
-//!   R K Rᵀ, the taut cables' geometric stiffness, the friction.
+//!   R K Rᵀ, the taut cables' geometric stiffness, the friction; with the stress part
+//!   implicit also the cells' stress stiffness K_σ, and into the residual the linearised
+//!   change of the stress and cable forces over the step that goes with it and with the
+//!   cables' geometric stiffness (without that counterpart the cables' term damps and the
+//!   cells' term drives: a pulled robot then swings in a limit cycle even at θ = 1).
 //! - [`linearise_cables`]: the cables' Jacobians and linearised targets.
 
 use super::{Work, WorldState};
@@ -16,6 +20,18 @@ use crate::sim::contact::FrictionDamping;
 use crate::sim::model::{RobotModel, StepSize};
 use crate::util::units::mm_to_m;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
+
+/// How a sub-step's system takes the stress part of the tangent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Stress {
+    /// Left out: the rotations are frozen at the linearisation point.
+    Explicit,
+    /// The exact stress stiffness.
+    Exact,
+    /// Each point's stress stiffness with its negative part left out (always positive
+    /// semidefinite), for a tangent that is indefinite.
+    Projected,
+}
 
 /// The rotation matrices of the points of the cells touching the first `free` nodes, into
 /// `out` (indexed like the world's rotation list): converted once per sub-step, for the
@@ -142,16 +158,18 @@ pub(super) fn residual(
 }
 
 /// The system matrix of the `free` nodes with the start's rotations `w.start_rot`, and the
-/// cables' geometric stiffness at positions `x` with tensions `tension_n`; factorized by the
-/// caller.
+/// cables' geometric stiffness at positions `x` with tensions `tension_n` (the
+/// linearisation point); factorized by the
+/// caller. With `stress` it adds the full tangent's stress part, and its counterpart to the
+/// residual (so [`residual`] must have run first).
 pub(super) fn assemble_matrix(
     m: &RobotModel,
     dt: StepSize,
-    x: &[Vector3<f64>],
-    tension_n: &[f64; 4],
+    (x, tension_n): (&[Vector3<f64>], &[f64; 4]),
     w: &mut Work,
     friction: &[FrictionDamping],
     free: usize,
+    stress: Stress,
 ) {
     w.matrix.begin(&m.pattern, 3 * free, &m.mass, dt.mass_coef);
     for (k, cell) in m.cells[..m.active_cells(free)].iter().enumerate() {
@@ -163,12 +181,63 @@ pub(super) fn assemble_matrix(
             r,
             dt.stiff_coef,
         );
+        if stress != Stress::Explicit {
+            add_stress_stiffness(m, dt, x, w, cell, free, stress == Stress::Projected);
+        }
         scatter_cell(m, w, k, cell, dt.stiff_coef * m.lambda);
     }
     assemble_cable_stiffness(m, x, tension_n, dt.beta * dt.beta, w);
+    if stress != Stress::Explicit {
+        cable_turn_residual(m, dt, x, tension_n, w, free);
+    }
     for f in friction {
         w.matrix
             .add_node_block(&m.pattern, f.node, &(f.damping * dt.h));
+    }
+}
+
+/// The cell's stress stiffness K_σ at the start `x` (rotations polar there), made
+/// implicit: β² K_σ joins the cell's blocks and −β K_σ (x̂ + β v_guess − x) the residual,
+/// so the end-of-step elastic force is linearised with the full tangent.
+fn add_stress_stiffness(
+    m: &RobotModel,
+    dt: StepSize,
+    x: &[Vector3<f64>],
+    w: &mut Work,
+    cell: &Cell,
+    free: usize,
+    positive_only: bool,
+) {
+    let n = cell.nodes.len();
+    let r = cell_rotations(cell, &w.start_rot);
+    w.stress_blocks.clear();
+    w.stress_blocks.resize(n * n, Matrix3::zeros());
+    cell.add_stress_stiffness_blocks(
+        r,
+        x,
+        m.mu,
+        m.lambda,
+        1.0,
+        positive_only,
+        &mut w.stress_blocks,
+    );
+    let d: [Vector3<f64>; crate::sim::cell::MAX_NODES] = std::array::from_fn(|a| {
+        cell.nodes.get(a).map_or(Vector3::zeros(), |&i| {
+            w.x_hat[i] + w.v_guess[i] * dt.beta - x[i]
+        })
+    });
+    let beta2 = dt.beta * dt.beta;
+    for a in 0..n {
+        for b in a..n {
+            let block = w.stress_blocks[a * n + b];
+            w.cell_blocks[a * n + b] += block * beta2;
+            if cell.nodes[a] < free {
+                w.residual[cell.nodes[a]] -= block * d[b] * dt.beta;
+            }
+            if b != a && cell.nodes[b] < free {
+                w.residual[cell.nodes[b]] -= block.transpose() * d[a] * dt.beta;
+            }
+        }
     }
 }
 
@@ -243,6 +312,47 @@ pub(super) fn assemble_cable_stiffness(
                 for b in a..seg.nodes.len() {
                     let block = h_seg * (seg.weights[a] * seg.weights[b]);
                     w.matrix.add_block(&m.pattern, seg.stencil, a, b, &block);
+                }
+            }
+        }
+    }
+}
+
+/// The turn of the taut cables' forces over the step, with the start's tensions:
+/// −β T ∇²L (x̂ + β v_guess − x) into the residual, the counterpart of their geometric
+/// stiffness in the matrix.
+fn cable_turn_residual(
+    m: &RobotModel,
+    dt: StepSize,
+    x: &[Vector3<f64>],
+    tension_n: &[f64; 4],
+    w: &mut Work,
+    free: usize,
+) {
+    for (k, segments) in m.cable_segments.iter().enumerate() {
+        let tension = tension_n[k];
+        if tension <= 0.0 {
+            continue;
+        }
+        for seg in segments {
+            let at = |p: &dyn Fn(usize) -> Vector3<f64>| -> Vector3<f64> {
+                seg.nodes
+                    .iter()
+                    .zip(&seg.weights)
+                    .map(|(&n, &c)| p(n) * c)
+                    .sum()
+            };
+            let d = at(&|n| x[n]);
+            let length = d.norm();
+            if length < 1e-9 {
+                continue;
+            }
+            let u = d / length;
+            let motion = at(&|n| w.x_hat[n] + w.v_guess[n] * dt.beta - x[n]);
+            let pull = (motion - u * u.dot(&motion)) * (dt.beta * tension / length);
+            for (&n, &c) in seg.nodes.iter().zip(&seg.weights) {
+                if n < free {
+                    w.residual[n] -= pull * c;
                 }
             }
         }

@@ -10,8 +10,28 @@
 //! robot (206 mm free) swings at the rod's period (0.5626 s against 0.5592 s) but keeps
 //! ×0.981 of its amplitude per period where the rod with the same damping keeps ×0.904;
 //! undamped, θ = 0.5 diverges within a second, and θ = 0.65 gains energy at E = 100 kPa and
-//! at 10 MPa (it holds at the default 1 MPa; commit `ea93cee`). Making the stress stiffness
-//! implicit is open; what was tried is in the crate docs' known limits.
+//! at 10 MPa (it holds at the default 1 MPa; commit `ea93cee`).
+//!
+//! `WorldConfig::implicit_stress` (experimental, off) linearises with the full tangent
+//! instead: the cells' stress stiffness K_σ (`Cell::add_stress_stiffness_blocks`) joins
+//! the matrix and its share of the predicted motion the residual, and so does the taut
+//! cables' geometric stiffness, whose residual counterpart the default leaves out (with
+//! K_σ implicit and that counterpart missing, a pulled robot swings in a limit cycle even
+//! at θ = 1). Where the tangent is indefinite (a body compressed beyond its buckling load
+//! with no cable holding it, just after a release), each point's K_σ keeps only its
+//! positive part. Statics are unchanged (the same residual at rest). `endonav validate
+//! --implicit-stress --json > assets/measurements/validate-implicit-stress.json` measures:
+//! θ = 0.65 never gains energy over a period at 0.1, 1 or 10 MPa, and θ = 0.5 no longer
+//! diverges but drifts by 0.49, 2.8 and 1.9 E(0); the released swing keeps only ×0.560
+//! of its amplitude per period (the rod ×0.904). One linearisation of a large turn pours
+//! the swing's energy into stiff modes: undamped, θ = 0.5 takes E from E(0) to 8 E(0) of
+//! mostly elastic energy within five steps when only the projected K_σ is used, and θ =
+//! 0.65 stops the swing within a period. Newton iterations on the same tangent converge
+//! quadratically while no cable is pulled, only linearly (ratio about 0.6) during a pull
+//! with stiffness damping (whose rotation derivative the tangent lacks), and without a
+//! line search they can invert an element; a second-order integrator with damping of the
+//! stiff modes (BDF2 keeps ×0.94 per period of the first mode at 1/30 s, θ = 0.65 ×0.71)
+//! is the other half of the fix. The policies are trained without the option.
 //!
 //! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
 //! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
@@ -129,6 +149,7 @@ struct Work {
     cell_forces: Vec<Vector3<f64>>,
     cell_c: Vec<Vector3<f64>>,
     cell_blocks: Vec<Matrix3<f64>>,
+    stress_blocks: Vec<Matrix3<f64>>,
     /// The start's point rotations as matrices, for the sub-step's linearisation.
     start_rot: Vec<Matrix3<f64>>,
     /// The new polar rotations, warm-started from the start's.
@@ -225,6 +246,7 @@ impl World {
             cell_forces: Vec::new(),
             cell_c: Vec::new(),
             cell_blocks: Vec::new(),
+            stress_blocks: Vec::new(),
             start_rot: vec![Matrix3::identity(); model.point_count],
             rot_new: vec![UnitQuaternion::identity(); model.point_count],
             rhs: Mat::zeros(m, 5),

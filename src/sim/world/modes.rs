@@ -72,7 +72,15 @@ impl World {
         for (k, cell) in m.cells[..m.active_cells(free)].iter().enumerate() {
             let r = cell_rotations(cell, &w.start_rot);
             cell_blocks(m, (&mut w.cell_blocks, &mut w.cell_c), cell, r, 1.0);
-            cell.add_stress_stiffness_blocks(r, &st.x, m.mu, m.lambda, 1.0, &mut w.cell_blocks);
+            cell.add_stress_stiffness_blocks(
+                r,
+                &st.x,
+                m.mu,
+                m.lambda,
+                1.0,
+                false,
+                &mut w.cell_blocks,
+            );
             scatter_cell(m, w, k, cell, m.lambda);
         }
         assemble_cable_stiffness(m, &st.x, &st.tension_n, 1.0, w);

@@ -4,14 +4,15 @@
 //! result, the checks and the new points' polar rotations, and the commit. Nothing is
 //! written to the world's state before every check has passed.
 //!
-//! The step is linearly implicit, as SOFA's: the elastic forces at the end of the step are
-//! linearised with the points' rotations frozen at the start, so the stress (geometric)
-//! part of the stiffness acts explicitly (making it implicit is open work, see the crate
-//! docs). A sub-step reports how far its points turned, so that [`World::step`] can take a
-//! fast turn in shorter sub-steps.
+//! The step is linearly implicit, as SOFA's: by default the elastic forces at the end of
+//! the step are linearised with the points' rotations frozen at the start, so the stress
+//! (geometric) part of the stiffness acts explicitly. With `WorldConfig::implicit_stress`
+//! the linearisation takes the full tangent instead (see `world`'s notes on the
+//! integrator). A sub-step reports how far its points turned, so that [`World::step`] can
+//! take a fast turn in shorter sub-steps.
 
 use super::assemble::{
-    assemble_matrix, fixed_terms, linearise_cables, residual, rotation_matrices,
+    Stress, assemble_matrix, fixed_terms, linearise_cables, residual, rotation_matrices,
 };
 use super::constraints::{Solved, solve_constraints};
 use super::{Work, World, WorldState};
@@ -74,12 +75,17 @@ impl World {
         rotation_matrices(m, &st.point_rot, free, &mut w.start_rot);
         fixed_terms(m, dt, st, w, &self.external, free, explicit);
         w.rot_new.clone_from(&st.point_rot);
-        residual(m, dt, w, &friction, free);
-        assemble_matrix(m, dt, &st.x, &st.tension_n, w, &friction, free);
+        linearise(
+            m,
+            dt,
+            w,
+            &friction,
+            free,
+            (&st.x, &st.tension_n),
+            &mut clock,
+        )?;
         let g = linearise_cables(m, dt, &st.x, w, tendon_mm);
         w.phases.assembly_ms += lap(&mut clock);
-        w.matrix.factorize(&m.pattern)?;
-        w.phases.factor_ms += lap(&mut clock);
         let solved = solve_constraints(m, dt, w, wall, free, g, &st.contacts);
         w.phases.solve_ms += lap(&mut clock);
 
@@ -92,6 +98,38 @@ impl World {
         commit(st, w, solved.tension_n, tendon_mm, insert_mm, dt.h);
         Ok(turn_rad)
     }
+}
+
+/// The residual and the factorized matrix at positions and tensions `at`, timed into the
+/// phases: with `WorldConfig::implicit_stress` the exact tangent, or where that is
+/// indefinite (a body compressed beyond its buckling load with no cable holding it, as
+/// just after a release) the projected one.
+fn linearise(
+    m: &RobotModel,
+    dt: StepSize,
+    w: &mut Work,
+    friction: &[FrictionDamping],
+    free: usize,
+    at: (&[Vector3<f64>], &[f64; 4]),
+    clock: &mut Instant,
+) -> Result<(), Divergence> {
+    let tries: &[Stress] = if m.config.implicit_stress {
+        &[Stress::Exact, Stress::Projected]
+    } else {
+        &[Stress::Explicit]
+    };
+    let mut last = Ok(());
+    for &stress in tries {
+        residual(m, dt, w, friction, free);
+        assemble_matrix(m, dt, at, w, friction, free, stress);
+        w.phases.assembly_ms += lap(clock);
+        last = w.matrix.factorize(&m.pattern);
+        w.phases.factor_ms += lap(clock);
+        if last.is_ok() {
+            break;
+        }
+    }
+    last
 }
 
 /// The predicted positions x̂ and the velocity guess: a node outside the box starts from
