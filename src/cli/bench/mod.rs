@@ -50,6 +50,10 @@ pub struct BenchArgs {
     /// of the errors, non-finite states, step times and unsure contact solves.
     #[arg(long, value_name = "N")]
     pub soak: Option<usize>,
+    /// Time the free scene with the experimental implicit stress stiffness
+    /// (`WorldConfig::implicit_stress`).
+    #[arg(long)]
+    pub implicit_stress: bool,
 }
 
 /// Largest tendon increment per step in the benchmark (mm), the RL action scale.
@@ -201,6 +205,11 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
         trainer,
         ..
     } = *args;
+    if args.implicit_stress && (args.soak.is_some() || args.scene.is_some()) {
+        return Err(CliError::input(
+            "--implicit-stress times the free scene only; it takes no --scene or --soak",
+        ));
+    }
     match (args.soak, args.scene.as_deref()) {
         (Some(0), _) => return Err(CliError::input("--soak must be at least 1 step")),
         (Some(_), Some(_)) => {
@@ -221,7 +230,11 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
     let mesh = RobotGeometry::default()
         .build()
         .map_err(|e| CliError::run(e.to_string()))?;
-    let mut world = World::new(WorldConfig::default(), &mesh)?;
+    let config = WorldConfig {
+        implicit_stress: args.implicit_stress,
+        ..WorldConfig::default()
+    };
+    let mut world = World::new(config, &mesh)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let limit = world.model().config.tendon_limit_mm;
     let [lo, hi] = world.model().config.box_pose.insert_range_mm;
