@@ -246,11 +246,17 @@ impl Cell {
             // is (g_a×)ᵀ N (g_b×) with N = μ I − T: the point's part is PSD iff N is.
             let N = Matrix3::identity() * mu - m_inv * (2.0 * mu - lambda * theta);
             let N = if positive_only { positive_part(N) } else { N };
-            let w = coef * p.weight_m3;
-            for (i, (sa, ga)) in p.corners.iter().enumerate() {
-                for (sb, gb) in p.corners.iter().skip(i) {
-                    let local = ga.cross_matrix().transpose() * N * gb.cross_matrix();
-                    let block = R * local * R.transpose() * w;
+            // In the world frame: R (g×) Rᵀ = (R g)×, so N and the gradients turn once.
+            let N_world = R * N * R.transpose() * (coef * p.weight_m3);
+            let g_cross: [Matrix3<f64>; MAX_NODES] = std::array::from_fn(|k| {
+                p.corners
+                    .get(k)
+                    .map_or(Matrix3::zeros(), |(_, g)| (R * g).cross_matrix())
+            });
+            for (i, (sa, _)) in p.corners.iter().enumerate() {
+                let left = g_cross[i].transpose() * N_world;
+                for (j, (sb, _)) in p.corners.iter().enumerate().skip(i) {
+                    let block = left * g_cross[j];
                     if sa <= sb {
                         blocks[sa * n + sb] += block;
                     } else {

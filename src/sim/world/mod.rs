@@ -32,10 +32,10 @@
 //! line search they can invert an element; a second-order integrator with damping of the
 //! stiff modes (BDF2 keeps ×0.94 per period of the first mode at 1/30 s, θ = 0.65 ×0.71)
 //! is the other half of the fix. The policies are trained without the option. It costs
-//! ×1.4–2.0 a step: medians 8.8–9.0 ms against 4.5–6.3 ms, p95 16 ms where the projected
-//! fallback assembles and factorizes again (three interleaved pairs of `endonav bench
-//! --json --steps 1000 [--implicit-stress]`, a loaded 2-core VM); the stress blocks are
-//! rotated per corner pair, which a per-point rotation of N and the gradients would save.
+//! ×1.3 a step: medians 4.72–4.80 ms against 3.62–3.71 ms, p95 8.5–8.8 ms where the
+//! projected fallback assembles and factorizes again (two interleaved pairs of `endonav
+//! bench --json --steps 1000 [--implicit-stress]`, 2-core VM, commit `deed0e6` plus the
+//! stress blocks built in the world frame, which took it from ×1.4–2.0).
 //!
 //! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
 //! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
