@@ -34,8 +34,8 @@
 //! is the other half of the fix. The policies are trained without the option. It costs
 //! ×1.3 a step: medians 4.72–4.80 ms against 3.62–3.71 ms, p95 8.5–8.8 ms where the
 //! projected fallback assembles and factorizes again (two interleaved pairs of `endonav
-//! bench --json --steps 1000 [--implicit-stress]`, 2-core VM, commit `deed0e6` plus the
-//! stress blocks built in the world frame, which took it from ×1.4–2.0).
+//! bench --json --steps 1000 [--implicit-stress]`, 2-core VM, commit `707d2a1`, whose
+//! stress blocks built in the world frame took it from ×1.4–2.0).
 //!
 //! Each sub-step assembles the exact warped system (1 + βα) M + (β β_K + β²) R K Rᵀ, β = θh,
 //! plus the cables' geometric stiffness, and factorizes it (see `solver`). Forces are the
