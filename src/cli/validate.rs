@@ -1,6 +1,7 @@
-//! `endonav validate [--mesh M.msh] [--json] [--implicit-stress]`: the simulator against the independent rod
-//! reference (`validate::rod`), on the default robot or on a user's mesh, each figure beside
-//! its reference with the relative error and the tolerance it must meet.
+//! `endonav validate [--mesh M.msh] [--json] [--implicit-stress]`: the simulator against
+//! the independent rod reference (`validate::rod`), on the default robot or on a user's
+//! mesh, each figure beside its reference with the relative error and the tolerance it
+//! must meet.
 //!
 //! - `tendon_bending`: one tendon pulled by Δ (the others released, gravity off), the tip
 //!   angle against the rod's (5 %).

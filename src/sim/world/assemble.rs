@@ -17,7 +17,7 @@
 use super::{Work, WorldState};
 use crate::sim::cell::Cell;
 use crate::sim::contact::FrictionDamping;
-use crate::sim::model::{RobotModel, StepSize};
+use crate::sim::model::{CableSegment, RobotModel, StepSize};
 use crate::util::units::mm_to_m;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
 
@@ -159,9 +159,9 @@ pub(super) fn residual(
 
 /// The system matrix of the `free` nodes with the start's rotations `w.start_rot`, and the
 /// cables' geometric stiffness at positions `x` with tensions `tension_n` (the
-/// linearisation point); factorized by the
-/// caller. With `stress` it adds the full tangent's stress part, and its counterpart to the
-/// residual (so [`residual`] must have run first).
+/// linearisation point); factorized by the caller. With `stress` it adds the full
+/// tangent's stress part, and its counterpart to the residual (so [`residual`] must have
+/// run first).
 pub(super) fn assemble_matrix(
     m: &RobotModel,
     dt: StepSize,
@@ -296,17 +296,9 @@ pub(super) fn assemble_cable_stiffness(
             continue;
         }
         for seg in segments {
-            let d: Vector3<f64> = seg
-                .nodes
-                .iter()
-                .zip(&seg.weights)
-                .map(|(&n, &c)| x[n] * c)
-                .sum();
-            let length = d.norm();
-            if length < 1e-9 {
+            let Some((u, length)) = segment_direction(seg, x) else {
                 continue;
-            }
-            let u = d / length;
+            };
             let h_seg = (Matrix3::identity() - u * u.transpose()) * (coef * tension / length);
             for a in 0..seg.nodes.len() {
                 for b in a..seg.nodes.len() {
@@ -335,20 +327,15 @@ fn cable_turn_residual(
             continue;
         }
         for seg in segments {
-            let at = |p: &dyn Fn(usize) -> Vector3<f64>| -> Vector3<f64> {
-                seg.nodes
-                    .iter()
-                    .zip(&seg.weights)
-                    .map(|(&n, &c)| p(n) * c)
-                    .sum()
-            };
-            let d = at(&|n| x[n]);
-            let length = d.norm();
-            if length < 1e-9 {
+            let Some((u, length)) = segment_direction(seg, x) else {
                 continue;
-            }
-            let u = d / length;
-            let motion = at(&|n| w.x_hat[n] + w.v_guess[n] * dt.beta - x[n]);
+            };
+            let motion: Vector3<f64> = seg
+                .nodes
+                .iter()
+                .zip(&seg.weights)
+                .map(|(&n, &c)| (w.x_hat[n] + w.v_guess[n] * dt.beta - x[n]) * c)
+                .sum();
             let pull = (motion - u * u.dot(&motion)) * (dt.beta * tension / length);
             for (&n, &c) in seg.nodes.iter().zip(&seg.weights) {
                 if n < free {
@@ -357,6 +344,19 @@ fn cable_turn_residual(
             }
         }
     }
+}
+
+/// A cable segment's unit direction and length (m) at positions `x`; `None` for a
+/// collapsed segment, which has no direction.
+fn segment_direction(seg: &CableSegment, x: &[Vector3<f64>]) -> Option<(Vector3<f64>, f64)> {
+    let d: Vector3<f64> = seg
+        .nodes
+        .iter()
+        .zip(&seg.weights)
+        .map(|(&n, &c)| x[n] * c)
+        .sum();
+    let length = d.norm();
+    (length >= 1e-9).then(|| (d / length, length))
 }
 
 /// Cable lengths and Jacobians at positions `at` (the start, into `w.grads`), and each
