@@ -183,6 +183,7 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
     core.train_steps = steps;
     core.train_budget_auto = false;
     core.train_budget = Duration::from_millis(20);
+    core.train_on_worker = false; // the frame runs the slices: its budget is checked
     // Each clock read advances 3 ms: a 20 ms budget fits ceil(20 / 3) = 7 slices.
     let clock = TickClock::new(3);
     frame(
@@ -192,12 +193,12 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
         vec![Command::StartTraining { from_policy: false }],
     );
     let mut frames = 1;
-    let mut last_step = core.training.as_ref().unwrap().trainer.global_step();
+    let mut last_step = core.training.as_ref().unwrap().progress.global_step;
     let mut stalled = 0;
     while core.training.as_ref().unwrap().running {
         frame(&mut core, &clock, Default::default(), Vec::new());
         frames += 1;
-        let t = &core.training.as_ref().unwrap().trainer;
+        let t = &core.training.as_ref().unwrap().progress;
         let spent = core.last_frame.train_s;
         // The budget is overshot by at most one slice (3 ms), plus the frame's own read.
         assert!(
@@ -206,48 +207,24 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
         );
         // 7 environment steps a frame: a vector step of 8 completes at least every second
         // collecting frame.
-        stalled = if t.global_step() > last_step || !t.is_collecting() {
+        stalled = if t.global_step > last_step || !t.collecting {
             0
         } else {
             stalled + 1
         };
         assert!(stalled < 2, "frame {frames}: no progress");
-        last_step = t.global_step();
+        last_step = t.global_step;
         assert!(frames < 2000, "training did not finish");
     }
     let session = core.training.as_ref().unwrap();
-    assert_eq!(session.trainer.global_step(), steps);
+    assert_eq!(session.progress.global_step, steps);
     assert_eq!(
         session.metrics.len(),
         1,
         "one update of 2048 steps gives one plot point"
     );
 
-    // The same run headless.
-    let out = dir.join("run");
-    let (code, _, err) = common::endonav(&[
-        "train",
-        "--env",
-        "free-cylinder",
-        "--steps",
-        "2048",
-        "--seed",
-        "7",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let headless: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
-    let app_csv = endonav::rl::metrics::to_csv(&session.metrics[..1]);
-    let app: Vec<&str> = app_csv.lines().nth(1).unwrap().split(',').collect();
-    for ((name, a), b) in header.iter().zip(&app).zip(&headless) {
-        if *name == "wall_s" || *name == "SPS" {
-            continue; // timing
-        }
-        assert_eq!(a, b, "{name}: app {a} vs train {b}");
-    }
+    assert_matches_headless_run(&dir.join("run"), &session.metrics);
     // Saved from the app, the run is a run folder: `train --resume` continues it, and the
     // app loads it back as a paused training run with its plots.
     let saved = dir.join("app-run");
@@ -277,7 +254,7 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
         .as_ref()
         .expect("a run folder resumes training");
     assert_eq!(
-        (resumed.trainer.global_step(), resumed.metrics.len()),
+        (resumed.progress.global_step, resumed.metrics.len()),
         (steps, 1)
     );
     assert!(!resumed.running);
@@ -301,6 +278,85 @@ fn training_frames_respect_the_budget_to_one_slice_and_match_the_train_command()
     );
     assert_eq!(core.mode, Mode::Policy);
     assert!(core.policy_running());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `endonav train --env free-cylinder --steps 2048 --seed 7` gives the app's `metrics`,
+/// timing columns aside.
+fn assert_matches_headless_run(out: &std::path::Path, metrics: &[endonav::rl::UpdateMetrics]) {
+    let (code, _, err) = common::endonav(&[
+        "train",
+        "--env",
+        "free-cylinder",
+        "--steps",
+        "2048",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let headless: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let app_csv = endonav::rl::metrics::to_csv(&metrics[..1]);
+    let app: Vec<&str> = app_csv.lines().nth(1).unwrap().split(',').collect();
+    for ((name, a), b) in header.iter().zip(&app).zip(&headless) {
+        if *name == "wall_s" || *name == "SPS" {
+            continue; // timing
+        }
+        assert_eq!(a, b, "{name}: app {a} vs train {b}");
+    }
+}
+
+#[test]
+fn training_on_the_worker_thread_matches_the_train_command_and_pauses_outside_training() {
+    let dir = common::scratch("app-train-worker");
+    let mut core = AppCore::new(Task::FreeCylinder, None).unwrap();
+    core.train_seed = 7;
+    core.train_steps = 2048;
+    assert!(core.train_on_worker, "natively the worker trains");
+    let clock = endonav::app::core::SystemClock::default();
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::StartTraining { from_policy: false }],
+    );
+    assert!(core.training.as_ref().unwrap().on_worker());
+    // Outside training mode the worker holds between two slices.
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::SetMode(Mode::Teleop)],
+    );
+    let held = core.training.as_ref().unwrap().progress.slices;
+    std::thread::sleep(Duration::from_millis(200));
+    let session = core.training.as_ref().unwrap();
+    assert_eq!(session.trainer().trainer.slices_run(), held);
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::SetMode(Mode::Training)],
+    );
+    let mut frames = 0;
+    while core.training.as_ref().unwrap().running {
+        std::thread::sleep(Duration::from_millis(30));
+        frame(&mut core, &clock, Default::default(), Vec::new());
+        frames += 1;
+        assert!(frames < 20_000, "training did not finish");
+    }
+    let session = core.training.as_ref().unwrap();
+    assert_eq!(session.progress.global_step, 2048);
+    assert_eq!(session.metrics.len(), 1);
+    assert_eq!(
+        session.view_env.world().steps(),
+        session.trainer().trainer.envs()[0].world().steps(),
+        "the view shows the first training environment"
+    );
+    assert_matches_headless_run(&dir.join("run"), &session.metrics);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

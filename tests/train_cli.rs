@@ -252,6 +252,35 @@ fn a_navigation_policy_trains_evaluates_and_follows_the_circle() {
         "3",
     ]);
     assert!(out.contains("done after 2 updates"), "{out}");
+    // On one thread instead of every core, the first update is the same, timing aside.
+    let one = dir.join("one-thread");
+    ok(&[
+        "train",
+        "--env",
+        "free-cylinder",
+        "--out",
+        s(&one),
+        "--steps",
+        "4096",
+        "--seed",
+        "3",
+        "--threads",
+        "1",
+        "--stop-after-updates",
+        "1",
+    ]);
+    let row = |run: &Path| -> Vec<String> {
+        let csv = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let values = csv.lines().nth(1).unwrap().split(',');
+        header
+            .iter()
+            .zip(values)
+            .filter(|(h, _)| !matches!(**h, "wall_s" | "SPS"))
+            .map(|(h, v)| format!("{h}={v}"))
+            .collect()
+    };
+    assert_eq!(row(&one), row(&run));
     let meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("policy/policy.json")).unwrap())
             .unwrap();

@@ -21,6 +21,7 @@
 //! train 200              start training (from the loaded policy) and run 200 frames
 //! train-scratch 200      the same from scratch
 //! seed 7                 seed of the next training run
+//! train-threads 2        threads of the next training run's worker (default 1)
 //! training-env hidden    hide (or show) the training environment: training gets more time
 //! resolution 1           3D view resolution relative to the window (0.25 to 1)
 //! screenshot NAME        save DIR/NAME.png (the whole window)
@@ -30,8 +31,9 @@
 //!
 //! Every frame advances 1/30 s of simulated time at speed 1 (one control step), whatever
 //! the machine, so a script gives the same run everywhere, in the window and headless.
-//! Training frames are the exception: the trainer's share of a frame is wall time, so how
-//! far it gets in N frames depends on the machine. After each instruction the
+//! Training frames are the exception: the trainer runs on a worker thread by wall time
+//! (in the browser, for a share of each frame), so how far it gets in N frames depends on
+//! the machine. After each instruction the
 //! runner logs the robot's state; the report (`DIR/autotest.json`) has that log, the
 //! screenshots, and the frame-time median and p95 (real time).
 
@@ -84,6 +86,8 @@ pub enum Instr {
     },
     /// Seed of the next training run.
     Seed(u64),
+    /// Threads of the next training run.
+    TrainThreads(usize),
     /// 3D view resolution.
     Resolution(f32),
     /// Save a screenshot.
@@ -168,7 +172,8 @@ fn arity(head: &str) -> Option<usize> {
         "real-time" | "release" => 0,
         "scene" | "mode" | "view" | "press" | "frames" | "click-point" | "waypoint-point"
         | "grab-point" | "drag-point" | "open-recording" | "target" | "wait-policy" | "train"
-        | "train-scratch" | "seed" | "resolution" | "screenshot" | "bench" | "training-env" => 1,
+        | "train-scratch" | "seed" | "train-threads" | "resolution" | "screenshot" | "bench"
+        | "training-env" => 1,
         _ => return None,
     })
 }
@@ -263,6 +268,15 @@ fn parse_line(line: &str) -> Result<Instr, AppError> {
                 .parse()
                 .map_err(|_| AppError::Input("seed needs a whole number".into()))?,
         ),
+        "train-threads" => Instr::TrainThreads(
+            need(head, arg)?
+                .parse()
+                .ok()
+                .filter(|n| (1..=64).contains(n))
+                .ok_or_else(|| {
+                    AppError::Input("train-threads needs a count from 1 to 64".into())
+                })?,
+        ),
         "resolution" => {
             let r: f32 = need(head, arg)?
                 .parse()
@@ -348,6 +362,7 @@ impl Runner {
                     Instr::Command(_) | Instr::Press(_) | Instr::ClickPoint(..) => 1,
                     Instr::Size(..)
                     | Instr::Seed(_)
+                    | Instr::TrainThreads(_)
                     | Instr::Screenshot(_)
                     | Instr::Resolution(_)
                     | Instr::Bench(_)
@@ -355,6 +370,7 @@ impl Runner {
                 };
                 match &instr {
                     Instr::Seed(s) => app.core.train_seed = *s,
+                    Instr::TrainThreads(n) => app.core.train_threads = *n,
                     Instr::RealTime => app.fixed_dt_s = None,
                     Instr::Bench(n) => self.bench = Some(app.core.bench_steps(*n)),
                     Instr::Resolution(r) => app.render_scale = Some(*r),
@@ -452,8 +468,8 @@ fn state_entry(line: usize, text: &str, frames: u64, app: &AppUi) -> Value {
     let world = env.world();
     let training = core.training.as_ref().map(|t| {
         json!({
-            "global_step": t.trainer.global_step(),
-            "updates": t.trainer.updates(),
+            "global_step": t.progress.global_step,
+            "updates": t.progress.updates,
             "plot_points": t.metrics.len(),
             "running": t.running,
         })

@@ -68,6 +68,10 @@ pub struct TrainArgs {
     /// `metrics.csv` are then those of the whole run.
     #[arg(long = "stop-after-updates")]
     pub stop_after_updates: Option<u64>,
+    /// Threads the environments are stepped on (0: every core); overrides the settings'
+    /// `threads`, also on --resume. The run does not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
     /// the cavity (default: the shipped assets/stomach/stomach.obj).
     #[arg(long)]
@@ -108,6 +112,9 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
     };
     if let Some(n) = args.checkpoint_every {
         config.checkpoint_every = n;
+    }
+    if let Some(n) = args.threads {
+        config.threads = n;
     }
     let budget = Budget {
         steps: args.steps,
@@ -215,6 +222,9 @@ fn resume(dir: &Path, budget: Budget, args: &TrainArgs) -> Result<String, CliErr
     } = load_checkpoint(dir, budget)?;
     if let Some(n) = args.checkpoint_every {
         state.config.checkpoint_every = n;
+    }
+    if let Some(n) = args.threads {
+        state.config.threads = n;
     }
     let info = RunInfo {
         task,

@@ -227,6 +227,17 @@ impl NavEnv {
         self.observation()
     }
 
+    /// Takes on the robot, target and episode progress of `other`, an environment of the
+    /// same robot: what a view of it draws (the seed stays this one's).
+    pub fn mirror(&mut self, other: &NavEnv) {
+        self.world.mirror(&other.world);
+        self.target_mm = other.target_mm;
+        self.tendon_mm = other.tendon_mm;
+        self.insert_mm = other.insert_mm;
+        self.last_axial_mm = other.last_axial_mm;
+        self.steps = other.steps;
+    }
+
     /// Sets the target (mm) of the running episode, e.g. for a clicked point.
     pub fn set_target(&mut self, target_mm: [f64; 3]) {
         self.target_mm = target_mm;

@@ -1,14 +1,16 @@
 //! The frame loop's state and its one step, [`AppCore::frame`], with no window, GPU or
 //! egui: each frame applies the input (held keys and discrete commands), advances the
 //! simulation by the control steps the elapsed time calls for (teleoperation or the policy
-//! toward the clicked target), advances the trainer within its per-frame time budget,
-//! and records what the panels and plots show. The window, the headless runner and the
+//! toward the clicked target), advances training (natively a worker thread trains and the
+//! frame reads its progress; in the browser the frame runs the trainer within a time
+//! budget), and records what the panels and plots show. The window, the headless runner and the
 //! tests all drive this same function; time comes in through a [`Clock`] so tests can
 //! simulate it.
 //!
 //! This file holds the state and the frame's outline; the input vocabulary is in
 //! `input.rs`, the control steps and the policy's runs (a clicked target, the Fig. 8
-//! circle) in `driving.rs`, training (its budget, start, save and load) in `training.rs`,
+//! circle) in `driving.rs`, training (its budget, start, save and load) in `training.rs`
+//! and the run with its worker thread in `session.rs`,
 //! and the picking and camera geometry in `framing.rs`. Those files add to [`AppCore`];
 //! none of them is needed to read this one.
 
@@ -16,10 +18,12 @@ mod driving;
 mod framing;
 pub mod grab;
 mod input;
+mod session;
 mod training;
 
 pub use framing::{default_camera, pick, tip_camera};
 pub use input::{Clock, Command, FrameInput, HeldKeys, Mode, SystemClock};
+pub use session::{Shared, TrainerProgress, TrainingSession};
 pub use training::{HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS};
 
 use super::error::AppError;
@@ -27,7 +31,7 @@ use super::scene::{SceneStatics, add_cut_data, scene_of, target_marker};
 use super::scenes::{self, LoadedScene};
 use crate::render::{Camera, RouteMarker, SceneData, SpringMarker, ViewMode, ViewOptions};
 use crate::rl::recording::{Recorder, Recording, Replayer};
-use crate::rl::{NavEnv, StepResult, Task, Trainer, UpdateMetrics};
+use crate::rl::{NavEnv, StepResult, Task};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -65,24 +69,6 @@ impl RouteKind {
             Self::Waypoints => "waypoints",
         }
     }
-}
-
-/// Training state shown in the app.
-pub struct TrainingSession {
-    /// The trainer (the same state machine `endonav train` runs).
-    pub trainer: Trainer<NavEnv>,
-    /// Not paused.
-    pub running: bool,
-    /// Every completed update, in order (the plots).
-    pub metrics: Vec<UpdateMetrics>,
-    /// Draw the first training environment in the 3D view.
-    pub show_env: bool,
-    /// Seed of the run.
-    pub seed: u64,
-    /// Initialised from the scene's policy.
-    pub from_policy: bool,
-    /// Started while a recording ran, which keeps its slice schedule.
-    pub recorded: bool,
 }
 
 /// One sample of the frame loop's timing.
@@ -168,6 +154,12 @@ pub struct AppCore {
     pub train_budget: Duration,
     /// Fit the budget each frame so the window keeps [`TARGET_FPS`] (else it is fixed).
     pub train_budget_auto: bool,
+    /// Train on a worker thread while the window draws (native); else the frame runs the
+    /// trainer's slices within its budget (the browser, which has no threads).
+    pub train_on_worker: bool,
+    /// Threads the next run's worker steps environments on (1 leaves the other cores to
+    /// drawing).
+    pub train_threads: usize,
     /// The training run, if one was started.
     pub training: Option<TrainingSession>,
     /// Seed for the next training run.
@@ -220,6 +212,8 @@ impl AppCore {
             step_time_s: 0.0,
             train_budget: Duration::from_millis(20),
             train_budget_auto: true,
+            train_on_worker: !super::platform::IN_BROWSER,
+            train_threads: 1,
             training: None,
             train_seed: 1,
             train_steps: 250_000,
@@ -235,7 +229,7 @@ impl AppCore {
     /// with the view on, else the app's own.
     pub fn shown_env(&self) -> &NavEnv {
         match &self.training {
-            Some(t) if self.mode == Mode::Training && t.show_env => &t.trainer.envs()[0],
+            Some(t) if self.mode == Mode::Training && t.show_env => &t.view_env,
             _ => &self.scene.env,
         }
     }
@@ -266,6 +260,9 @@ impl AppCore {
         if self.mode == Mode::Training {
             stats.train_s = self.train_frame(clock);
         } else {
+            if let Some(t) = &mut self.training {
+                t.hold();
+            }
             let start = clock.now();
             stats.sim_steps = self.sim_frame(input);
             stats.sim_s = (clock.now() - start).as_secs_f64();
@@ -368,7 +365,7 @@ impl AppCore {
         let recording = self.recorder.as_ref().map(|r| r.source().to_string());
         self.stop_recording();
         let recordings = std::mem::take(&mut self.recordings);
-        let dropped = self.training.as_ref().map(|t| t.trainer.global_step());
+        let dropped = self.training.as_ref().map(|t| t.progress.global_step);
         let old = self.scene.kind;
         *self = fresh;
         self.view = view;

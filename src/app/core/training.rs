@@ -34,11 +34,11 @@ impl AppCore {
             return;
         }
         let slice = self.training.as_ref().map_or(0.0, |t| {
-            let c = t.trainer.slice_costs();
-            if t.trainer.is_collecting() {
-                c.env_step_s
+            let p = &t.progress;
+            if p.collecting {
+                p.env_step_s
             } else {
-                c.minibatch_s
+                p.minibatch_s
             }
         });
         // With the training environment hidden, the user asked for speed: aim lower.
@@ -60,34 +60,39 @@ impl AppCore {
         self.train_budget = Duration::from_secs_f64(left);
     }
 
-    /// The trainer's share of this frame; returns the seconds it took.
+    /// The trainer's share of this frame; returns the seconds it took. On the worker the
+    /// frame only reads what it did; in the frame, the frame runs its slices first.
     pub(super) fn train_frame(&mut self, clock: &dyn Clock) -> f64 {
         let Some(t) = &mut self.training else {
             return 0.0;
         };
-        if !t.running || self.paused || t.trainer.is_done() {
-            return 0.0;
-        }
         let start = clock.now();
-        let slices_before = t.trainer.slices_run();
-        let metrics = t
-            .trainer
-            .run_for_clock(self.train_budget, &mut || clock.now() - start);
-        t.metrics.extend(metrics);
-        if let Some(r) = self.recorder.as_mut().filter(|_| t.recorded) {
-            let slices = (t.trainer.slices_run() - slices_before) as u32;
-            r.training_frame(slices, t.trainer.envs()[0].world().tip_mm());
+        let run = t.running && !self.paused && !t.progress.done;
+        let budget = self.train_budget;
+        let slices = t.sync(run, |trainer| {
+            trainer.run_for_clock(budget, &mut || clock.now() - start)
+        });
+        // A frame counts for the schedule if the trainer could run in it, or did.
+        if let Some(r) = self
+            .recorder
+            .as_mut()
+            .filter(|_| t.recorded && (run || slices > 0))
+        {
+            r.training_frame(slices as u32, t.view_env.world().tip_mm());
         }
-        if t.trainer.is_done() {
+        if t.progress.done && t.running {
             t.running = false;
-            self.status = format!("training done: {} steps", t.trainer.global_step());
+            self.status = format!("training done: {} steps", t.progress.global_step);
         }
         (clock.now() - start).as_secs_f64()
     }
 
     /// A new run on copies of the scene's environment, from scratch or from its policy.
     pub(super) fn start_training(&mut self, from_policy: bool) -> Result<(), AppError> {
-        let config = PpoConfig::default();
+        let config = PpoConfig {
+            threads: self.train_threads,
+            ..PpoConfig::default()
+        };
         let envs = vec![self.template.clone(); config.num_envs];
         let budget = Budget {
             steps: Some(self.train_steps),
@@ -106,15 +111,11 @@ impl AppCore {
         if let Some(r) = &mut self.recorder {
             r.start_training(self.train_seed, self.train_steps, &config, init_policy);
         }
-        self.training = Some(TrainingSession {
-            trainer,
-            running: true,
-            metrics: Vec::new(),
-            show_env: true,
-            seed: self.train_seed,
-            from_policy,
-            recorded: self.recorder.is_some(),
-        });
+        let mut session = TrainingSession::new(trainer, self.train_on_worker, true);
+        session.seed = self.train_seed;
+        session.from_policy = from_policy;
+        session.recorded = self.recorder.is_some();
+        self.training = Some(session);
         self.run = None;
         self.mode = Mode::Training;
         self.status = format!(
@@ -132,14 +133,16 @@ impl AppCore {
     /// The trained policy with its metadata (as `endonav train` writes it).
     pub fn trained_policy(&self) -> Option<Policy> {
         let t = self.training.as_ref()?;
+        let shared = t.trainer();
+        let trainer = &shared.trainer;
         let task = self.scene.kind;
         let meta = crate::rl::run_folder::policy_meta(
             task,
             Some(self.scene.env.config().tolerance_mm),
             t.seed,
-            t.trainer.describe_env(),
+            trainer.describe_env(),
         );
-        Some(t.trainer.policy(meta))
+        Some(trainer.policy(meta))
     }
 
     /// Pauses training and drives with what it learnt.
@@ -159,7 +162,7 @@ impl AppCore {
     pub(super) fn save_run(&mut self, dir: &Path) -> Result<(), AppError> {
         let t = self.training.as_ref().ok_or_else(nothing_trained)?;
         crate::rl::run_folder::save_run(
-            &t.trainer,
+            &t.trainer().trainer,
             dir,
             self.scene.kind,
             Some(self.scene.env.config().tolerance_mm),
@@ -185,7 +188,8 @@ impl AppCore {
     /// Resumes a run folder of this scene, paused, with its metrics for the plots.
     fn resume_run(&mut self, dir: &Path) -> Result<(), AppError> {
         let budget = Budget::default();
-        let c = crate::rl::run_folder::load_checkpoint(dir, budget)?;
+        let mut c = crate::rl::run_folder::load_checkpoint(dir, budget)?;
+        c.state.config.threads = self.train_threads; // no effect on the results
         if c.task != self.scene.kind {
             return Err(AppError::Refused(format!(
                 "{} is a {} run, not {}",
@@ -198,15 +202,10 @@ impl AppCore {
         let n = c.state.config.num_envs;
         let trainer = Trainer::resume(vec![self.template.clone(); n], c.state, c.model, c.optim)?;
         let metrics = crate::rl::metrics::read_csv(&dir.join("metrics.csv"))?;
-        self.training = Some(TrainingSession {
-            trainer,
-            running: false,
-            metrics,
-            show_env: true,
-            seed,
-            from_policy: false,
-            recorded: false,
-        });
+        let mut session = TrainingSession::new(trainer, self.train_on_worker, false);
+        session.metrics = metrics;
+        session.seed = seed;
+        self.training = Some(session);
         self.mode = Mode::Training;
         self.status = format!(
             "resumed {} (paused: Y or the panel continues)",

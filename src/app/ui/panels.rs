@@ -186,9 +186,7 @@ impl AppUi {
     fn timing_controls(&mut self, ui: &mut egui::Ui) {
         ui.heading("Timing");
         let step_ms = match &self.core.training {
-            Some(t) if self.core.mode == Mode::Training => {
-                s_to_ms(t.trainer.slice_costs().env_step_s)
-            }
+            Some(t) if self.core.mode == Mode::Training => s_to_ms(t.progress.env_step_s),
             _ => s_to_ms(self.core.step_time_s),
         };
         ui.label(format!("sim step {step_ms:.2} ms"));
@@ -247,6 +245,9 @@ impl AppUi {
             ui.add(egui::DragValue::new(&mut self.core.train_seed));
             ui.label("steps");
             ui.add(egui::DragValue::new(&mut self.core.train_steps).range(2048..=10_000_000));
+            ui.label("threads")
+                .on_hover_text("of the next run; the results do not depend on it");
+            ui.add(egui::DragValue::new(&mut self.core.train_threads).range(1..=64));
         });
         ui.horizontal(|ui| {
             ui.checkbox(&mut self.core.train_budget_auto, "auto");
@@ -307,13 +308,13 @@ impl AppUi {
     /// The running training: its progress, pause and view toggles, using and saving it.
     fn training_run_controls(&mut self, ui: &mut egui::Ui) {
         let Some(t) = &self.core.training else { return };
-        let tr = &t.trainer;
+        let tr = &t.progress;
         ui.label(format!(
             "{} steps, {} updates, {} episodes ({:.0} %), from {}",
-            tr.global_step(),
-            tr.updates(),
-            tr.episodes(),
-            100.0 * tr.progress(),
+            tr.global_step,
+            tr.updates,
+            tr.episodes,
+            100.0 * tr.progress,
             if t.from_policy {
                 "the loaded policy"
             } else {

@@ -477,6 +477,28 @@ impl<E: Environment> Trainer<E> {
         }
     }
 
+    /// Like [`Trainer::step_slice`], but steps every environment left in this vector step
+    /// at once, in parallel on the trainer's threads. It counts as one slice per
+    /// environment stepped, so that many [`Trainer::step_slice`] calls do the same work.
+    pub fn step_vector_slice(&mut self) -> Option<UpdateMetrics> {
+        match &self.phase {
+            Phase::Collect(_) => {
+                self.slices += self.collect(true) as u64;
+                None
+            }
+            Phase::Update(_) => {
+                self.slices += 1;
+                self.minibatch()
+            }
+        }
+    }
+
+    /// The threads environment steps run on (`PpoConfig::threads`, 0 resolved to every
+    /// core).
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
     /// Runs slices until `budget` of wall time has passed (at least one slice).
     pub fn run_for(&mut self, budget: Duration) -> Vec<UpdateMetrics> {
         let start = Instant::now();
@@ -515,7 +537,9 @@ impl<E: Environment> Trainer<E> {
                 return None;
             }
             match &self.phase {
-                Phase::Collect(_) => self.collect(true),
+                Phase::Collect(_) => {
+                    self.collect(true);
+                }
                 Phase::Update(_) => {
                     if let Some(m) = self.minibatch() {
                         return Some(m);

@@ -30,8 +30,9 @@ struct VectorStep {
 }
 
 impl<E: Environment> Trainer<E> {
-    /// Advances collection: one environment (`all` false) or every remaining one.
-    pub(super) fn collect(&mut self, all: bool) {
+    /// Advances collection: one environment (`all` false) or every remaining one; returns
+    /// how many were stepped.
+    pub(super) fn collect(&mut self, all: bool) -> usize {
         let start = Instant::now();
         if self.rollout.steps == 0 && matches!(self.phase, Phase::Collect(None)) {
             self.update_started = Instant::now();
@@ -58,6 +59,7 @@ impl<E: Environment> Trainer<E> {
         }
         self.costs
             .add_env_steps(stepped as u64, start.elapsed().as_secs_f64());
+        stepped
     }
 
     /// Steps the next environment (`all` false) or every remaining one in parallel;

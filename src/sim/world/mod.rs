@@ -344,6 +344,13 @@ impl World {
         self.state.clone_from(state);
     }
 
+    /// Takes on the state of `other`, a world of the same model, reusing this one's
+    /// buffers: a view of a world stepped elsewhere (the app draws a training environment
+    /// this way while a worker thread steps it).
+    pub fn mirror(&mut self, other: &World) {
+        self.state.clone_from(&other.state);
+    }
+
     /// Current node positions (m), world node order.
     pub fn positions(&self) -> &[Vector3<f64>] {
         &self.state.x
