@@ -5,10 +5,16 @@
 //! (`app::platform`).
 
 use super::autotest::{Next, Runner, frame_stats_ms};
-use super::core::SystemClock;
+use super::core::{HIDDEN_TARGET_FPS, Mode, SystemClock};
 use super::platform;
 use super::ui::{AppUi, Gpu};
 use std::path::PathBuf;
+use std::time::Duration;
+use web_time::Instant;
+
+/// While a worker thread trains, the window draws at most this often: a faster frame
+/// would only take the trainer's core (drawing on lavapipe runs on the same cores).
+pub const WORKER_TRAINING_FPS: f64 = 32.0;
 
 /// An autotest running in the window.
 pub struct WindowScript {
@@ -93,6 +99,7 @@ impl WindowApp {
 
 impl eframe::App for WindowApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let started = Instant::now();
         // egui may run a frame's pass twice; the script advances once per frame.
         if ui.ctx().current_pass_index() == 0 {
             self.step_script(ui.ctx());
@@ -110,7 +117,24 @@ impl eframe::App for WindowApp {
             }
             None => self.app.frame(ui, None, &self.clock),
         }
-        ui.ctx().request_repaint();
+        let core = &self.app.core;
+        let worker = match &core.training {
+            Some(t) if core.mode == Mode::Training && t.on_worker() && t.running => Some(t),
+            _ => None,
+        };
+        if let Some(t) = worker {
+            // With the training environment hidden the user asked for speed: fewer frames.
+            let fps = if t.show_env {
+                WORKER_TRAINING_FPS
+            } else {
+                HIDDEN_TARGET_FPS
+            };
+            let period = Duration::from_secs_f64(1.0 / fps);
+            ui.ctx()
+                .request_repaint_after(period.saturating_sub(started.elapsed()));
+        } else {
+            ui.ctx().request_repaint();
+        }
     }
 
     fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {

@@ -249,17 +249,20 @@ impl AppUi {
                 .on_hover_text("of the next run; the results do not depend on it");
             ui.add(egui::DragValue::new(&mut self.core.train_threads).range(1..=64));
         });
-        ui.horizontal(|ui| {
-            ui.checkbox(&mut self.core.train_budget_auto, "auto");
-            let mut budget_ms = s_to_ms(self.core.train_budget.as_secs_f64());
-            let slider = egui::Slider::new(&mut budget_ms, 2.0..=30.0).text("ms per frame");
-            if ui
-                .add_enabled(!self.core.train_budget_auto, slider)
-                .changed()
-            {
-                self.core.train_budget = Duration::from_secs_f64(ms_to_s(budget_ms));
-            }
-        });
+        // The frame's training budget only matters where the frame runs the trainer.
+        if !self.core.train_on_worker {
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut self.core.train_budget_auto, "auto");
+                let mut budget_ms = s_to_ms(self.core.train_budget.as_secs_f64());
+                let slider = egui::Slider::new(&mut budget_ms, 2.0..=30.0).text("ms per frame");
+                if ui
+                    .add_enabled(!self.core.train_budget_auto, slider)
+                    .changed()
+                {
+                    self.core.train_budget = Duration::from_secs_f64(ms_to_s(budget_ms));
+                }
+            });
+        }
         ui.horizontal(|ui| {
             if ui.button("train from scratch").clicked() {
                 self.pending
