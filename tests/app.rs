@@ -331,10 +331,12 @@ fn training_on_the_worker_thread_matches_the_train_command_and_pauses_outside_tr
         Default::default(),
         vec![Command::SetMode(Mode::Teleop)],
     );
-    let held = core.training.as_ref().unwrap().progress.slices;
+    // (the slice in flight when it was told may still finish)
     std::thread::sleep(Duration::from_millis(200));
-    let session = core.training.as_ref().unwrap();
-    assert_eq!(session.trainer().trainer.slices_run(), held);
+    let slices = || core.training.as_ref().unwrap().trainer().slices_run();
+    let held = slices();
+    std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(slices(), held);
     frame(
         &mut core,
         &clock,
@@ -353,7 +355,7 @@ fn training_on_the_worker_thread_matches_the_train_command_and_pauses_outside_tr
     assert_eq!(session.metrics.len(), 1);
     assert_eq!(
         session.view_env.world().steps(),
-        session.trainer().trainer.envs()[0].world().steps(),
+        session.trainer().envs()[0].world().steps(),
         "the view shows the first training environment"
     );
     assert_matches_headless_run(&dir.join("run"), &session.metrics);

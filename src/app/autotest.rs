@@ -21,7 +21,7 @@
 //! train 200              start training (from the loaded policy) and run 200 frames
 //! train-scratch 200      the same from scratch
 //! seed 7                 seed of the next training run
-//! train-threads 2        threads of the next training run's worker (default 1)
+//! train-threads 1        threads of the next training run's worker (default: every core)
 //! training-env hidden    hide (or show) the training environment: training gets more time
 //! resolution 1           3D view resolution relative to the window (0.25 to 1)
 //! screenshot NAME        save DIR/NAME.png (the whole window)

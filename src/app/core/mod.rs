@@ -23,7 +23,7 @@ mod training;
 
 pub use framing::{default_camera, pick, tip_camera};
 pub use input::{Clock, Command, FrameInput, HeldKeys, Mode, SystemClock};
-pub use session::{Shared, TrainerProgress, TrainingSession};
+pub use session::{TrainerProgress, TrainingSession};
 pub use training::{HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS};
 
 use super::error::AppError;
@@ -157,8 +157,8 @@ pub struct AppCore {
     /// Train on a worker thread while the window draws (native); else the frame runs the
     /// trainer's slices within its budget (the browser, which has no threads).
     pub train_on_worker: bool,
-    /// Threads the next run's worker steps environments on (1 leaves the other cores to
-    /// drawing).
+    /// Threads the next run's worker steps environments on (every core by default: the
+    /// worker only takes what drawing leaves).
     pub train_threads: usize,
     /// The training run, if one was started.
     pub training: Option<TrainingSession>,
@@ -213,7 +213,7 @@ impl AppCore {
             train_budget: Duration::from_millis(20),
             train_budget_auto: true,
             train_on_worker: !super::platform::IN_BROWSER,
-            train_threads: 1,
+            train_threads: crate::rl::environment::thread_count(0),
             training: None,
             train_seed: 1,
             train_steps: 250_000,

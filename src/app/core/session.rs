@@ -5,10 +5,13 @@
 //! trainer goes through the same slices in the same order, so the run is the one `endonav
 //! train` makes with the same seed, bit for bit.
 //!
-//! The frame thread reads the run once a frame ([`TrainingSession::sync`]): the updates
-//! completed since, the counters the panels show, and a copy of the first environment for
-//! the 3D view. It locks the trainer for that (and for saving or taking the policy), and
-//! the worker lets it in between two slices, so a frame waits at most one slice.
+//! After every slice the trainer publishes the updates it completed, the counters the
+//! panels show and a copy of its first environment; the frame thread reads that once a
+//! frame ([`TrainingSession::sync`]) without waiting for the slice in flight. It locks the
+//! trainer itself only to save the run or take its policy, and the worker lets it in
+//! between two slices. The worker runs at a lower priority than the window, which draws
+//! on the same cores with a software rasteriser: drawing comes first, training takes the
+//! rest.
 
 use crate::rl::{NavEnv, Trainer, UpdateMetrics};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -35,8 +38,6 @@ pub struct TrainingSession {
     pub progress: TrainerProgress,
     /// The first training environment as of this frame's sync: what the view draws.
     pub view_env: NavEnv,
-    /// The worker was last told to run.
-    worker_runs: bool,
 }
 
 /// The counters the panels, the status line and the autotest report show.
@@ -78,7 +79,6 @@ impl TrainingSession {
             recorded: false,
             progress,
             view_env,
-            worker_runs: false,
         }
     }
 
@@ -88,43 +88,39 @@ impl TrainingSession {
     }
 
     /// The trainer, locked (the worker pauses between two slices until the guard drops).
-    pub fn trainer(&self) -> MutexGuard<'_, Shared> {
-        self.host.lock()
+    pub fn trainer(&self) -> MutexGuard<'_, Trainer<NavEnv>> {
+        self.host.lock_trainer()
     }
 
-    /// Once a frame: tells the worker whether to run (`run`), then reads the updates
-    /// completed since the last sync into the plots, the counters and the first
-    /// environment. With the trainer in the frame, first runs its slices for
-    /// `slices` (given the trainer, returns the updates completed). Returns the slices run
-    /// since the last sync.
+    /// Once a frame: tells the worker whether to run (`run`), then reads what the trainer
+    /// published since the last sync: the updates completed (into the plots), the
+    /// counters and the first environment. With the trainer in the frame, first runs its
+    /// slices for `slices` (given the trainer, returns the updates completed). Returns the
+    /// slices run since the last sync.
     pub fn sync(
         &mut self,
         run: bool,
         slices: impl FnOnce(&mut Trainer<NavEnv>) -> Vec<UpdateMetrics>,
     ) -> u64 {
-        let on_worker = self.on_worker();
-        let mut shared = self.host.lock();
-        shared.run = run && on_worker;
-        self.worker_runs = shared.run;
-        if run && !on_worker {
-            let done = slices(&mut shared.trainer);
-            shared.finished.extend(done);
+        let shared = &*self.host.shared;
+        if self.host.worker.is_some() {
+            shared.run.store(run, Ordering::Release);
+        } else if run {
+            let mut trainer = self.host.lock_trainer();
+            let done = slices(&mut trainer);
+            shared.publish(&trainer, done);
         }
-        self.metrics.append(&mut shared.finished);
+        let mut published = lock(&shared.published);
+        self.metrics.append(&mut published.finished);
         let before = self.progress.slices;
-        self.progress = progress_of(&shared.trainer);
-        // Also with the view off: a recording keeps this environment's tip.
-        self.view_env.mirror(&shared.trainer.envs()[0]);
+        self.progress = published.progress;
+        self.view_env.mirror(&published.env);
         self.progress.slices - before
     }
-}
 
-impl TrainingSession {
-    /// Stops the worker between two slices (outside training mode), with a last sync.
+    /// Stops the worker between two slices (outside training mode).
     pub fn hold(&mut self) {
-        if self.worker_runs {
-            self.sync(false, |_| Vec::new());
-        }
+        self.host.shared.run.store(false, Ordering::Release);
     }
 }
 
@@ -143,33 +139,62 @@ fn progress_of(t: &Trainer<NavEnv>) -> TrainerProgress {
     }
 }
 
-/// What the frame thread and the worker share, behind one lock.
-pub struct Shared {
-    /// The trainer.
-    pub trainer: Trainer<NavEnv>,
-    /// The worker may run slices.
-    run: bool,
-    /// The worker ends.
-    quit: bool,
-    /// Updates completed and not yet read by the frame thread.
+/// What the trainer last published for the frame thread.
+struct Published {
+    /// Updates completed and not yet read.
     finished: Vec<UpdateMetrics>,
+    progress: TrainerProgress,
+    /// A copy of the first environment.
+    env: NavEnv,
+}
+
+/// What the frame thread and the worker share.
+struct Shared {
+    trainer: Mutex<Trainer<NavEnv>>,
+    published: Mutex<Published>,
+    /// The worker may run slices.
+    run: AtomicBool,
+    /// The worker ends.
+    quit: AtomicBool,
+    /// The frame thread waits for the trainer's lock: the worker lets it in.
+    frame_waiting: AtomicBool,
+}
+
+impl Shared {
+    /// Publishes the trainer's state after a slice, with the updates it completed.
+    fn publish(&self, trainer: &Trainer<NavEnv>, done: impl IntoIterator<Item = UpdateMetrics>) {
+        let mut p = lock(&self.published);
+        p.finished.extend(done);
+        p.progress = progress_of(trainer);
+        p.env.mirror(&trainer.envs()[0]);
+    }
+}
+
+/// A lock, whether or not a panic poisoned it (the state is plain data either way).
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// The trainer behind its lock, and the worker thread that steps it if there is one.
 struct TrainerHost {
-    shared: Arc<(Mutex<Shared>, AtomicBool)>,
+    shared: Arc<Shared>,
     worker: Option<JoinHandle<()>>,
 }
 
 impl TrainerHost {
     fn new(trainer: Trainer<NavEnv>, on_worker: bool) -> Self {
-        let shared = Shared {
-            trainer,
-            run: false,
-            quit: false,
+        let published = Published {
             finished: Vec::new(),
+            progress: progress_of(&trainer),
+            env: trainer.envs()[0].clone(),
         };
-        let shared = Arc::new((Mutex::new(shared), AtomicBool::new(false)));
+        let shared = Arc::new(Shared {
+            trainer: Mutex::new(trainer),
+            published: Mutex::new(published),
+            run: AtomicBool::new(false),
+            quit: AtomicBool::new(false),
+            frame_waiting: AtomicBool::new(false),
+        });
         let worker = on_worker.then(|| {
             let shared = shared.clone();
             std::thread::Builder::new()
@@ -180,19 +205,18 @@ impl TrainerHost {
         Self { shared, worker }
     }
 
-    /// Locks the shared state for the frame thread: the flag asks the worker to wait.
-    fn lock(&self) -> MutexGuard<'_, Shared> {
-        let (lock, frame_waiting) = &*self.shared;
-        frame_waiting.store(true, Ordering::Release);
-        let guard = lock.lock().unwrap_or_else(PoisonError::into_inner);
-        frame_waiting.store(false, Ordering::Release);
+    /// Locks the trainer for the frame thread: the flag asks the worker to wait.
+    fn lock_trainer(&self) -> MutexGuard<'_, Trainer<NavEnv>> {
+        self.shared.frame_waiting.store(true, Ordering::Release);
+        let guard = lock(&self.shared.trainer);
+        self.shared.frame_waiting.store(false, Ordering::Release);
         guard
     }
 }
 
 impl Drop for TrainerHost {
     fn drop(&mut self) {
-        self.lock().quit = true;
+        self.shared.quit.store(true, Ordering::Release);
         if let Some(worker) = self.worker.take() {
             // A worker that panicked has nothing left to hand back.
             let _ = worker.join();
@@ -200,32 +224,40 @@ impl Drop for TrainerHost {
     }
 }
 
-/// The worker's loop: one slice at a time while it may run, letting the frame thread in
-/// between two.
-fn work(shared: &(Mutex<Shared>, AtomicBool)) {
-    let (lock, frame_waiting) = shared;
-    loop {
-        while frame_waiting.load(Ordering::Acquire) {
+/// The worker's loop: one slice at a time while it may run, publishing after each and
+/// letting the frame thread in between two.
+fn work(shared: &Shared) {
+    lower_priority();
+    while !shared.quit.load(Ordering::Acquire) {
+        while shared.frame_waiting.load(Ordering::Acquire) {
             std::thread::yield_now();
         }
-        let mut s = lock.lock().unwrap_or_else(PoisonError::into_inner);
-        if s.quit {
-            return;
-        }
-        if !s.run || s.trainer.is_done() {
-            drop(s);
+        let mut trainer = lock(&shared.trainer);
+        if !shared.run.load(Ordering::Acquire) || trainer.is_done() {
+            drop(trainer);
             std::thread::sleep(Duration::from_millis(2));
             continue;
         }
-        // One thread steps one environment at a time, so the frame waits at most one
-        // step; more step the vector step's environments side by side.
-        let done = if s.trainer.threads() > 1 {
-            s.trainer.step_vector_slice()
+        // One thread steps one environment at a time; more step the vector step's
+        // environments side by side.
+        let done = if trainer.threads() > 1 {
+            trainer.step_vector_slice()
         } else {
-            s.trainer.step_slice()
+            trainer.step_slice()
         };
-        if let Some(m) = done {
-            s.finished.push(m);
-        }
+        shared.publish(&trainer, done);
+    }
+}
+
+/// Makes the calling thread run only where the window's threads leave a core idle
+/// (`SCHED_IDLE` on Linux, inherited by the threads it starts; elsewhere as is). Measured in
+/// the window on lavapipe (2 cores, `app` module docs): at nice 10 the window fell to 26 FPS,
+/// with `SCHED_IDLE` it holds 31 FPS.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: sched_setscheduler only reads its arguments; id 0 is the calling thread.
+    unsafe {
+        let param = libc::sched_param { sched_priority: 0 };
+        libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
     }
 }

@@ -133,8 +133,7 @@ impl AppCore {
     /// The trained policy with its metadata (as `endonav train` writes it).
     pub fn trained_policy(&self) -> Option<Policy> {
         let t = self.training.as_ref()?;
-        let shared = t.trainer();
-        let trainer = &shared.trainer;
+        let trainer = t.trainer();
         let task = self.scene.kind;
         let meta = crate::rl::run_folder::policy_meta(
             task,
@@ -162,7 +161,7 @@ impl AppCore {
     pub(super) fn save_run(&mut self, dir: &Path) -> Result<(), AppError> {
         let t = self.training.as_ref().ok_or_else(nothing_trained)?;
         crate::rl::run_folder::save_run(
-            &t.trainer().trainer,
+            &t.trainer(),
             dir,
             self.scene.kind,
             Some(self.scene.env.config().tolerance_mm),
