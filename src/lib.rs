@@ -106,9 +106,11 @@
 //! - **The app on a CPU rasteriser is at the 30 FPS line.** On lavapipe at 1280×800 it holds
 //!   30–32 FPS while training and in the stomach, 39–46 FPS otherwise, on a quiet host; a busy
 //!   host takes it under 30. A GPU has no such problem.
-//! - **In-app training is slower than `train`.** The app steps its eight environments one by
-//!   one between frames, about 180 steps/s against 530 for `train` on 2 threads. Hiding the
-//!   training environment lets it take up to 1/10 s a frame.
+//! - **In-app training is slower than `train` on a CPU rasteriser.** It runs on a worker
+//!   thread that takes only what drawing leaves: in a 1280×800 window on lavapipe (2 cores)
+//!   63–83 env steps/s at 31 FPS, against 161–243 for `train` on 1–2 threads (`app` module
+//!   docs). Hiding the training environment drops the window to 10 FPS, leaving the rest to
+//!   training.
 //! - **The shipped policies are built into the binary.** A folder in `assets/policies/` of
 //!   the working directory (or of the build checkout) takes precedence on the desktop, so a
 //!   retrained policy saved there is used without a rebuild.
@@ -131,12 +133,12 @@
 //!   direction, so while a load grows the friction sits a little under μ F_n, and on the step a
 //!   node starts to slip it can exceed it briefly.
 //! - **E_s targets are hard at small tolerances.** The reachable wall is where the tip's centre
-//!   came within 5 mm of it; no policy gets within 3 mm, and 9–23 % within 5 mm. π3 and π4
+//!   came within 5 mm of it; no policy gets within 3 mm, and 0.7–26 % within 5 mm. π3 and π4
 //!   were trained for 250 k steps each; longer runs and a smaller training tolerance are the
 //!   obvious next experiments.
 //! - **π1's precision.** It stops as soon as it is inside 3 mm (median final distance
-//!   2.6 mm); only 10 % of its episodes end within 2 mm. Training with a smaller tolerance
-//!   would be the way to a finer policy.
+//!   2.6 mm); in episodes that end at 1 mm it gets there in 66.9 % of them at noise 0.
+//!   Training with a smaller tolerance would be the way to a finer policy.
 //! - **π2 and the circle.** With a 20 mm tolerance, π2 moves on at about 19 mm from each
 //!   circle point, so the traced circle has a radius of about 35 mm, not 50 mm; and on the
 //!   wedge element a 50 mm horizontal circle fits at no height (`endonav workspace`: 37.1 mm

@@ -285,8 +285,7 @@ fn the_browser_autotest_script_has_its_effects_in_the_headless_app_too() {
     let reached = at("wait-policy 200");
     assert_eq!(reached["policy_running"], false, "{reached}");
     // The click drives the policy toward the wall point. How close it gets is the
-    // policy's accuracy, which `eval` measures: the shipped π3 was trained on the linear-tet
-    // model and awaits retraining on the wedges (it ends 13.5 mm away here, from 28.4 mm).
+    // policy's accuracy, which `eval` measures.
     assert!(
         num(reached, "distance_mm") < num(clicked, "distance_mm"),
         "the policy did not approach the target: {clicked} → {reached}"

@@ -1,9 +1,10 @@
-//! The shipped π1 can be reproduced from the committed code: the command its `run.json`
-//! records, run for its first 2 updates (`--stop-after-updates 2` leaves the budget and so
-//! the learning-rate schedule alone), writes the first 2 rows of its `metrics.csv` again,
-//! timing columns aside. That holds bit for bit on a machine with the CPU features and
-//! platform the run recorded; elsewhere the test prints what differs instead of failing.
-//! The README's training command is the recorded one.
+//! The shipped policies can be reproduced from the committed code: the command each
+//! `run.json` records, run for its first 2 updates (`--stop-after-updates 2` leaves the
+//! budget and so the learning-rate schedule alone), writes the first 2 rows of its
+//! `metrics.csv` again, timing columns aside. That holds bit for bit on a machine with the
+//! CPU features and platform the run recorded; elsewhere the test prints what differs
+//! instead of failing. The README gives π1's recorded command, the `rl` module's docs
+//! every policy's.
 
 mod common;
 use common::{endonav, scratch};
@@ -11,8 +12,6 @@ use common::{endonav, scratch};
 use endonav::rl::run_folder::read_run_info;
 use endonav::util::Provenance;
 use std::path::Path;
-
-const PI1: &str = "assets/policies/pi1-free-cylinder";
 
 /// The columns that time the run rather than say what it computed.
 const TIMING: [&str; 2] = ["wall_s", "SPS"];
@@ -37,20 +36,47 @@ fn rows_without_timing(path: &Path, n: usize) -> Vec<String> {
 
 #[test]
 fn the_shipped_pi1_reproduces_its_first_two_updates() {
+    reproduces("π1", "assets/policies/pi1-free-cylinder", "README.md");
+}
+
+#[test]
+fn the_shipped_pi2_reproduces_its_first_two_updates() {
+    reproduces("π2", "assets/policies/pi2-free-sphere", "src/rl/mod.rs");
+}
+
+#[test]
+fn the_shipped_pi3_reproduces_its_first_two_updates() {
+    reproduces(
+        "π3",
+        "assets/policies/pi3-stomach-retrained",
+        "src/rl/mod.rs",
+    );
+}
+
+#[test]
+fn the_shipped_pi4_reproduces_its_first_two_updates() {
+    reproduces("π4", "assets/policies/pi4-stomach-direct", "src/rl/mod.rs");
+}
+
+/// Runs the command `policy`'s `run.json` records for 2 updates and compares the rows;
+/// `docs` (a file of the repository) must give that command.
+fn reproduces(name: &str, policy: &str, docs: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let shipped = root.join(PI1);
-    let info = read_run_info(&shipped).expect("π1 ships its run.json");
-    let started = info.started.expect("π1's run.json records its command");
+    let shipped = root.join(policy);
+    let info = read_run_info(&shipped).unwrap_or_else(|e| panic!("{name} ships no run.json: {e}"));
+    let started = info
+        .started
+        .unwrap_or_else(|| panic!("{name}'s run.json records no command"));
     let args: Vec<String> = started.command[1..].to_vec();
 
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let text = std::fs::read_to_string(root.join(docs)).unwrap();
     let command = format!("endonav {}", args.join(" "));
     assert!(
-        readme.contains(&command),
-        "the README does not give π1's recorded command `{command}`"
+        text.contains(&command),
+        "{docs} does not give {name}'s recorded command `{command}`"
     );
 
-    let out = scratch("reproduce-pi1");
+    let out = scratch(&format!("reproduce-{policy}").replace('/', "-"));
     let mut rerun = args.clone();
     let at = rerun.iter().position(|a| a == "--out").unwrap() + 1;
     rerun[at] = out.join("run").to_str().unwrap().into();
@@ -69,7 +95,7 @@ fn the_shipped_pi1_reproduces_its_first_two_updates() {
         .collect();
     if got != want && !hardware.is_empty() {
         eprintln!(
-            "π1's first 2 rows differ here; this machine is not the one it was trained on ({}):\n  shipped {want:?}\n  here    {got:?}",
+            "{name}'s first 2 rows differ here; this machine is not the one it was trained on ({}):\n  shipped {want:?}\n  here    {got:?}",
             machine.join("; ")
         );
         return;
@@ -77,7 +103,7 @@ fn the_shipped_pi1_reproduces_its_first_two_updates() {
     assert_eq!(
         got,
         want,
-        "π1's first 2 updates do not reproduce ({}): the code they depend on changed since it was trained; retrain π1 with the README's command",
+        "{name}'s first 2 updates do not reproduce ({}): the code they depend on changed since it was trained; retrain it with its recorded command",
         machine.join("; ")
     );
     let _ = std::fs::remove_dir_all(&out);

@@ -202,10 +202,30 @@
 //!
 //! Two runs on a quiet host; p95s are 29–41 ms (a frame that runs a minibatch update, 15 ms,
 //! is among them). With another job on the host, an earlier run (before the indexed wall) gave
-//! 23–29.5 FPS. Headless (`--headless`, no window system), 3000 frames of training from
-//! scratch at full 3D resolution gave 32.7 FPS median (30.6 ms, p95 37.2 ms) and 16 416
-//! training steps (8 updates): about 180 steps/s, a third of headless `train` on 2 threads,
-//! because the app steps its environments one by one between frames.
+//! 23–29.5 FPS. The training row is the in-frame trainer's, before the worker thread below.
+//!
+//! **Training in the window** runs on a worker thread (natively; the browser keeps the
+//! in-frame slices). The worker is `SCHED_IDLE`, so drawing on lavapipe, which runs on the
+//! same two cores, comes first, and the window draws at most 32 FPS while it trains (10
+//! with the training environment hidden). `xvfb-run -s "-screen 0 1280x800x24" endonav
+//! --autotest tests/autotest/train-fps.txt --out DIR` at commit `2103f78`, one run each
+//! (environment steps over the instruction's wall time, training from scratch, the
+//! environment shown):
+//!
+//! | trainer | frame rate (median) | env steps/s | against headless `train --threads N` in the same session |
+//! |---|---|---|---|
+//! | worker, 1 thread | 31.2 FPS | 63 | 161 steps/s: 0.39 |
+//! | worker, 2 threads (the default) | 31.3 FPS | 83 | 243 steps/s: 0.34 |
+//! | worker at nice 10 instead, 1 thread | 25.8 FPS | 101 | 0.63 |
+//! | worker, 1 thread, `LP_NUM_THREADS=1` | 26.3 FPS | 151 | 0.94 |
+//! | the in-frame trainer it replaced (`7d163f0`) | 27.8 FPS | 27 | 0.17 |
+//!
+//! Drawing the training view (the 3D view, six plots and the panels at 1280×800) costs
+//! lavapipe most of both cores at 31 FPS, and the 3D resolution hardly changes that (0.4
+//! instead of 0.6: the same rates), so on this machine the window's 30 FPS and the issue's
+//! 0.8 of the headless rate do not fit together; the worker takes what drawing leaves. On
+//! a GPU, drawing leaves the trainer its cores. The run is the one `endonav train` makes
+//! with the same seed, bit for bit, on one thread or two (`tests/app.rs`).
 //!
 //! Where a frame goes: each instruction's `frame_parts_ms` in `autotest.json` gives the
 //! median and mean of simulation (control steps), trainer, UI (panels' layout and the

@@ -270,10 +270,11 @@
 //!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!
-//! `assets/policies/pi2-free-sphere`: π1 retrained on `free-sphere` with the paper's 20 mm
-//! tolerance (the retrain strategy; the paper does not say how π2 started). It started from
-//! the π1 shipped before `3a3eb8e`, trained on the tet element; the π1 shipped now is a
-//! fresh run.
+//! `assets/policies/pi2-free-sphere`: the shipped π1 retrained on `free-sphere` with the
+//! paper's 20 mm tolerance (the retrain strategy; the paper does not say how π2 started),
+//! from the clean tree of commit `7d163f0` on the wedge element, in one uninterrupted run.
+//! π2, π3 and π4 each ship a `run.json` with their command, commit and CPU features, and
+//! `tests/reproduce.rs` reruns the first 2 updates of each, as it does π1's.
 //!
 //! ```sh
 //! endonav train --env free-sphere --init-from assets/policies/pi1-free-cylinder --config assets/configs/navigation.toml --out runs/pi2 --steps 200000 --seed 2
@@ -282,8 +283,8 @@
 //! ```
 //!
 //! Evaluation on 1000 fresh targets in the ball (`assets/policies/pi2-free-sphere/eval/eval.json`),
-//! each tolerance its own episodes, measured at commit `b0f7af3` on the wedge element (π2 was
-//! trained on the tet element of `ee758e8`):
+//! each tolerance its own episodes, measured with the build of commit `7d163f0`, which
+//! trained it:
 //!
 //! ```sh
 //! endonav eval --policy assets/policies/pi2-free-sphere --targets 1000 --seed 2024 --out assets/policies/pi2-free-sphere/eval
@@ -291,21 +292,22 @@
 //!
 //! | noise | ≤ 1 mm | ≤ 2 mm | ≤ 3 mm | ≤ 5 mm | ≤ 10 mm | ≤ 20 mm | median final distance | mean steps |
 //! |---|---|---|---|---|---|---|---|---|
-//! | 0 % | 6.2 % | 24.7 % | 44.0 % | 64.7 % | 86.9 % | 100.0 % | 19.05 mm | 13.7 |
-//! | 15 % | 5.3 % | 22.8 % | 42.7 % | 63.6 % | 87.3 % | 100.0 % | 19.03 mm | 14.3 |
-//! | 30 % | 5.6 % | 23.5 % | 43.2 % | 64.2 % | 89.2 % | 100.0 % | 19.12 mm | 14.9 |
-//! | 45 % | 5.1 % | 23.5 % | 41.8 % | 64.0 % | 90.1 % | 100.0 % | 19.07 mm | 15.7 |
-//! | 60 % | 4.1 % | 21.2 % | 39.3 % | 63.4 % | 91.2 % | 100.0 % | 19.13 mm | 16.5 |
+//! | 0 % | 3.9 % | 11.6 % | 22.7 % | 42.4 % | 76.6 % | 99.9 % | 19.06 mm | 13.8 |
+//! | 15 % | 3.5 % | 12.7 % | 22.7 % | 43.1 % | 77.9 % | 99.9 % | 19.04 mm | 14.3 |
+//! | 30 % | 3.4 % | 15.1 % | 25.4 % | 46.4 % | 79.9 % | 99.9 % | 19.04 mm | 15.0 |
+//! | 45 % | 4.4 % | 16.1 % | 28.4 % | 49.2 % | 82.9 % | 100.0 % | 19.08 mm | 15.6 |
+//! | 60 % | 3.6 % | 18.0 % | 32.2 % | 52.6 % | 83.9 % | 100.0 % | 19.13 mm | 16.4 |
 //!
-//! 1000 targets, seed 2024, final distances and steps at 20.0 mm; 615 247 steps in 2011 s
-//! (beside other builds for part of it).
+//! 1000 targets, seed 2024, final distances and steps at 20.0 mm; 624 909 steps in 2923 s
+//! (beside the stomach evaluations for part of it).
 //!
-//! π2 reaches every target within its 20 mm tolerance in about 14 steps. Episodes that go on
-//! get within 10 mm of 87–91 % of the targets and within 3 mm of about 40 %, though it was
-//! never rewarded for going closer (the earlier table, whose episodes all ended at 20 mm,
-//! said 1 % and 0 %). The Fig. 8 circle
-//! (`assets/policies/pi2-free-sphere/circle/circle.json`, commit `ac4dbf2`, wedge element):
-//! median error 18.9 mm, max 20.0 mm, 20 of 20 points reached within 20 mm; the reached
+//! π2 reaches all but one of the 1000 targets within its 20 mm tolerance (all at noise 45 %
+//! and 60 %) in about 14 steps. Episodes that go on get within 10 mm of 77–84 % of the
+//! targets and within 3 mm of 23–32 %, though it was never rewarded for going closer. The π2
+//! shipped before it (retrained on the tet element from an older π1, evaluated on the
+//! wedges at `b0f7af3`) read 100.0 %, 87–91 % and 39–44 %. The Fig. 8 circle
+//! (`assets/policies/pi2-free-sphere/circle/circle.json`, the build of commit `7d163f0`):
+//! median error 18.6 mm, max 20.0 mm, 20 of 20 points reached within 20 mm; the reached
 //! points lie inside the 50 mm circle, at about 35 mm from the axis, since the policy moves
 //! on as soon as it is within 20 mm:
 //!
@@ -313,7 +315,7 @@
 //! endonav circle --policy assets/policies/pi2-free-sphere --workspace assets/workspace/workspace.json \
 //!     --out assets/policies/pi2-free-sphere/circle
 //! ```
-//! Retraining took 200 704 steps, 12 936 episodes and 14 min 26 s (beside π1's evaluation).
+//! Retraining took 200 704 steps, 13 126 episodes and 23 min 9 s (beside π4's training).
 //! Figure: `assets/policies/pi2-free-sphere/circle/circle.png` (π2 on the Fig. 8 circle).
 //!
 //! **Where a circle fits.** `endonav workspace` maps the radii the tip can hold at each
@@ -363,10 +365,8 @@
 //! ## π3, π4 and Fig. 7f
 //!
 //! ```sh
-//! cargo run --release -- train --env stomach --init-from assets/policies/pi2-free-sphere \
-//!     --config assets/configs/navigation.toml --steps 250000 --seed 3 --out runs/pi3   # π3
-//! cargo run --release -- train --env stomach \
-//!     --config assets/configs/navigation.toml --steps 250000 --seed 4 --out runs/pi4   # π4
+//! endonav train --env stomach --init-from assets/policies/pi2-free-sphere --config assets/configs/navigation.toml --steps 250000 --seed 3 --out runs/pi3
+//! endonav train --env stomach --config assets/configs/navigation.toml --steps 250000 --seed 4 --out runs/pi4
 //! cargo run --release -- eval --policy assets/policies/pi3-stomach-retrained --env stomach \
 //!     --targets 300 --seed 2026 --noise 0,30 --tolerances 3,5,10,15,20 --tolerance-mm 3 \
 //!     --out assets/policies/pi3-stomach-retrained/eval-stomach    # likewise for π2 and π4
@@ -376,35 +376,39 @@
 //!
 //! π3 (`assets/policies/pi3-stomach-retrained`) is π2 retrained in the stomach
 //! (`--init-from`), π4 (`assets/policies/pi4-stomach-direct`) is trained from scratch there,
-//! both for 251 904 steps (29 min each, run side by side on the 2 cores), on the tet element
-//! and the reachable wall it gave. All three are evaluated on the wedge element and its
-//! reachable wall (commit `14596b3`), on the same fresh wall targets with the same episode
-//! end (3 mm, so every episode runs its 128 steps and "within T" is first passage within
-//! T), noise 0:
+//! both for 251 904 steps (33.5 and 31.4 min, run side by side on the 2 cores with other
+//! jobs), from the clean tree of commit `7d163f0` on the wedge element and its reachable
+//! wall; π3 started from the π2 committed at `2b587f2`. All three are evaluated on the same
+//! fresh wall targets with the same episode end (3 mm, so every episode runs its 128 steps
+//! and "within T" is first passage within T, which is the episode ending at T), noise 0,
+//! with the build of commit `7d163f0`:
 //!
 //! | success within | 3 mm | 5 mm | 10 mm | 15 mm | 20 mm |
 //! |---|---|---|---|---|---|
-//! | π2 (free space), 300 targets | 0 % | 9.0 % | 82.3 % | 90.0 % | 99.0 % |
-//! | **π3 (retrained)**, 300 targets | 0 % | **23.3 %** | **85.3 %** | **93.3 %** | 99.0 % |
-//! | π4 (direct), 300 targets | 0 % | 19.3 % | 61.3 % | 81.0 % | 91.7 % |
-//! | π2, 50 targets (the paper's count) | 0 % | 10 % | 86 % | 90 % | 100 % |
-//! | π3, 50 targets | 0 % | 22 % | 86 % | 94 % | 98 % |
-//! | π4, 50 targets | 0 % | 20 % | 60 % | 78 % | 92 % |
+//! | π2 (free space), 300 targets | 0 % | 0.7 % | 64.7 % | 91.0 % | 98.7 % |
+//! | **π3 (retrained)**, 300 targets | 0 % | **25.7 %** | **78.7 %** | 89.7 % | 97.7 % |
+//! | π4 (direct), 300 targets | 0 % | 18.7 % | 66.3 % | 83.0 % | 95.7 % |
+//! | π2, 50 targets (the paper's count) | 0 % | 2 % | 62 % | 92 % | 98 % |
+//! | π3, 50 targets | 0 % | 32 % | 80 % | 88 % | 98 % |
+//! | π4, 50 targets | 0 % | 24 % | 62 % | 82 % | 96 % |
 //!
 //! Figure: `assets/figures/fig7f-stomach.png` (Fig. 7f: success versus tolerance in the
 //! stomach; `fig7f-stomach-50.png` for the 50 targets, drawn likewise from `eval-stomach-50`,
 //! `--targets 50 --seed 50`).
 //!
-//! **The paper's ordering π3 > π2 > π4 holds** at 10 and 15 mm (π3 leads π2 by 3 points on
-//! 300 targets, about one standard error of an unpaired difference, so that gap is
-//! suggestive only; π4 trails by 21 and 9 points, which is clear). At 5 mm π3 leads and π4
-//! passes π2 (19.3 against 9.0 %); at 20 mm π2 and π3 tie. No policy gets within 3 mm: the
-//! tip's centre only comes that close to the wall head-on. With 30 % action noise the table
-//! barely moves (`eval-stomach/eval.json`). The wall load differs in kind: π4 learned to
-//! lean on the wall (it touches it in a median 79 % of its steps, against 11 % for π3 and
-//! 12.5 % for π2), at a similar median peak contact force (0.018 N against 0.017 and
-//! 0.019 N). On the tet element and its reachable wall (commit `ee758e8`) the 10 mm column
-//! read 79.0 / 85.0 / 62.7 %.
+//! **π3 leads where contact matters, but the paper's π2 > π4 does not hold.** On 300 targets
+//! one standard error of an unpaired difference is about 3.5 points at 10 mm. π3 leads π4 by
+//! 12 points at 10 mm and 7 at 5 mm, which is clear; π2 and π4 tie at 10 mm (64.7 against
+//! 66.3 %), π2 and π3 tie at 15 and 20 mm, and π4 trails both there. The free-space π2
+//! almost never gets within 5 mm (0.7 %): it never touches the wall (a median 0 % of its
+//! steps), so it stops short of targets on it. No policy gets within 3 mm: the tip's centre
+//! only comes that close to the wall head-on. With 30 % action noise the table barely moves
+//! (`eval-stomach/eval.json`). The wall load differs in kind: π4 learned to lean on the wall
+//! (it touches it in a median 61 % of its steps, against 6.6 % for π3), at a median peak
+//! contact force of 0.017 N against 0.009 N for π3. The policies shipped before, trained on
+//! the tet element and evaluated on the wedges (commit `14596b3`), read 82.3 / 85.3 / 61.3 %
+//! in the 10 mm column: that π2 came from an older π1 and touched the wall in 12.5 % of its
+//! steps.
 //!
 //! The training curves share one plot:
 //!
@@ -412,8 +416,10 @@
 //! endonav plot --metrics "pi3 retrained from pi2=assets/policies/pi3-stomach-retrained/metrics.csv,pi4 trained directly=assets/policies/pi4-stomach-direct/metrics.csv" --out assets/figures/stomach-training.png
 //! ```
 //!
-//! π3 starts where π2 left off (18 % stochastic training success at 5 mm) and ends at 39 %;
-//! π4 starts at 0 % and ends at 29 %, with a return that never catches up (figure:
+//! π3 starts where π2 left off (0 % stochastic training success at 5 mm over its first 10
+//! updates, a first explained variance of 0.40 with π2's reward scaling carried over) and
+//! ends at 31 % (mean of its last 10 updates); π4 starts at 0 % and ends at 23 %, with a
+//! return that never catches up (−25 700 against −18 100 over the last 10 updates; figure:
 //! `assets/figures/stomach-training.png`, π3 and π4 training in the stomach).
 
 pub mod env;
