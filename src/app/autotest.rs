@@ -31,11 +31,10 @@
 //!
 //! Every frame advances 1/30 s of simulated time at speed 1 (one control step), whatever
 //! the machine, so a script gives the same run everywhere, in the window and headless.
-//! Training frames are the exception: the trainer runs on a worker thread by wall time
-//! (in the browser, for a share of each frame), so how far it gets in N frames depends on
-//! the machine. After each instruction the
-//! runner logs the robot's state; the report (`DIR/autotest.json`) has that log, the
-//! screenshots, and the frame-time median and p95 (real time).
+//! Training frames are the exception: the trainer runs on a worker thread by wall time (in
+//! the browser, for a share of each frame), so how far it gets in N frames depends on the
+//! machine. After each instruction the runner logs the robot's state; the report
+//! (`DIR/autotest.json`) has that log, the screenshots, and the frame-time median and p95.
 
 use super::core::{Command, Mode};
 use super::error::AppError;
@@ -46,6 +45,7 @@ use crate::rl::Task;
 use crate::util::units::{per_s_from_ms, s_to_ms};
 use glam::Vec3;
 use serde_json::{Value, json};
+use std::{fmt::Debug, str::FromStr};
 
 /// What an instruction does at a world point's pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,8 +86,6 @@ pub enum Instr {
     },
     /// Seed of the next training run.
     Seed(u64),
-    /// Threads of the next training run.
-    TrainThreads(usize),
     /// 3D view resolution.
     Resolution(f32),
     /// Save a screenshot.
@@ -131,6 +129,19 @@ fn count(s: Option<&str>, what: &str) -> Result<u32, AppError> {
     let s = s.ok_or_else(|| AppError::Input(format!("{what} needs a number")))?;
     s.parse::<u32>()
         .map_err(|_| AppError::Input(format!("'{s}' is not a frame count")))
+}
+
+/// The number `s` if it lies in lo..=hi; else an error naming the instruction and range.
+fn number_in<T: FromStr + PartialOrd + Debug>(
+    s: Option<&str>,
+    lo: T,
+    hi: T,
+    what: &str,
+) -> Result<T, AppError> {
+    let error = AppError::Input(format!("{what} needs a number from {lo:?} to {hi:?}"));
+    s.and_then(|s| s.parse().ok())
+        .filter(|v| *v >= lo && *v <= hi)
+        .ok_or(error)
 }
 
 impl Script {
@@ -255,37 +266,17 @@ fn parse_line(line: &str) -> Result<Instr, AppError> {
         "open-recording" => Instr::Command(Command::OpenRecording(need(head, arg)?.into())),
         "target" => Instr::Command(Command::SetTarget(point(need(head, arg)?)?)),
         "wait-policy" => Instr::WaitPolicy(count(arg, "wait-policy")?),
-        "train" => Instr::Train {
-            from_policy: true,
-            frames: count(arg, "train")?,
-        },
-        "train-scratch" => Instr::Train {
-            from_policy: false,
-            frames: count(arg, "train-scratch")?,
+        "train" | "train-scratch" => Instr::Train {
+            from_policy: head == "train",
+            frames: count(arg, head)?,
         },
         "seed" => Instr::Seed(
             need(head, arg)?
                 .parse()
                 .map_err(|_| AppError::Input("seed needs a whole number".into()))?,
         ),
-        "train-threads" => Instr::TrainThreads(
-            need(head, arg)?
-                .parse()
-                .ok()
-                .filter(|n| (1..=64).contains(n))
-                .ok_or_else(|| {
-                    AppError::Input("train-threads needs a count from 1 to 64".into())
-                })?,
-        ),
-        "resolution" => {
-            let r: f32 = need(head, arg)?
-                .parse()
-                .map_err(|_| AppError::Input("resolution needs a number".into()))?;
-            if !(0.25..=1.0).contains(&r) {
-                return Err(AppError::Input("resolution must be 0.25 to 1".into()));
-            }
-            Instr::Resolution(r)
-        }
+        "train-threads" => Instr::Command(Command::SetTrainThreads(number_in(arg, 1, 64, head)?)),
+        "resolution" => Instr::Resolution(number_in(arg, 0.25, 1.0, head)?),
         "bench" => Instr::Bench(count(arg, "bench")?.max(1)),
         "training-env" => Instr::Command(Command::ShowTrainingEnv(match need(head, arg)? {
             "shown" => true,
@@ -362,7 +353,6 @@ impl Runner {
                     Instr::Command(_) | Instr::Press(_) | Instr::ClickPoint(..) => 1,
                     Instr::Size(..)
                     | Instr::Seed(_)
-                    | Instr::TrainThreads(_)
                     | Instr::Screenshot(_)
                     | Instr::Resolution(_)
                     | Instr::Bench(_)
@@ -370,7 +360,6 @@ impl Runner {
                 };
                 match &instr {
                     Instr::Seed(s) => app.core.train_seed = *s,
-                    Instr::TrainThreads(n) => app.core.train_threads = *n,
                     Instr::RealTime => app.fixed_dt_s = None,
                     Instr::Bench(n) => self.bench = Some(app.core.bench_steps(*n)),
                     Instr::Resolution(r) => app.render_scale = Some(*r),

@@ -184,6 +184,8 @@ pub enum Command {
     Load(PathBuf),
     /// Draw the training environment (true) or hide it (false).
     ShowTrainingEnv(bool),
+    /// Threads of the next training run (the run does not depend on them).
+    SetTrainThreads(usize),
 }
 
 /// Input for one frame.

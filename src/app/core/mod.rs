@@ -332,6 +332,7 @@ impl AppCore {
             Command::UseTrainedPolicy => self.use_trained_policy()?,
             Command::SaveRun(dir) => self.save_run(dir)?,
             Command::Load(dir) => self.load(dir)?,
+            Command::SetTrainThreads(n) => self.train_threads = (*n).max(1),
             Command::ShowTrainingEnv(show) => {
                 if let Some(t) = &mut self.training {
                     t.show_env = *show;
