@@ -77,6 +77,10 @@ fn run_headless(app: AppUi, script: Script, out: &Path) -> Result<(), AppError> 
             Next::Frame => {
                 let start = Instant::now();
                 headless.frame(&clock);
+                // Paced as the window is while a worker trains.
+                if let Some(period) = headless.app.core.worker_frame_period() {
+                    std::thread::sleep(period.saturating_sub(start.elapsed()));
+                }
                 frame_s.push(start.elapsed().as_secs_f64());
                 if headless.app.core.screenshot_requested {
                     // The screenshot key, headless: the window goes beside the report.

@@ -5,16 +5,11 @@
 //! (`app::platform`).
 
 use super::autotest::{Next, Runner, frame_stats_ms};
-use super::core::{HIDDEN_TARGET_FPS, Mode, SystemClock};
+use super::core::SystemClock;
 use super::platform;
 use super::ui::{AppUi, Gpu};
 use std::path::PathBuf;
-use std::time::Duration;
 use web_time::Instant;
-
-/// While a worker thread trains, the window draws at most this often: a faster frame
-/// would only take the trainer's core (drawing on lavapipe runs on the same cores).
-pub const WORKER_TRAINING_FPS: f64 = 32.0;
 
 /// An autotest running in the window.
 pub struct WindowScript {
@@ -117,23 +112,11 @@ impl eframe::App for WindowApp {
             }
             None => self.app.frame(ui, None, &self.clock),
         }
-        let core = &self.app.core;
-        let worker = match &core.training {
-            Some(t) if core.mode == Mode::Training && t.on_worker() && t.running => Some(t),
-            _ => None,
-        };
-        if let Some(t) = worker {
-            // With the training environment hidden the user asked for speed: fewer frames.
-            let fps = if t.show_env {
-                WORKER_TRAINING_FPS
-            } else {
-                HIDDEN_TARGET_FPS
-            };
-            let period = Duration::from_secs_f64(1.0 / fps);
-            ui.ctx()
-                .request_repaint_after(period.saturating_sub(started.elapsed()));
-        } else {
-            ui.ctx().request_repaint();
+        match self.app.core.worker_frame_period() {
+            Some(period) => ui
+                .ctx()
+                .request_repaint_after(period.saturating_sub(started.elapsed())),
+            None => ui.ctx().request_repaint(),
         }
     }
 

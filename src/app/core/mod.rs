@@ -24,7 +24,9 @@ mod training;
 pub use framing::{default_camera, pick, tip_camera};
 pub use input::{Clock, Command, FrameInput, HeldKeys, Mode, SystemClock};
 pub use session::{TrainerProgress, TrainingSession};
-pub use training::{HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS};
+pub use training::{
+    HIDDEN_TARGET_FPS, TARGET_FPS, WEB_SLOW_DRAWING_TRAINING_FPS, WORKER_TRAINING_FPS,
+};
 
 use super::error::AppError;
 use super::scene::{SceneStatics, add_cut_data, scene_of, target_marker};

@@ -13,6 +13,9 @@ use std::time::Duration;
 
 /// Frame rate the automatic training budget aims for.
 pub const TARGET_FPS: f64 = 30.0;
+/// While a worker thread trains, the window draws at most this often (see
+/// [`AppCore::worker_frame_period`]).
+pub const WORKER_TRAINING_FPS: f64 = 32.0;
 /// ... and with the training environment hidden (more training per frame).
 pub const HIDDEN_TARGET_FPS: f64 = 10.0;
 /// In the browser, when drawing alone takes more than a 1/[`TARGET_FPS`] frame (a
@@ -58,6 +61,20 @@ impl AppCore {
         let floor = if hidden { HIDDEN_MIN_TRAIN_S } else { 0.0 };
         let left = (1.0 / fps - other - slice).max(floor).clamp(0.0, 0.1);
         self.train_budget = Duration::from_secs_f64(left);
+    }
+
+    /// While a worker trains, the shortest frame: drawing faster would only take the
+    /// trainer's core (a software rasteriser draws on the same cores). `None` otherwise.
+    pub fn worker_frame_period(&self) -> Option<Duration> {
+        let t = self.training.as_ref()?;
+        let trains = self.mode == Mode::Training && t.on_worker() && t.running && !self.paused;
+        // With the training environment hidden the user asked for speed: fewer frames.
+        let fps = if t.show_env {
+            WORKER_TRAINING_FPS
+        } else {
+            HIDDEN_TARGET_FPS
+        };
+        trains.then(|| Duration::from_secs_f64(1.0 / fps))
     }
 
     /// The trainer's share of this frame; returns the seconds it took. On the worker the
