@@ -1,9 +1,9 @@
 //! A training run in the app and where its trainer runs. Natively a worker thread steps
-//! the trainer slice by slice while the window draws, so training gets a core of its own
-//! instead of what a frame leaves; in the browser (no threads) and where a test checks
-//! the frame budget, the frame runs the slices itself within its budget. Either way the
-//! trainer goes through the same slices in the same order, so the run is the one `endonav
-//! train` makes with the same seed, bit for bit.
+//! the trainer slice by slice while the window draws, so training runs beside drawing
+//! instead of in a share of each frame; in the browser (no threads) and where a test
+//! checks the frame budget, the frame runs the slices itself within its budget. Either way
+//! the environments are independent and the updates come in the same order, so the run is
+//! the one `endonav train` makes with the same seed, bit for bit.
 //!
 //! After every slice the trainer publishes the updates it completed, the counters the
 //! panels show and a copy of its first environment; the frame thread reads that once a
