@@ -67,10 +67,13 @@ impl TrainingSession {
     /// A session over `trainer`, on a worker thread when `on_worker` is set; the view
     /// starts as a copy of its first environment.
     pub fn new(trainer: Trainer<NavEnv>, on_worker: bool, running: bool) -> Self {
-        let view_env = trainer.envs()[0].clone();
-        let progress = progress_of(&trainer);
+        let host = TrainerHost::new(trainer, on_worker);
+        let (progress, view_env) = {
+            let published = lock(&host.shared.published);
+            (published.progress, published.env.clone())
+        };
         Self {
-            host: TrainerHost::new(trainer, on_worker),
+            host,
             running,
             metrics: Vec::new(),
             show_env: true,

@@ -290,21 +290,12 @@ pub(super) fn assemble_cable_stiffness(
     coef: f64,
     w: &mut Work,
 ) {
-    for (k, segments) in m.cable_segments.iter().enumerate() {
-        let tension = tension_n[k];
-        if tension <= 0.0 {
-            continue;
-        }
-        for seg in segments {
-            let Some((u, length)) = segment_direction(seg, x) else {
-                continue;
-            };
-            let h_seg = (Matrix3::identity() - u * u.transpose()) * (coef * tension / length);
-            for a in 0..seg.nodes.len() {
-                for b in a..seg.nodes.len() {
-                    let block = h_seg * (seg.weights[a] * seg.weights[b]);
-                    w.matrix.add_block(&m.pattern, seg.stencil, a, b, &block);
-                }
+    for (seg, u, tension, length) in taut_segments(m, x, tension_n) {
+        let h_seg = (Matrix3::identity() - u * u.transpose()) * (coef * tension / length);
+        for a in 0..seg.nodes.len() {
+            for b in a..seg.nodes.len() {
+                let block = h_seg * (seg.weights[a] * seg.weights[b]);
+                w.matrix.add_block(&m.pattern, seg.stencil, a, b, &block);
             }
         }
     }
@@ -321,29 +312,39 @@ fn cable_turn_residual(
     w: &mut Work,
     free: usize,
 ) {
-    for (k, segments) in m.cable_segments.iter().enumerate() {
-        let tension = tension_n[k];
-        if tension <= 0.0 {
-            continue;
-        }
-        for seg in segments {
-            let Some((u, length)) = segment_direction(seg, x) else {
-                continue;
-            };
-            let motion: Vector3<f64> = seg
-                .nodes
-                .iter()
-                .zip(&seg.weights)
-                .map(|(&n, &c)| (w.x_hat[n] + w.v_guess[n] * dt.beta - x[n]) * c)
-                .sum();
-            let pull = (motion - u * u.dot(&motion)) * (dt.beta * tension / length);
-            for (&n, &c) in seg.nodes.iter().zip(&seg.weights) {
-                if n < free {
-                    w.residual[n] -= pull * c;
-                }
+    for (seg, u, tension, length) in taut_segments(m, x, tension_n) {
+        let motion: Vector3<f64> = seg
+            .nodes
+            .iter()
+            .zip(&seg.weights)
+            .map(|(&n, &c)| (w.x_hat[n] + w.v_guess[n] * dt.beta - x[n]) * c)
+            .sum();
+        let pull = (motion - u * u.dot(&motion)) * (dt.beta * tension / length);
+        for (&n, &c) in seg.nodes.iter().zip(&seg.weights) {
+            if n < free {
+                w.residual[n] -= pull * c;
             }
         }
     }
+}
+
+/// The segments of the taut cables at positions `x` with tensions `tension_n`, each with
+/// its unit direction, its cable's tension (N) and its length (m); collapsed segments,
+/// which have no direction, are left out.
+fn taut_segments<'a>(
+    m: &'a RobotModel,
+    x: &'a [Vector3<f64>],
+    tension_n: &'a [f64; 4],
+) -> impl Iterator<Item = (&'a CableSegment, Vector3<f64>, f64, f64)> + 'a {
+    m.cable_segments
+        .iter()
+        .zip(tension_n)
+        .filter(|(_, t)| **t > 0.0)
+        .flat_map(move |(segments, &tension)| {
+            segments.iter().filter_map(move |seg| {
+                segment_direction(seg, x).map(|(u, length)| (seg, u, tension, length))
+            })
+        })
 }
 
 /// A cable segment's unit direction and length (m) at positions `x`; `None` for a

@@ -348,7 +348,7 @@ impl World {
     /// buffers: a view of a world stepped elsewhere (the app draws a training environment
     /// this way while a worker thread steps it).
     pub fn mirror(&mut self, other: &World) {
-        self.state.clone_from(&other.state);
+        self.restore(&other.state);
     }
 
     /// Current node positions (m), world node order.
