@@ -42,7 +42,7 @@ fn embedded_policy(kind: Task) -> Option<(&'static str, &'static [u8])> {
         Task::FreeCylinder => policy!("pi1-free-cylinder"),
         Task::FreeSphere => policy!("pi2-free-sphere"),
         Task::Stomach => policy!("pi3-stomach-retrained"),
-        Task::Pendulum => return None,
+        Task::FreeCircle | Task::Pendulum => return None,
     })
 }
 

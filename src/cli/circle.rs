@@ -1,5 +1,6 @@
 //! `endonav circle`: the Fig. 8 task. The policy follows points on a horizontal circle
-//! centred on the insertion axis at z = -150 mm (the centre of the free-sphere region)
+//! centred on the insertion axis (by default [`FIG8_CIRCLE`]: 40 mm at z = −108 mm, the
+//! largest that fits the workspace with 2 mm to spare; the paper's 50 mm fits at no height)
 //! closed loop, without reset (`follow`): it moves to the next point on success (the
 //! policy's training tolerance) or after 128 steps. The error of a point is the tip-target
 //! distance when the policy moves on. `--workspace FILE` (a `workspace.json` of
@@ -12,7 +13,7 @@ use super::follow::{follow, free_space_policy};
 use super::parse_finite;
 use std::path::PathBuf;
 
-pub use crate::rl::evaluate::{CIRCLE_CENTER_MM, circle_points};
+pub use crate::rl::evaluate::{Circle, FIG8_CIRCLE, circle_points};
 
 /// Options of `endonav circle`.
 #[derive(Clone, Debug, clap::Args)]
@@ -20,9 +21,12 @@ pub struct CircleArgs {
     /// Policy folder.
     #[arg(long)]
     pub policy: PathBuf,
-    /// Circle radius in mm (centre (0, 0, -150) mm, horizontal).
-    #[arg(long = "radius-mm", value_parser = parse_finite, default_value = "50")]
+    /// Circle radius in mm (horizontal, centred on the insertion axis; the paper's is 50).
+    #[arg(long = "radius-mm", value_parser = parse_finite, default_value_t = FIG8_CIRCLE.radius_mm)]
     pub radius_mm: f64,
+    /// Height of the circle's plane in mm.
+    #[arg(long = "z-mm", value_parser = parse_finite, default_value_t = FIG8_CIRCLE.z_mm, allow_negative_numbers = true)]
+    pub z_mm: f64,
     /// Number of points.
     #[arg(long, default_value_t = 20)]
     pub points: usize,
@@ -47,17 +51,21 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
     let section = args
         .workspace
         .as_deref()
-        .map(|p| section_at(p, CIRCLE_CENTER_MM[2]))
+        .map(|p| section_at(p, args.z_mm))
         .transpose()?;
-    let mut followed = follow(&policy, circle_points(args.radius_mm, args.points))?;
+    let circle = Circle {
+        radius_mm: args.radius_mm,
+        z_mm: args.z_mm,
+    };
+    let mut followed = follow(&policy, circle_points(circle, args.points))?;
     followed.reach_edge_mm = section
         .as_ref()
         .map(|s| [s.tendon_max_mm, s.between_max_mm]);
     let mut report = followed.report(serde_json::json!({
         "policy": args.policy.display().to_string(),
-        "center_mm": CIRCLE_CENTER_MM,
+        "center_mm": [0.0, 0.0, args.z_mm],
         "radius_mm": args.radius_mm,
-        "z_mm": CIRCLE_CENTER_MM[2],
+        "z_mm": args.z_mm,
         "plane": "horizontal (z = const)",
     }));
     if let Some(s) = &section {
@@ -69,7 +77,7 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
     }
     let what = format!(
         "{} points on the circle r = {} mm at z = {} mm",
-        args.points, args.radius_mm, CIRCLE_CENTER_MM[2]
+        args.points, args.radius_mm, args.z_mm
     );
     followed.output(("circle", &what), &report, args.out.as_deref(), args.json)
 }

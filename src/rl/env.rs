@@ -83,6 +83,16 @@ impl TargetRegion {
         }
     }
 
+    /// The band about the Fig. 8 circle that `free-circle` trains on (see
+    /// [`crate::rl::evaluate::FIG8_CIRCLE`]): the side of its cylinder, 4 mm above and below.
+    pub fn free_circle() -> Self {
+        let circle = crate::rl::evaluate::FIG8_CIRCLE;
+        Self::CylinderSide {
+            radius_mm: circle.radius_mm,
+            z_range_mm: [circle.z_mm - 4.0, circle.z_mm + 4.0],
+        }
+    }
+
     /// A uniformly distributed target (uniform in area on the cylinder side, in volume in
     /// the ball).
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> [f64; 3] {
@@ -149,6 +159,12 @@ pub struct EnvConfig {
     pub distance_weight: f64,
     /// Weight of the step count, μ2.
     pub step_weight: f64,
+    /// Episodes in a row that may start where the last one reached its target, with the
+    /// robot as it was and a new target, before the robot is reset to rest (0, the paper's
+    /// MDP: every episode starts at rest). A truncated episode always hands on a reset. The
+    /// Fig. 8 circle goes from point to point this way; training so teaches the starts it
+    /// meets there.
+    pub chain_episodes: u32,
 }
 
 impl Default for EnvConfig {
@@ -161,6 +177,7 @@ impl Default for EnvConfig {
             reach_reward: 1000.0,
             distance_weight: 8.0,
             step_weight: 1.0,
+            chain_episodes: 0,
         }
     }
 }
@@ -196,6 +213,10 @@ pub struct NavEnv {
     insert_mm: f64,
     last_axial_mm: f64,
     steps: u32,
+    /// The running episode started where the last one ended, as the `chained`-th in a row.
+    chained: u32,
+    /// The last step reached the target (the next episode may start from there).
+    reached: bool,
 }
 
 impl NavEnv {
@@ -212,16 +233,25 @@ impl NavEnv {
             insert_mm,
             last_axial_mm: 0.0,
             steps: 0,
+            chained: 0,
+            reached: false,
         }
     }
 
-    /// Starts an episode: the robot at rest, a fresh target drawn with `seed`.
+    /// Starts an episode: the robot at rest (or, with `chain_episodes`, where the last
+    /// episode reached its target), a fresh target drawn with `seed`.
     pub fn reset(&mut self, seed: u64) -> Observation {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
-        self.world.reset();
+        if self.reached && self.chained < self.config.chain_episodes {
+            self.chained += 1;
+        } else {
+            self.world.reset();
+            self.tendon_mm = [0.0; 4];
+            self.insert_mm = self.world.insert_mm();
+            self.chained = 0;
+        }
+        self.reached = false;
         self.target_mm = self.region.sample(&mut self.rng);
-        self.tendon_mm = [0.0; 4];
-        self.insert_mm = self.world.insert_mm();
         self.last_axial_mm = 0.0;
         self.steps = 0;
         self.observation()
@@ -236,6 +266,8 @@ impl NavEnv {
         self.insert_mm = other.insert_mm;
         self.last_axial_mm = other.last_axial_mm;
         self.steps = other.steps;
+        self.chained = other.chained;
+        self.reached = other.reached;
     }
 
     /// Sets the target (mm) of the running episode, e.g. for a clicked point.
@@ -327,6 +359,7 @@ impl NavEnv {
         self.insert_mm = (self.insert_mm + a[4] * self.config.insert_step_mm).clamp(lo, hi);
         self.last_axial_mm = self.insert_mm - before;
         self.steps += 1;
+        self.reached = false;
         let outcome = self.world.step(&Controls {
             tendon_mm: self.tendon_mm,
             insert_mm: self.insert_mm,
@@ -349,6 +382,7 @@ impl NavEnv {
             },
             Ok(_) => {
                 let success = distance_mm <= cfg.tolerance_mm;
+                self.reached = success;
                 StepResult {
                     observation: self.observation(),
                     reward: if success { cfg.reach_reward } else { 0.0 } - penalty,

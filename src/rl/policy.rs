@@ -156,6 +156,13 @@ impl Actor {
         }
     }
 
+    /// Sets every log-std to `log_std` (a retrain's narrower exploration).
+    pub fn set_log_std(&mut self, log_std: f32) {
+        let len = self.log_std.val().dims()[0];
+        let device = self.log_std.val().device();
+        self.log_std = Param::from_tensor(Tensor::full([len], log_std, &device));
+    }
+
     /// Mean action.
     ///
     /// # Shapes

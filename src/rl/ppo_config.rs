@@ -52,6 +52,11 @@ pub struct PpoConfig {
     pub log_std_init: f64,
     /// Learn the log-std (false keeps the paper's fixed exploration variance).
     pub learn_log_std: bool,
+    /// With `--init-from`: every log-std of the trained policy set to this value instead of
+    /// kept (none keeps it). A narrower exploration than the policy ended with, for a
+    /// tighter tolerance: with π1's std of about 0.35 of the action range the noise moves
+    /// the tip by more than a 1–2 mm tolerance a step.
+    pub retrain_log_std: Option<f64>,
     /// Generalized state-dependent exploration (gSDE, SB3's `use_sde`): noise linear in the
     /// actor's last hidden layer, with a learned `[64, act_dim]` σ (see `rl::policy`).
     pub use_sde: bool,
@@ -93,6 +98,7 @@ impl Default for PpoConfig {
             norm_reward: true,
             log_std_init: 0.0,
             learn_log_std: true,
+            retrain_log_std: None,
             use_sde: false,
             sde_sample_freq: 0,
             actor_hidden: 128,
@@ -163,8 +169,10 @@ impl PpoConfig {
                 )));
             }
         }
-        if !self.log_std_init.is_finite() {
-            return Err(RlError::Config("log_std_init must be finite".into()));
+        if !self.log_std_init.is_finite() || self.retrain_log_std.is_some_and(|v| !v.is_finite()) {
+            return Err(RlError::Config(
+                "log_std_init and retrain_log_std must be finite".into(),
+            ));
         }
         Ok(())
     }

@@ -15,8 +15,11 @@ use std::path::Path;
 pub enum Task {
     /// E_f1: targets on the side of a cylinder reachable by bending.
     FreeCylinder,
-    /// E_f2: targets in a ball that contains the Fig. 8 circle.
+    /// E_f2: targets in a ball about the insertion axis (the paper's Fig. 8 region).
     FreeSphere,
+    /// Ours: targets on a band about the largest Fig. 8 circle that fits the workspace, in
+    /// chained episodes, for the precise circle policy.
+    FreeCircle,
     /// E_s: targets on the reachable stomach wall, with contact.
     Stomach,
     /// Gymnasium's Pendulum-v1, the PPO sanity task.
@@ -24,7 +27,7 @@ pub enum Task {
 }
 
 /// The tasks `--env` accepts.
-pub const TASK_NAMES: &str = "free-cylinder, free-sphere, stomach, pendulum";
+pub const TASK_NAMES: &str = "free-cylinder, free-sphere, free-circle, stomach, pendulum";
 
 impl Task {
     /// The navigation tasks, which are also the app's scenes, in the selector's order.
@@ -35,6 +38,7 @@ impl Task {
         match s {
             "free-cylinder" => Ok(Self::FreeCylinder),
             "free-sphere" => Ok(Self::FreeSphere),
+            "free-circle" => Ok(Self::FreeCircle),
             "stomach" => Ok(Self::Stomach),
             "pendulum" => Ok(Self::Pendulum),
             other => Err(format!(
@@ -48,6 +52,7 @@ impl Task {
         match self {
             Self::FreeCylinder => "free-cylinder",
             Self::FreeSphere => "free-sphere",
+            Self::FreeCircle => "free-circle",
             Self::Stomach => "stomach",
             Self::Pendulum => "pendulum",
         }
@@ -56,11 +61,13 @@ impl Task {
     /// The default training tolerance (mm): 3 for E_f1 (the paper's accuracy figure), 20
     /// for E_f2 (the paper trained π2 with 20 mm), 5 for E_s (our choice: the paper does not
     /// say; at 10 mm π2 already reaches 91 % of the reachable wall's targets in training, so
-    /// 10 mm would not ask for anything contact teaches).
+    /// 10 mm would not ask for anything contact teaches), 2 for the circle band (the Fig. 8
+    /// error asked for).
     pub fn default_tolerance_mm(self) -> Option<f64> {
         match self {
             Self::FreeCylinder => Some(3.0),
             Self::FreeSphere => Some(20.0),
+            Self::FreeCircle => Some(2.0),
             Self::Stomach => Some(5.0),
             Self::Pendulum => None,
         }
@@ -106,17 +113,28 @@ impl Task {
         match self {
             Self::FreeCylinder => Some("pi1-free-cylinder"),
             Self::FreeSphere => Some("pi2-free-sphere"),
+            Self::FreeCircle => Some("fig8-free-circle"),
             Self::Stomach => Some("pi3-stomach-retrained"),
             Self::Pendulum => None,
         }
     }
 }
 
+/// Episodes in a row that `free-circle` starts where the last one reached its target (see
+/// [`EnvConfig::chain_episodes`]): 20 points make one circle, so after a few the robot is
+/// as bent as the circle ever leaves it, and resets keep the start at rest in the mix.
+pub const CIRCLE_CHAIN_EPISODES: u32 = 8;
+
 /// One navigation environment for `task` with the given tolerance; `stomach` is the wall
 /// of the stomach task (the shipped one when `None`; other tasks refuse it).
 pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<NavEnv, RlError> {
     let config = EnvConfig {
         tolerance_mm,
+        chain_episodes: if task == Task::FreeCircle {
+            CIRCLE_CHAIN_EPISODES
+        } else {
+            0
+        },
         ..EnvConfig::default()
     };
     if task != Task::Stomach && stomach.is_some() {
@@ -126,14 +144,13 @@ pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<
         )));
     }
     let (world, region) = match task {
-        Task::FreeCylinder | Task::FreeSphere => {
-            let world = default_world()?;
-            let region = if task == Task::FreeCylinder {
-                TargetRegion::free_cylinder()
-            } else {
-                TargetRegion::free_sphere()
+        Task::FreeCylinder | Task::FreeSphere | Task::FreeCircle => {
+            let region = match task {
+                Task::FreeCylinder => TargetRegion::free_cylinder(),
+                Task::FreeSphere => TargetRegion::free_sphere(),
+                _ => TargetRegion::free_circle(),
             };
-            (world, region)
+            (default_world()?, region)
         }
         Task::Stomach => {
             let scene = super::stomach_scene::scene(stomach)?;

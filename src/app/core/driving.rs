@@ -13,7 +13,6 @@ use web_time::Instant;
 /// Most control steps one frame runs (a slow frame does not snowball).
 const MAX_STEPS_PER_FRAME: u32 = 4;
 /// The Fig. 8 circle: radius (mm) and number of points.
-const CIRCLE_RADIUS_MM: f64 = 50.0;
 const CIRCLE_POINTS: usize = 20; // as `endonav circle`
 
 impl AppCore {
@@ -235,7 +234,8 @@ impl AppCore {
         if self.scene.policy.is_none() {
             return Err(AppError::Refused("the circle needs a policy".into()));
         }
-        let points = crate::rl::evaluate::circle_points(CIRCLE_RADIUS_MM, CIRCLE_POINTS);
+        let points =
+            crate::rl::evaluate::circle_points(crate::rl::evaluate::FIG8_CIRCLE, CIRCLE_POINTS);
         self.mode = Mode::Policy;
         self.drive_to(points[0]);
         if let Some(run) = &mut self.run {

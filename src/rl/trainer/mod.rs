@@ -318,7 +318,11 @@ impl<E: Environment> Trainer<E> {
                 "the policy's network is {theirs:?}; these settings make {ours:?} (set actor_hidden, critic_hidden, use_sde and tanh_mean to match)"
             )));
         }
-        let model = trainable(policy.model.clone(), &self.device);
+        let mut model = policy.model.clone();
+        if let Some(log_std) = self.config.retrain_log_std {
+            model.actor.set_log_std(log_std as f32);
+        }
+        let model = trainable(model, &self.device);
         self.inference = model.valid();
         self.model = Some(model);
         self.optim = fresh_optimizer();
