@@ -70,6 +70,62 @@ fn step_limit_truncates() {
     }
 }
 
+/// With `chain_episodes`, an episode that reached its target hands the robot on to the
+/// next, as the Fig. 8 circle goes from point to point; at most that many in a row, and a
+/// truncated episode hands on a robot at rest.
+#[test]
+fn chained_episodes_start_where_the_last_reached_its_target() {
+    let config = EnvConfig {
+        tolerance_mm: 1e6, // every step reaches its target
+        chain_episodes: 2,
+        ..EnvConfig::default()
+    };
+    let mut e = NavEnv::new(
+        default_world(WorldConfig::default()),
+        TargetRegion::free_cylinder(),
+        config,
+    );
+    let rest = e.reset(1);
+    let mut targets = vec![e.target_mm()];
+    for k in 1..=3 {
+        let r = e.step(&[1.0, 0.0, 0.0, 0.0, 1.0]);
+        assert!(r.terminated && r.success);
+        let obs = e.reset(1 + k);
+        targets.push(e.target_mm());
+        if k <= 2 {
+            assert_eq!(
+                obs[..3],
+                r.observation[..3],
+                "episode {k}: the tip as it ended"
+            );
+            assert_eq!(obs[3], 0.5 * k as f32, "episode {k}: tendon 0 as it ended");
+            assert_eq!(e.world().insert_mm(), 2.0 * k as f64);
+        } else {
+            assert_eq!(obs[..8], rest[..8], "the third in a row starts at rest");
+        }
+        assert_eq!((obs[7], obs[11]), (0.0, 0.0), "a fresh episode's counters");
+    }
+    assert!(
+        targets.windows(2).all(|t| t[0] != t[1]),
+        "each episode a new target"
+    );
+    // A truncated episode (the step limit) hands on a robot at rest.
+    let config = EnvConfig {
+        tolerance_mm: 0.0,
+        max_steps: 1,
+        chain_episodes: 2,
+        ..EnvConfig::default()
+    };
+    let mut e = NavEnv::new(
+        default_world(WorldConfig::default()),
+        TargetRegion::free_cylinder(),
+        config,
+    );
+    e.reset(1);
+    assert!(e.step(&[1.0, 0.0, 0.0, 0.0, 1.0]).truncated);
+    assert_eq!(e.reset(2)[..8], rest[..8]);
+}
+
 #[test]
 fn regions_match_the_workspace() {
     // Static lateral reach at full pull, at both insertion limits.
@@ -101,7 +157,11 @@ fn regions_match_the_workspace() {
         );
     }
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
-    for region in [TargetRegion::free_cylinder(), sphere] {
+    for region in [
+        TargetRegion::free_cylinder(),
+        sphere,
+        TargetRegion::free_circle(),
+    ] {
         for _ in 0..200 {
             assert!(region.contains(region.sample(&mut rng)));
         }

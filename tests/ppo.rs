@@ -170,6 +170,37 @@ fn init_from_copies_the_policy_and_its_statistics() {
     assert_ne!(probe_actions(&fresh.policy(meta())), probe_actions(&copy));
 }
 
+#[test]
+fn retrain_log_std_narrows_the_inherited_exploration_only() {
+    let mut t = pendulum_trainer(tiny_config(1), 2);
+    t.run_update(&|| false).unwrap();
+    let trained = t.policy(meta());
+    let config = PpoConfig {
+        retrain_log_std: Some(-2.0),
+        ..tiny_config(1)
+    };
+    let mut narrowed = pendulum_trainer(config, 3);
+    narrowed.init_from(&trained).unwrap();
+    let copy = narrowed.policy(meta());
+    let log_std = |p: &Policy| {
+        p.model
+            .actor
+            .log_std
+            .val()
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap()
+    };
+    assert!(log_std(&trained).iter().all(|&v| v != -2.0));
+    assert!(
+        log_std(&copy).iter().all(|&v| v == -2.0),
+        "{:?}",
+        log_std(&copy)
+    );
+    // The deterministic policy is the trained one.
+    assert_eq!(probe_actions(&copy), probe_actions(&trained));
+}
+
 /// Pendulum-v1 with the shipped settings, seed 0, for 49 152 steps (24 updates): the
 /// issue's bar is −200 within 50 k steps, for the trainer's rollouts and then its
 /// deterministic policy (random is about −1200).

@@ -113,3 +113,56 @@ fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
         assert!(String::from_utf8_lossy(&bad.stderr).contains(message));
     }
 }
+
+/// The default Fig. 8 circle is the largest the shipped map's sections hold with the circle
+/// policy's 2 mm tolerance to spare on both edges (rounded down to the millimetre), and every
+/// section of its training band holds its radius.
+#[test]
+fn the_default_circle_is_the_largest_that_fits_the_shipped_map_with_2_mm_to_spare() {
+    use endonav::rl::evaluate::FIG8_CIRCLE;
+    let map: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/workspace/workspace.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    // (z, innermost reach, outermost reach) over the two mapped directions (mm).
+    let sections: Vec<(f64, f64, f64)> = map["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|s| {
+            let range = |k: &str| Some([s[k][0].as_f64()?, s[k][1].as_f64()?]);
+            let (t, b) = (range("tendon_mm")?, range("between_mm")?);
+            Some((s["z_mm"].as_f64()?, t[0].max(b[0]), t[1].min(b[1])))
+        })
+        .collect();
+    let spare = 2.0;
+    let largest = sections
+        .iter()
+        .filter(|(_, inner, outer)| outer - inner >= 2.0 * spare)
+        .map(|(_, _, outer)| outer - spare)
+        .fold(0.0, f64::max);
+    let r = FIG8_CIRCLE.radius_mm;
+    assert!(r <= largest && r > largest - 1.0, "largest {largest} mm");
+    let at = |z: f64| {
+        *sections
+            .iter()
+            .find(|s| (s.0 - z).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("no section at {z} mm"))
+    };
+    let (_, inner, outer) = at(FIG8_CIRCLE.z_mm);
+    assert!(
+        inner + spare <= r && r + spare <= outer,
+        "{inner}..{outer} mm"
+    );
+    for dz in [-4.0, -2.0, 2.0, 4.0] {
+        let (z, inner, outer) = at(FIG8_CIRCLE.z_mm + dz);
+        assert!(
+            inner < r && r < outer,
+            "band section at {z} mm: {inner}..{outer}"
+        );
+    }
+}
