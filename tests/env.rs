@@ -70,9 +70,9 @@ fn step_limit_truncates() {
     }
 }
 
-/// With `chain_episodes`, an episode that reached its target hands the robot on to the
-/// next, as the Fig. 8 circle goes from point to point; at most that many in a row, and a
-/// truncated episode hands on a robot at rest.
+/// With `chain_episodes`, the trainer's episode that reached its target hands the robot on
+/// to the next, as the Fig. 8 circle goes from point to point; at most that many in a row, a
+/// truncated episode hands on a robot at rest, and `reset` always starts at rest.
 #[test]
 fn chained_episodes_start_where_the_last_reached_its_target() {
     let config = EnvConfig {
@@ -90,7 +90,7 @@ fn chained_episodes_start_where_the_last_reached_its_target() {
     for k in 1..=3 {
         let r = e.step(&[1.0, 0.0, 0.0, 0.0, 1.0]);
         assert!(r.terminated && r.success);
-        let obs = e.reset(1 + k);
+        let obs = e.next_episode(1 + k);
         targets.push(e.target_mm());
         if k <= 2 {
             assert_eq!(
@@ -123,6 +123,20 @@ fn chained_episodes_start_where_the_last_reached_its_target() {
     );
     e.reset(1);
     assert!(e.step(&[1.0, 0.0, 0.0, 0.0, 1.0]).truncated);
+    assert_eq!(e.next_episode(2)[..8], rest[..8]);
+    // `reset` (evaluations, the app) starts at rest after a success too.
+    let config = EnvConfig {
+        tolerance_mm: 1e6,
+        chain_episodes: 2,
+        ..EnvConfig::default()
+    };
+    let mut e = NavEnv::new(
+        default_world(WorldConfig::default()),
+        TargetRegion::free_cylinder(),
+        config,
+    );
+    e.reset(1);
+    assert!(e.step(&[1.0, 0.0, 0.0, 0.0, 1.0]).success);
     assert_eq!(e.reset(2)[..8], rest[..8]);
 }
 

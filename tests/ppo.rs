@@ -201,6 +201,27 @@ fn retrain_log_std_narrows_the_inherited_exploration_only() {
     assert_eq!(probe_actions(&copy), probe_actions(&trained));
 }
 
+#[test]
+fn frozen_observation_statistics_stay_the_inherited_ones() {
+    let mut t = pendulum_trainer(tiny_config(1), 2);
+    t.run_update(&|| false).unwrap();
+    let trained = t.policy(meta());
+    let stats = |p: &Policy| format!("{:?}", p.meta.obs_norm);
+    for freeze in [false, true] {
+        let config = PpoConfig {
+            freeze_obs_norm: freeze,
+            ..tiny_config(1)
+        };
+        let mut retrained = pendulum_trainer(config, 3);
+        retrained.init_from(&trained).unwrap();
+        retrained.run_update(&|| false).unwrap();
+        let after = retrained.policy(meta());
+        assert_eq!(stats(&after) == stats(&trained), freeze, "frozen: {freeze}");
+        // Either way it learns.
+        assert_ne!(probe_actions(&after), probe_actions(&trained));
+    }
+}
+
 /// Pendulum-v1 with the shipped settings, seed 0, for 49 152 steps (24 updates): the
 /// issue's bar is −200 within 50 k steps, for the trainer's rollouts and then its
 /// deterministic policy (random is about −1200).

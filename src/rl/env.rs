@@ -159,9 +159,10 @@ pub struct EnvConfig {
     pub distance_weight: f64,
     /// Weight of the step count, μ2.
     pub step_weight: f64,
-    /// Episodes in a row that may start where the last one reached its target, with the
-    /// robot as it was and a new target, before the robot is reset to rest (0, the paper's
-    /// MDP: every episode starts at rest). A truncated episode always hands on a reset. The
+    /// Episodes in a row that the trainer may start where the last one reached its target
+    /// ([`NavEnv::next_episode`]), with the robot as it was and a new target, before the
+    /// robot is reset to rest (0, the paper's MDP: every episode starts at rest). A truncated
+    /// episode always hands on a reset; evaluations always start at rest. The
     /// Fig. 8 circle goes from point to point this way; training so teaches the starts it
     /// meets there.
     pub chain_episodes: u32,
@@ -238,18 +239,30 @@ impl NavEnv {
         }
     }
 
-    /// Starts an episode: the robot at rest (or, with `chain_episodes`, where the last
-    /// episode reached its target), a fresh target drawn with `seed`.
+    /// Starts an episode: the robot at rest, a fresh target drawn with `seed`.
     pub fn reset(&mut self, seed: u64) -> Observation {
-        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.world.reset();
+        self.tendon_mm = [0.0; 4];
+        self.insert_mm = self.world.insert_mm();
+        self.chained = 0;
+        self.new_target(seed)
+    }
+
+    /// Starts the trainer's next episode: as [`NavEnv::reset`], but with `chain_episodes`
+    /// the robot stays where the last episode reached its target (up to that many in a
+    /// row). Evaluations and the app start every episode at rest with `reset`.
+    pub fn next_episode(&mut self, seed: u64) -> Observation {
         if self.reached && self.chained < self.config.chain_episodes {
             self.chained += 1;
+            self.new_target(seed)
         } else {
-            self.world.reset();
-            self.tendon_mm = [0.0; 4];
-            self.insert_mm = self.world.insert_mm();
-            self.chained = 0;
+            self.reset(seed)
         }
+    }
+
+    /// A fresh target drawn with `seed` and the episode's counters restarted.
+    fn new_target(&mut self, seed: u64) -> Observation {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
         self.reached = false;
         self.target_mm = self.region.sample(&mut self.rng);
         self.last_axial_mm = 0.0;

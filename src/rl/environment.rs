@@ -74,7 +74,8 @@ impl Environment for NavEnv {
         ACTION_DIM
     }
     fn reset(&mut self, seed: u64) -> Vec<f32> {
-        NavEnv::reset(self, seed).to_vec()
+        // The trainer's episodes: chained where the task asks for it.
+        self.next_episode(seed).to_vec()
     }
     fn step(&mut self, action: &[f32]) -> Step {
         let mut a = [0.0f32; ACTION_DIM];

@@ -57,6 +57,13 @@ pub struct PpoConfig {
     /// tighter tolerance: with π1's std of about 0.35 of the action range the noise moves
     /// the tip by more than a 1–2 mm tolerance a step.
     pub retrain_log_std: Option<f64>,
+    /// Keep the observation statistics as they start (an inherited policy's with
+    /// `--init-from`) instead of updating them with every rollout. A policy retrained on
+    /// another region otherwise sees its inputs drift as that region's observations enter
+    /// the running statistics: retraining π1 on `free-circle`, the normalised target height
+    /// moved by 0.2 σ against the tip's (about 4 mm) within 60 k steps, and the policy lost
+    /// its 2 mm success at any learning rate tried (3e-4, 1e-4, 5e-5).
+    pub freeze_obs_norm: bool,
     /// Generalized state-dependent exploration (gSDE, SB3's `use_sde`): noise linear in the
     /// actor's last hidden layer, with a learned `[64, act_dim]` σ (see `rl::policy`).
     pub use_sde: bool,
@@ -99,6 +106,7 @@ impl Default for PpoConfig {
             log_std_init: 0.0,
             learn_log_std: true,
             retrain_log_std: None,
+            freeze_obs_norm: false,
             use_sde: false,
             sde_sample_freq: 0,
             actor_hidden: 128,
