@@ -576,3 +576,53 @@ fn a_mouse_spring_pulls_the_tip_and_the_shown_force_is_the_springs() {
         (back - rest_tip).length()
     );
 }
+
+/// The circle button in a free scene traces Fig. 8 with the shipped circle policy at its
+/// 2 mm, whatever the scene's own policy (π2 moves on at 20 mm): the route's median and
+/// largest error are those `endonav circle` reports for that policy.
+#[test]
+fn the_circle_button_traces_fig8_with_the_circle_policy_as_the_circle_command_does() {
+    let clock = TickClock::new(1);
+    let mut core = AppCore::new(Task::FreeSphere, None).unwrap();
+    frame(
+        &mut core,
+        &clock,
+        Default::default(),
+        vec![Command::SetMode(Mode::Policy), Command::Circle],
+    );
+    assert!(core.policy_running(), "{}", core.status);
+    for _ in 0..20 * 130 {
+        if !core.policy_running() {
+            break;
+        }
+        frame(&mut core, &clock, Default::default(), Vec::new());
+    }
+    assert!(
+        !core.policy_running(),
+        "the circle did not end: {}",
+        core.status
+    );
+    let cli = std::process::Command::new(env!("CARGO_BIN_EXE_endonav"))
+        .args([
+            "circle",
+            "--policy",
+            "assets/policies/fig8-free-circle",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        cli.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cli.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&cli.stdout).unwrap();
+    let mm = |k: &str| report[k].as_f64().unwrap();
+    let expected = format!(
+        "Fig. 8 circle: 20 points, median error {:.1} mm, max {:.1} mm",
+        mm("median_error_mm"),
+        mm("max_error_mm")
+    );
+    assert_eq!(core.status, expected);
+    assert_eq!(mm("tolerance_mm"), 2.0);
+}

@@ -75,6 +75,8 @@ fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
             "assets/policies/pi2-free-sphere",
             "--radius-mm",
             "20",
+            "--z-mm",
+            "-150",
         ])
         .args(["--points", "4", "--json", "--workspace"])
         .arg(out.join("workspace.json"))

@@ -146,7 +146,9 @@
 //! dimmer. The status line reports the route's median and
 //! largest error when it ends. On start free-cylinder loads π1, free-sphere π2 and the
 //! stomach π3, from `assets/policies/`. The circle button runs Fig. 8 the way `endonav circle`
-//! does (20 points, r = 50 mm; free-space scenes only).
+//! does (20 points, r = 40 mm at z = −108 mm; free-space scenes only), driven by the shipped
+//! circle policy `fig8-free-circle` (built in), which moves on at 2 mm, whatever the scene's
+//! own policy.
 //!
 //! ## Training live
 //!

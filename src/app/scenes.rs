@@ -26,6 +26,9 @@ pub struct LoadedScene {
     pub policy: Option<Policy>,
     /// Where the policy came from (or why there is none).
     pub policy_source: String,
+    /// The policy that traces the Fig. 8 circle in the free scenes (the shipped
+    /// `fig8-free-circle`, 2 mm); without it the scene's policy traces it.
+    pub circle_policy: Option<Policy>,
 }
 
 /// The shipped policy of each scene: its `policy.json` and `model.bpk`, built in.
@@ -42,7 +45,8 @@ fn embedded_policy(kind: Task) -> Option<(&'static str, &'static [u8])> {
         Task::FreeCylinder => policy!("pi1-free-cylinder"),
         Task::FreeSphere => policy!("pi2-free-sphere"),
         Task::Stomach => policy!("pi3-stomach-retrained"),
-        Task::FreeCircle | Task::Pendulum => return None,
+        Task::FreeCircle => policy!("fig8-free-circle"),
+        Task::Pendulum => return None,
     })
 }
 
@@ -69,12 +73,16 @@ pub fn load(kind: Task, stomach: Option<&Path>) -> Result<LoadedScene, AppError>
         Ok((p, source)) => (Some(p), source),
         Err(e) => (None, format!("no policy: {e}")),
     };
+    let circle_policy = (kind != Task::Stomach)
+        .then(|| shipped_policy(Task::FreeCircle).ok().map(|(p, _)| p))
+        .flatten();
     Ok(LoadedScene {
         kind,
         env,
         statics,
         policy,
         policy_source,
+        circle_policy,
     })
 }
 

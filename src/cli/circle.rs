@@ -5,7 +5,8 @@
 //! policy's training tolerance) or after 128 steps. The error of a point is the tip-target
 //! distance when the policy moves on. `--workspace FILE` (a `workspace.json` of
 //! `endonav workspace`) adds the workspace's section at the circle's height: the report
-//! gives its outer radius toward a tendon and between two and whether the circle fits, and
+//! gives its outer radius toward a tendon and between two, its inner radius (below which
+//! the tip hangs lower than the section) and whether the circle fits between them, and
 //! `circle.png` draws its edge.
 
 use super::CliError;
@@ -71,8 +72,9 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
     if let Some(s) = &section {
         report["workspace_section"] = serde_json::json!({
             "file": s.file, "z_mm": s.z_mm, "toward_tendon_max_mm": s.tendon_max_mm,
-            "between_max_mm": s.between_max_mm,
-            "circle_fits": args.radius_mm <= s.tendon_max_mm.min(s.between_max_mm),
+            "between_max_mm": s.between_max_mm, "inner_mm": s.inner_mm,
+            "circle_fits": args.radius_mm <= s.tendon_max_mm.min(s.between_max_mm)
+                && args.radius_mm >= s.inner_mm,
         });
     }
     let what = format!(
@@ -88,6 +90,8 @@ struct SectionAt {
     z_mm: f64,
     tendon_max_mm: f64,
     between_max_mm: f64,
+    /// The larger of the two directions' smallest radii: inside it the tip is lower.
+    inner_mm: f64,
 }
 
 /// Reads the section nearest `z_mm` from a `workspace.json`.
@@ -97,6 +101,13 @@ fn section_at(path: &std::path::Path, z_mm: f64) -> Result<SectionAt, CliError> 
     let map: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
     let outer = |s: &serde_json::Value, key: &str| s[key][1].as_f64();
+    let inner = |s: &serde_json::Value| {
+        Some(
+            s["tendon_mm"][0]
+                .as_f64()?
+                .max(s["between_mm"][0].as_f64()?),
+        )
+    };
     let nearest = map["sections"]
         .as_array()
         .ok_or_else(|| bad("no sections: not a workspace.json of endonav workspace".into()))?
@@ -106,6 +117,7 @@ fn section_at(path: &std::path::Path, z_mm: f64) -> Result<SectionAt, CliError> 
                 s["z_mm"].as_f64()?,
                 outer(s, "tendon_mm")?,
                 outer(s, "between_mm")?,
+                inner(s)?,
             ))
         })
         .min_by(|a, b| (a.0 - z_mm).abs().total_cmp(&(b.0 - z_mm).abs()))
@@ -121,5 +133,6 @@ fn section_at(path: &std::path::Path, z_mm: f64) -> Result<SectionAt, CliError> 
         z_mm: nearest.0,
         tendon_max_mm: nearest.1,
         between_max_mm: nearest.2,
+        inner_mm: nearest.3,
     })
 }

@@ -28,7 +28,7 @@ use std::time::Instant;
 /// Options of `endonav train`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct TrainArgs {
-    /// Task: free-cylinder, free-sphere, stomach or pendulum (the PPO sanity check).
+    /// Task: free-cylinder, free-sphere, free-circle, stomach or pendulum (the PPO sanity check).
     #[arg(long, value_parser = Task::parse)]
     pub env: Option<Task>,
     /// Run folder: metrics.csv, checkpoint/, policy/, training.png.
@@ -43,7 +43,7 @@ pub struct TrainArgs {
     /// Stop after this many episodes.
     #[arg(long)]
     pub episodes: Option<u64>,
-    /// Success tolerance in mm (default 3 for free-cylinder, 20 for free-sphere, 5 for stomach).
+    /// Success tolerance in mm (default 3 for free-cylinder, 20 for free-sphere, 2 for free-circle, 5 for stomach).
     #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
     pub tolerance_mm: Option<f64>,
     /// Start from this trained policy (the paper's retrain strategy), with its observation

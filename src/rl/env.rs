@@ -22,6 +22,9 @@
 //! - `free-sphere` (E_f2): the ball of radius 55 mm centred at (0, 0, -150) mm. It contains
 //!   the Fig. 8 circle (radius 50 mm, horizontal, centred on the axis at z = -150 mm), which
 //!   lies beyond the static reach: the policy must swing the robot.
+//! - `free-circle` (ours): the side of the cylinder of radius 40 mm, z in [-112, -104] mm:
+//!   the band about the largest horizontal circle the workspace holds with 2 mm to spare
+//!   (`evaluate::FIG8_CIRCLE`), where the precise Fig. 8 policy trains.
 //! - `stomach` (E_s): points on the stomach wall the robot can reach (see [`super::reach`]),
 //!   with the robot inside the stomach and contact on. Same observation, action and reward.
 

@@ -32,8 +32,14 @@
 //!   radius is below the smallest static reach and above half the largest; a 25 mm bend puts
 //!   the tip at z = −113 mm at insertion 0 and −192 mm at 80, so the height is that span less
 //!   2 mm at each end.
-//! - **`free-sphere` (E_f2).** The ball of radius 55 mm centred at (0, 0, −150). It contains the
-//!   Fig. 8 circle: radius 50 mm, horizontal, at z = −150.
+//! - **`free-sphere` (E_f2).** The ball of radius 55 mm centred at (0, 0, −150). It contains
+//!   the paper's Fig. 8 circle (radius 50 mm, horizontal, at z = −150), which lies outside
+//!   this model's workspace (see "Where a circle fits").
+//! - **`free-circle` (ours).** The side of the cylinder of the circle we trace
+//!   ([`evaluate::FIG8_CIRCLE`]: radius 40 mm), for z within 4 mm of its plane (−108 mm),
+//!   at a 2 mm tolerance; the trainer chains episodes ([`EnvConfig::chain_episodes`], 8
+//!   here): one that reaches its target hands its robot, bent as it ended, to the next, as
+//!   the circle goes from point to point. Evaluations start every episode at rest.
 //! - **`stomach` (E_s).** Targets on the reachable stomach wall; see "The stomach
 //!   environment E_s" below.
 //!
@@ -168,8 +174,9 @@
 //!   Simulation errors count as failures. `--out` writes `eval.json`,
 //!   `success_vs_tolerance.{csv,png}` (Fig. 6a) and `final_distance.csv` with
 //!   `final_distance_density.png` (Fig. 6b).
-//! - **circle.** Fig. 8: 20 points on the horizontal circle of radius 50 mm centred at
-//!   (0, 0, −150) mm, followed closed loop without reset; the policy moves to the next point on
+//! - **circle.** Fig. 8: 20 points on a horizontal circle centred on the axis (by default
+//!   40 mm at z = −108 mm, `--radius-mm` and `--z-mm` set another), followed closed loop
+//!   without reset; the policy moves to the next point on
 //!   success (its training tolerance) or after 128 steps. The error of a point is the distance
 //!   when it moves on. `--json` gives `radius_mm`, `z_mm`, `median_error_mm`,
 //!   `max_error_mm` and every point; `--out` writes `circle.{json,csv,png}`.

@@ -54,12 +54,12 @@ impl AppCore {
             return;
         }
         let start = Instant::now();
-        let action = match (&self.run, &self.scene.policy) {
-            (Some(_), Some(policy)) => {
+        let action = match self.driver() {
+            Some((policy, _)) => {
                 let a = policy.act(&self.scene.env.observation());
                 [a[0], a[1], a[2], a[3], a[4]]
             }
-            _ => keys.action(),
+            None => keys.action(),
         };
         if let Some(g) = &self.grab {
             let forces = g.nodal_forces(self.scene.env.world());
@@ -132,22 +132,33 @@ impl AppCore {
         }
     }
 
+    /// The policy driving the running route and the tolerance (mm) at which it moves on:
+    /// on the Fig. 8 circle the scene's circle policy where there is one, else the scene's
+    /// policy at the scene's tolerance. None while no policy runs.
+    fn driver(&self) -> Option<(&crate::rl::Policy, Option<f64>)> {
+        let run = self.run.as_ref()?;
+        match &self.scene.circle_policy {
+            Some(p) if run.kind == RouteKind::Circle => Some((p, p.meta.tolerance_mm)),
+            _ => self.scene.policy.as_ref().map(|p| (p, None)),
+        }
+    }
+
     /// Ends a policy run on success or at the episode's step limit, or moves the route on.
     fn advance_run(&mut self, result: &StepResult) {
+        let reached = match self.driver() {
+            Some((_, Some(tolerance_mm))) => result.distance_mm <= tolerance_mm,
+            _ => result.success,
+        };
         let Some(run) = &mut self.run else { return };
         run.steps += 1;
-        let done = result.success || run.steps >= self.scene.env.config().max_steps;
+        let done = reached || run.steps >= self.scene.env.config().max_steps;
         if !done {
             return;
         }
         if run.kind == RouteKind::Target {
             self.status = format!(
                 "{} in {} steps, {:.1} mm from the target",
-                if result.success {
-                    "reached"
-                } else {
-                    "not reached"
-                },
+                if reached { "reached" } else { "not reached" },
                 run.steps,
                 result.distance_mm
             );
@@ -228,10 +239,10 @@ impl AppCore {
     pub(super) fn circle(&mut self) -> Result<(), AppError> {
         if self.scene.kind == Task::Stomach {
             return Err(AppError::Refused(
-                "the Fig. 8 circle is a free-space task: open free-sphere (π2)".into(),
+                "the Fig. 8 circle is a free-space task: open free-cylinder or free-sphere".into(),
             ));
         }
-        if self.scene.policy.is_none() {
+        if self.scene.policy.is_none() && self.scene.circle_policy.is_none() {
             return Err(AppError::Refused("the circle needs a policy".into()));
         }
         let points =
