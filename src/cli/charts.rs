@@ -259,13 +259,14 @@ pub fn density(samples: &[f64], x_max: f64, grid: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The planned and reached points seen from above, with the workspace's edge at their height
-/// when `edge_mm` gives its outer radius toward a tendon and between two: drawn through
-/// those two, r(φ) = r_tendon + (r_between − r_tendon) |sin 2φ| (tendon 0 along +x).
+/// The planned and reached points seen from above, with the workspace's section at their
+/// height when `edge_mm` gives its outer radius toward a tendon and between two and its inner
+/// radius: the outer edge drawn through those two, r(φ) = r_tendon + (r_between − r_tendon)
+/// |sin 2φ| (tendon 0 along +x), the inner one as a circle.
 pub fn circle(
     planned: &[[f64; 3]],
     reached: &[[f64; 3]],
-    edge_mm: Option<[f64; 2]>,
+    edge_mm: Option<[f64; 3]>,
     out: &Path,
 ) -> Result<(), CliError> {
     register_font();
@@ -275,9 +276,9 @@ pub fn circle(
         .iter()
         .chain(reached)
         .map(|p| p[0].abs().max(p[1].abs()))
-        .chain(edge_mm.map(|[a, b]| a.max(b)))
+        .chain(edge_mm.map(|[a, b, _]| a.max(b)))
         .fold(10.0f64, f64::max)
-        * 1.15;
+        * 1.4; // room in the upper left corner for the legend
     let mut chart = ChartBuilder::on(&root)
         .margin(15)
         .x_label_area_size(45)
@@ -292,7 +293,7 @@ pub fn circle(
         .axis_desc_style((FONT, 18))
         .draw()
         .map_err(plot_err)?;
-    if let Some([tendon, between]) = edge_mm {
+    if let Some([tendon, between, inner]) = edge_mm {
         let edge = (0..=360).map(|k| {
             let phi = (k as f64).to_radians();
             let r = tendon + (between - tendon) * (2.0 * phi).sin().abs();
@@ -304,6 +305,17 @@ pub fn circle(
             .label("workspace edge at this height")
             .legend(|(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[2].stroke_width(2))
+            });
+        let inner_edge = (0..=360).map(|k| {
+            let phi = (k as f64).to_radians();
+            (inner * phi.cos(), inner * phi.sin())
+        });
+        chart
+            .draw_series(LineSeries::new(inner_edge, PALETTE[3].stroke_width(2)))
+            .map_err(plot_err)?
+            .label("inner edge (inside it the tip hangs lower)")
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[3].stroke_width(2))
             });
     }
     let closed: Vec<(f64, f64)> = planned

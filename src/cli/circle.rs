@@ -61,7 +61,7 @@ pub fn run(args: &CircleArgs) -> Result<String, CliError> {
     let mut followed = follow(&policy, circle_points(circle, args.points))?;
     followed.reach_edge_mm = section
         .as_ref()
-        .map(|s| [s.tendon_max_mm, s.between_max_mm]);
+        .map(|s| [s.tendon_max_mm, s.between_max_mm, s.inner_mm]);
     let mut report = followed.report(serde_json::json!({
         "policy": args.policy.display().to_string(),
         "center_mm": [0.0, 0.0, args.z_mm],

@@ -37,9 +37,9 @@ pub struct Followed {
     pub points: Vec<PointOutcome>,
     /// The policy's training tolerance, at which it moves on (mm).
     pub tolerance_mm: f64,
-    /// The workspace's outer radius at the points' height toward a tendon and between two
-    /// (mm), drawn in the plot when known (`circle --workspace`).
-    pub reach_edge_mm: Option<[f64; 2]>,
+    /// The workspace's outer radius at the points' height toward a tendon and between two,
+    /// and its inner radius (mm), drawn in the plot when known (`circle --workspace`).
+    pub reach_edge_mm: Option<[f64; 3]>,
 }
 
 /// Loads the policy at `dir` and checks that it acts in free space.
