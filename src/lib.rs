@@ -139,10 +139,11 @@
 //! - **π1's precision.** It stops as soon as it is inside 3 mm (median final distance
 //!   2.6 mm); in episodes that end at 1 mm it gets there in 66.9 % of them at noise 0.
 //!   Training with a smaller tolerance would be the way to a finer policy.
-//! - **π2 and the circle.** With a 20 mm tolerance, π2 moves on at about 19 mm from each
-//!   circle point, so the traced circle has a radius of about 35 mm, not 50 mm; and on the
-//!   wedge element a 50 mm horizontal circle fits at no height (`endonav workspace`: 37.1 mm
-//!   at z = −150 mm, 42.9 mm at most).
+//! - **The circle.** On the wedge element a 50 mm horizontal circle fits at no height
+//!   (`endonav workspace`: 37.1 mm at z = −150 mm, 42.9 mm at most), so Fig. 8 is traced on
+//!   the largest circle with 2 mm to spare, 40 mm at z = −108 mm, by a policy retrained for
+//!   it at 2 mm (`fig8-free-circle`: median 1.74 mm, max 1.99 mm). π2, with its 20 mm
+//!   tolerance, moves on at about 19 mm from each point of any circle.
 //! - **Training time.** π1 took 38 minutes on a quiet 2-core machine on the tet element,
 //!   and 1 h 22 min on the wedge element (commit `7f9283d`), with tests beside it for its
 //!   first 37 min. The simulator's step is nearly all of it.

@@ -58,6 +58,11 @@ fn the_shipped_pi4_reproduces_its_first_two_updates() {
     reproduces("π4", "assets/policies/pi4-stomach-direct", "src/rl/mod.rs");
 }
 
+#[test]
+fn the_shipped_fig8_circle_policy_reproduces_its_first_two_updates() {
+    reproduces("fig8", "assets/policies/fig8-free-circle", "src/rl/mod.rs");
+}
+
 /// Runs the command `policy`'s `run.json` records for 2 updates and compares the rows;
 /// `docs` (a file of the repository) must give that command.
 fn reproduces(name: &str, policy: &str, docs: &str) {

@@ -312,15 +312,16 @@
 //! and 60 %) in about 14 steps. Episodes that go on get within 10 mm of 77–84 % of the
 //! targets and within 3 mm of 23–32 %, though it was never rewarded for going closer. The π2
 //! shipped before it (retrained on the tet element from an older π1, evaluated on the
-//! wedges at `b0f7af3`) read 100.0 %, 87–91 % and 39–44 %. The Fig. 8 circle
-//! (`assets/policies/pi2-free-sphere/circle/circle.json`, the build of commit `7d163f0`):
-//! median error 18.6 mm, max 20.0 mm, 20 of 20 points reached within 20 mm; the reached
-//! points lie inside the 50 mm circle, at about 35 mm from the axis, since the policy moves
-//! on as soon as it is within 20 mm:
+//! wedges at `b0f7af3`) read 100.0 %, 87–91 % and 39–44 %. The paper's Fig. 8 circle, 50 mm
+//! at z = −150 mm (`assets/policies/pi2-free-sphere/circle/circle.json`; 18.6 mm at the build
+//! of commit `7d163f0`, the same to the last digit again at `f9ebdb7`): median error
+//! 18.6 mm, max 20.0 mm, 20 of 20 points reached within 20 mm; the reached points lie inside
+//! the 50 mm circle, at about 35 mm from the axis, since the policy moves on as soon as it is
+//! within 20 mm. On the circle we trace (40 mm at −108 mm) it gives 18.2 / 19.9 mm:
 //!
 //! ```sh
-//! endonav circle --policy assets/policies/pi2-free-sphere --workspace assets/workspace/workspace.json \
-//!     --out assets/policies/pi2-free-sphere/circle
+//! endonav circle --policy assets/policies/pi2-free-sphere --radius-mm 50 --z-mm -150 \
+//!     --workspace assets/workspace/workspace.json --out assets/policies/pi2-free-sphere/circle
 //! ```
 //! Retraining took 200 704 steps, 13 126 episodes and 23 min 9 s (beside π4's training).
 //! Figure: `assets/policies/pi2-free-sphere/circle/circle.png` (π2 on the Fig. 8 circle).
@@ -343,6 +344,50 @@
 //! largest horizontal circle is 42.9 mm at z = −100 mm, at the pull limit; at the circle's
 //! height of −150 mm it is 37.1 mm. The paper's 50 mm is therefore outside this model's
 //! reach (figure: `assets/workspace/workspace.png`).
+//!
+//! ## The Fig. 8 circle policy
+//!
+//! A 20 mm policy cannot trace a circle to 2 mm, and π1 (3 mm, trained on the whole
+//! cylinder) misses the circle's band by more than that. `fig8-free-circle` is π1 retrained
+//! on `free-circle` (targets on a band about the largest circle the map holds with 2 mm to
+//! spare, 40 mm at z = −108 mm; tolerance 2 mm; up to 8 episodes chained, each starting where
+//! the last reached its target, as the circle goes from point to point). Its settings are
+//! `assets/configs/fig8.toml`: π1's exploration narrowed to std e^−2 of the action range
+//! (π1's own moves the tip by more than 2 mm a step) and π1's observation statistics frozen.
+//! Left to update, the running statistics moved the band's normalised target height by about
+//! 0.2 σ (4 mm) within 60 k steps, and success at 2 mm fell from 61 to 0 % at every learning
+//! rate tried (3e-4, 1e-4, 5e-5). Trained from the clean tree of commit `b969ee6`:
+//!
+//! ```sh
+//! endonav train --env free-circle --init-from assets/policies/pi1-free-cylinder --config assets/configs/fig8.toml --out runs/fig8 --steps 800000 --seed 8
+//! ```
+//!
+//! 800 768 steps, 24 611 episodes, 35 min 40 s on 2 threads; training success at 2 mm went
+//! from 61 % to 99–100 % by update 200 of 391 (`training.png`). With the build of commit
+//! `f9ebdb7`:
+//!
+//! ```sh
+//! endonav circle --policy assets/policies/fig8-free-circle --workspace assets/workspace/workspace.json \
+//!     --out assets/policies/fig8-free-circle/circle
+//! endonav circle --policy assets/policies/fig8-free-circle --radius-mm 50 --workspace assets/workspace/workspace.json \
+//!     --out assets/policies/fig8-free-circle/circle-50
+//! endonav eval --policy assets/policies/fig8-free-circle --env free-circle --targets 1000 --seed 2024 \
+//!     --noise 0,30 --tolerances 1,2,3,5,10 --tolerance-mm 2 --out assets/policies/fig8-free-circle/eval
+//! ```
+//!
+//! - **The circle, 40 mm at z = −108 mm:** median error 1.74 mm, max 1.99 mm, 20 of 20 points
+//!   within 2 mm (`circle/circle.png` draws the section's outer and inner edges with the
+//!   planned and reached points; the robot moves on at 2 mm, in about 15 steps a point).
+//! - **The paper's 50 mm** (at the same height, `circle-50`): median 9.7 mm, max 13.5 mm,
+//!   none within 2 mm; the section's outer edge lies at 42.0–42.7 mm there, so the policy
+//!   stops at the edge it can hold.
+//! - **1000 fresh band targets** (`eval/eval.json`, each tolerance its own episodes): within
+//!   2 mm 97.8 % at noise 0 and 99.3 % at 30 %, within 3 mm 100 %, within 1 mm 59.8 % and
+//!   88.5 % (it was never rewarded for going closer than 2 mm; noise lifts success, as it
+//!   does for π1 at 3 mm); median final distance 1.83 and 1.71 mm.
+//!
+//! The app's circle button uses this policy in the free scenes (it is built in, so the page
+//! has it too). It is not π2: π2 stays the paper's 20 mm policy that π3 starts from.
 //!
 //! # The stomach environment E_s
 //!
