@@ -1,4 +1,4 @@
-"""The three registered environments under Gymnasium's own checker, and what a user relies
+"""The four registered environments under Gymnasium's own checker, and what a user relies
 on besides: seeded episodes, the info keys, the task's options (a Gmsh robot, a stomach
 wall, action noise) and Python exceptions with the command line's messages."""
 
@@ -60,6 +60,19 @@ def test_a_seed_gives_the_same_episode_and_another_seed_another_target():
     obs6, _ = env.reset(seed=6)
     obs5, _ = env.reset(seed=5)
     assert not np.array_equal(obs5[8:11], obs6[8:11]), "the target is drawn from the seed"
+
+
+def test_free_circle_targets_lie_on_the_band_about_the_fig8_circle():
+    # The band the Fig. 8 policy trains on: radius 40 mm, z in [-112, -104] mm (the docs).
+    env = gym.make("endonav/FreeCircle-v0")
+    heights = []
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        x, y, z = obs[8:11]
+        assert np.hypot(x, y) == pytest.approx(40.0, abs=1e-3)
+        assert -112.0 - 1e-3 <= z <= -104.0 + 1e-3
+        heights.append(z)
+    assert np.ptp(heights) > 2.0, "targets are spread over the band's height"
 
 
 def test_info_reports_distance_success_and_wall_load():

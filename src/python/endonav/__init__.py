@@ -1,11 +1,14 @@
 """endonav: a tendon-driven flexible robotic endoscope simulated with FEM, as Gymnasium
 environments.
 
-Importing the package registers three environments (the paper's tasks):
+Importing the package registers the paper's three environments and the Fig. 8 band:
 
 - ``endonav/FreeCylinder-v0``: targets on the side of a cylinder reachable by bending (E_f1);
 - ``endonav/FreeSphere-v0``: targets in a ball holding the Fig. 8 circle (E_f2);
-- ``endonav/Stomach-v0``: targets on the reachable stomach wall, with contact (E_s).
+- ``endonav/Stomach-v0``: targets on the reachable stomach wall, with contact (E_s);
+- ``endonav/FreeCircle-v0``: targets on a band about the 40 mm circle at z = -108 mm that
+  the Fig. 8 policy traces, 2 mm tolerance (every ``reset`` starts at rest: ``endonav
+  train`` chains its episodes, Gymnasium's do not).
 
 Each takes ``tolerance_mm``, ``mesh`` (a Gmsh MSH 4.1 robot, mm), ``stomach`` (an OBJ or
 STL wall, mm; Stomach-v0 only), ``action_noise`` (percent), ``max_steps`` and
@@ -26,6 +29,7 @@ TASKS = {
     "endonav/FreeCylinder-v0": "free-cylinder",
     "endonav/FreeSphere-v0": "free-sphere",
     "endonav/Stomach-v0": "stomach",
+    "endonav/FreeCircle-v0": "free-circle",
 }
 
 
