@@ -275,6 +275,25 @@
 //! (42 min), and ended at 99.3 %. Curve:
 //! `assets/policies/pi1-free-cylinder/training.png`.
 //!
+//! **π1 retrained at 1 mm (an experiment; not shipped).** From the clean tree of commit
+//! `af083e7`, with π1's exploration narrowed (`assets/configs/precise.toml`):
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-free-cylinder --config assets/configs/precise.toml --tolerance-mm 1 --steps 600000 --seed 11 --out runs/pi1-1mm
+//! endonav eval --policy runs/pi1-1mm/policy --targets 1000 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1
+//! ```
+//!
+//! 600 064 steps, 24 min 43 s. Training success at 1 mm (stochastic) rose from 70 to 84 %
+//! by 270 k steps and fell back to 72–76 %. On 1000 fresh targets the policy gets within
+//! 1 mm of 72.3 % (noise 0) and 68.1 % (30 %), within 3 mm of 98.1 and 99.6 %, median final
+//! distance 0.90 mm: above the shipped π1's 66.9 %, far below the 95 % aimed at. The misses
+//! are the deep targets: of 200 (seed 77, recorded with `--record`), 73 % of those below
+//! z = −175 mm are missed and none above −130 mm. They need the most insertion, so the
+//! longest, softest free length, where a unit of action moves the tip most; a missed
+//! episode comes within 1.0–3.6 mm (median 1.28) and then drifts 3–20 mm away by step 128.
+//! The 12-d observation has no tip velocity. Next to try: episodes that go on inside the
+//! tolerance, a shaped approach term, or velocity in the observation (a change of the MDP).
+//!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!
 //! `assets/policies/pi2-free-sphere`: the shipped π1 retrained on `free-sphere` with the
