@@ -430,6 +430,17 @@
 //! cargo run --release -- reach --stomach assets/stomach/stomach.obj   # recompute the shipped cache
 //! ```
 //!
+//! **The set has not converged.** The same sweep at other lengths (seed 1, each on a copy of
+//! the shipped wall so its cache stays, build of commit `4cb2502`): 8.6 % of the wall at
+//! 25 k steps, 11.9 % at 50 k, 15.3 % at 100 k (5035 triangles: 17 more than the shipped
+//! cache, whose sweep ran on older code), 18.3 % at 200 k (303 s). Each doubling adds about
+//! 3 points, 20 % of the set at the last; the robot, held to 80 mm of insertion, keeps
+//! finding new wall at the edge of its reach (issue "Policies retrained", point 4).
+//!
+//! ```sh
+//! cp assets/stomach/stomach.obj /tmp/s/ && endonav reach --stomach /tmp/s/stomach.obj --steps 200000
+//! ```
+//!
 //! The training tolerance of E_s is 5 mm (the paper does not give it; at 10 mm π2 already
 //! succeeds on 91 % of the training targets, which would leave nothing for contact to teach).
 //!
