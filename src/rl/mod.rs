@@ -431,7 +431,7 @@
 //! ```
 //!
 //! **The set has not converged.** The same sweep at other lengths (seed 1, each on a copy of
-//! the shipped wall so its cache stays, build of commit `4cb2502`): 8.6 % of the wall at
+//! the shipped wall so its cache stays, build of commit `f9ebdb7`): 8.6 % of the wall at
 //! 25 k steps, 11.9 % at 50 k, 15.3 % at 100 k (5035 triangles: 17 more than the shipped
 //! cache, whose sweep ran on older code), 18.3 % at 200 k (303 s). Each doubling adds about
 //! 3 points, 20 % of the set at the last; the robot, held to 80 mm of insertion, keeps
