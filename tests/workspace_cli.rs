@@ -67,7 +67,9 @@ fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
         }
         last = Some((insert, radius));
     }
-    // The circle reads the map's section at its height: a 20 mm circle fits at z = -150 mm.
+    // The circle reads the map's section at its height: a 20 mm circle fits at z = -150 mm,
+    // which the straight robot reaches (at insertion 30 mm, between this coarse map's 0 and
+    // 40 mm), so the section has no inner edge.
     let circle = endonav()
         .args([
             "circle",
@@ -91,6 +93,7 @@ fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
     let section = &report["workspace_section"];
     assert_eq!(section["z_mm"], -150.0, "{section}");
     assert!(f(&section["toward_tendon_max_mm"]) > 20.0, "{section}");
+    assert_eq!(section["inner_mm"], 0.0, "{section}");
     assert_eq!(section["circle_fits"], true, "{section}");
     let bad = endonav()
         .args([
@@ -121,7 +124,7 @@ fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
 /// section of its training band holds its radius.
 #[test]
 fn the_default_circle_is_the_largest_that_fits_the_shipped_map_with_2_mm_to_spare() {
-    use endonav::rl::evaluate::FIG8_CIRCLE;
+    use endonav::rl::env::FIG8_CIRCLE;
     let map: serde_json::Value = serde_json::from_slice(
         &std::fs::read(concat!(
             env!("CARGO_MANIFEST_DIR"),

@@ -262,7 +262,7 @@ pub fn density(samples: &[f64], x_max: f64, grid: usize) -> Vec<(f64, f64)> {
 /// The planned and reached points seen from above, with the workspace's section at their
 /// height when `edge_mm` gives its outer radius toward a tendon and between two and its inner
 /// radius: the outer edge drawn through those two, r(φ) = r_tendon + (r_between − r_tendon)
-/// |sin 2φ| (tendon 0 along +x), the inner one as a circle.
+/// |sin 2φ| (tendon 0 along +x), the inner one (when not 0) as a circle.
 pub fn circle(
     planned: &[[f64; 3]],
     reached: &[[f64; 3]],
@@ -306,17 +306,19 @@ pub fn circle(
             .legend(|(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[2].stroke_width(2))
             });
-        let inner_edge = (0..=360).map(|k| {
-            let phi = (k as f64).to_radians();
-            (inner * phi.cos(), inner * phi.sin())
-        });
-        chart
-            .draw_series(LineSeries::new(inner_edge, PALETTE[3].stroke_width(2)))
-            .map_err(plot_err)?
-            .label("inner edge (inside it the tip hangs lower)")
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[3].stroke_width(2))
+        if inner > 0.0 {
+            let inner_edge = (0..=360).map(|k| {
+                let phi = (k as f64).to_radians();
+                (inner * phi.cos(), inner * phi.sin())
             });
+            chart
+                .draw_series(LineSeries::new(inner_edge, PALETTE[3].stroke_width(2)))
+                .map_err(plot_err)?
+                .label("inner edge (inside it the tip hangs lower)")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[3].stroke_width(2))
+                });
+        }
     }
     let closed: Vec<(f64, f64)> = planned
         .iter()

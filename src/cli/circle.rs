@@ -14,7 +14,7 @@ use super::follow::{follow, free_space_policy};
 use super::parse_finite;
 use std::path::PathBuf;
 
-pub use crate::rl::evaluate::{Circle, FIG8_CIRCLE, circle_points};
+pub use crate::rl::env::{Circle, FIG8_CIRCLE, circle_points};
 
 /// Options of `endonav circle`.
 #[derive(Clone, Debug, clap::Args)]
@@ -90,7 +90,8 @@ struct SectionAt {
     z_mm: f64,
     tendon_max_mm: f64,
     between_max_mm: f64,
-    /// The larger of the two directions' smallest radii: inside it the tip is lower.
+    /// The larger of the two directions' smallest radii, inside which the tip is lower; 0
+    /// where the straight robot reaches the height.
     inner_mm: f64,
 }
 
@@ -122,6 +123,26 @@ fn section_at(path: &std::path::Path, z_mm: f64) -> Result<SectionAt, CliError> 
         })
         .min_by(|a, b| (a.0 - z_mm).abs().total_cmp(&(b.0 - z_mm).abs()))
         .ok_or_else(|| bad(format!("no section reaches z = {z_mm} mm")))?;
+    // Between the straight robot's highest and lowest tips some insertion puts the tip on
+    // the axis at this height, and bending from there fills the disc: the section has no
+    // inner edge, however coarse the map's insertion steps.
+    let straight: Vec<f64> = map["points"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|p| p["pull_mm"].as_f64() == Some(0.0))
+        .filter_map(|p| p["tip_mm"][2].as_f64())
+        .collect();
+    let (lowest, highest) = straight
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &z| {
+            (lo.min(z), hi.max(z))
+        });
+    let inner_mm = if (lowest..=highest).contains(&nearest.0) {
+        0.0
+    } else {
+        nearest.3
+    };
     if (nearest.0 - z_mm).abs() > 5.0 {
         return Err(bad(format!(
             "its nearest section is at z = {} mm, not {z_mm}",
@@ -133,6 +154,6 @@ fn section_at(path: &std::path::Path, z_mm: f64) -> Result<SectionAt, CliError> 
         z_mm: nearest.0,
         tendon_max_mm: nearest.1,
         between_max_mm: nearest.2,
-        inner_mm: nearest.3,
+        inner_mm,
     })
 }

@@ -24,7 +24,7 @@
 //!   lies beyond the static reach: the policy must swing the robot.
 //! - `free-circle` (ours): the side of the cylinder of radius 40 mm, z in [-112, -104] mm:
 //!   the band about the largest horizontal circle the workspace holds with 2 mm to spare
-//!   (`evaluate::FIG8_CIRCLE`), where the precise Fig. 8 policy trains.
+//!   ([`FIG8_CIRCLE`]), where the precise Fig. 8 policy trains.
 //! - `stomach` (E_s): points on the stomach wall the robot can reach (see [`super::reach`]),
 //!   with the robot inside the stomach and contact on. Same observation, action and reward.
 
@@ -46,6 +46,42 @@ pub const ACTION_DIM: usize = 5;
 pub type Observation = [f32; OBSERVATION_DIM];
 /// Action vector (Eq. 6), each component in [-1, 1].
 pub type Action = [f32; ACTION_DIM];
+
+/// A horizontal circle centred on the insertion axis (world frame, mm).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Circle {
+    /// Radius (mm).
+    pub radius_mm: f64,
+    /// Height of its plane (mm).
+    pub z_mm: f64,
+}
+
+/// The Fig. 8 circle we trace: the paper's is 50 mm in radius, but on the wedge model no
+/// horizontal section of the workspace holds a 50 mm circle (`assets/workspace/`, made by
+/// `endonav workspace --radius-mm 50`). The largest fits at z = −100 mm (42.9 mm), on the
+/// section's edge: the robot fully bent at insertion 0, out of reach of a policy that must
+/// correct. The largest that keeps 2 mm (the circle policy's tolerance) to both edges of its
+/// section is 40.3 mm at z = −106 mm; at −108 mm a 40 mm circle keeps 2.0 mm outside
+/// (outer radius 42.0 mm) and 6 mm inside (34.0 mm).
+pub const FIG8_CIRCLE: Circle = Circle {
+    radius_mm: 40.0,
+    z_mm: -108.0,
+};
+
+/// A circle's `n` planned points, starting on +x and going counter-clockwise seen from
+/// above.
+pub fn circle_points(circle: Circle, n: usize) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            [
+                circle.radius_mm * a.cos(),
+                circle.radius_mm * a.sin(),
+                circle.z_mm,
+            ]
+        })
+        .collect()
+}
 
 /// Where targets are drawn (world frame, mm).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -87,9 +123,9 @@ impl TargetRegion {
     }
 
     /// The band about the Fig. 8 circle that `free-circle` trains on (see
-    /// [`crate::rl::evaluate::FIG8_CIRCLE`]): the side of its cylinder, 4 mm above and below.
+    /// [`FIG8_CIRCLE`]): the side of its cylinder, 4 mm above and below.
     pub fn free_circle() -> Self {
-        let circle = crate::rl::evaluate::FIG8_CIRCLE;
+        let circle = FIG8_CIRCLE;
         Self::CylinderSide {
             radius_mm: circle.radius_mm,
             z_range_mm: [circle.z_mm - 4.0, circle.z_mm + 4.0],

@@ -155,42 +155,6 @@ pub fn drive_to_target(
     }
 }
 
-/// A horizontal circle centred on the insertion axis (world frame, mm).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Circle {
-    /// Radius (mm).
-    pub radius_mm: f64,
-    /// Height of its plane (mm).
-    pub z_mm: f64,
-}
-
-/// The Fig. 8 circle we trace: the paper's is 50 mm in radius, but on the wedge model no
-/// horizontal section of the workspace holds a 50 mm circle (`assets/workspace/`, made by
-/// `endonav workspace --radius-mm 50`). The largest fits at z = −100 mm (42.9 mm), on the
-/// section's edge: the robot fully bent at insertion 0, out of reach of a policy that must
-/// correct. The largest that keeps 2 mm (the circle policy's tolerance) to both edges of its
-/// section is 40.3 mm at z = −106 mm; at −108 mm a 40 mm circle keeps 2.0 mm outside
-/// (outer radius 42.0 mm) and 6 mm inside (34.0 mm).
-pub const FIG8_CIRCLE: Circle = Circle {
-    radius_mm: 40.0,
-    z_mm: -108.0,
-};
-
-/// A circle's `n` planned points, starting on +x and going counter-clockwise seen from
-/// above.
-pub fn circle_points(circle: Circle, n: usize) -> Vec<[f64; 3]> {
-    (0..n)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            [
-                circle.radius_mm * a.cos(),
-                circle.radius_mm * a.sin(),
-                circle.z_mm,
-            ]
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

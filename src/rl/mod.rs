@@ -36,7 +36,7 @@
 //!   the paper's Fig. 8 circle (radius 50 mm, horizontal, at z = −150), which lies outside
 //!   this model's workspace (see "Where a circle fits").
 //! - **`free-circle` (ours).** The side of the cylinder of the circle we trace
-//!   ([`evaluate::FIG8_CIRCLE`]: radius 40 mm), for z within 4 mm of its plane (−108 mm),
+//!   ([`env::FIG8_CIRCLE`]: radius 40 mm), for z within 4 mm of its plane (−108 mm),
 //!   at a 2 mm tolerance; the trainer chains episodes ([`EnvConfig::chain_episodes`], 8
 //!   here): one that reaches its target hands its robot, bent as it ended, to the next, as
 //!   the circle goes from point to point. Evaluations start every episode at rest.

@@ -245,8 +245,7 @@ impl AppCore {
         if self.scene.policy.is_none() && self.scene.circle_policy.is_none() {
             return Err(AppError::Refused("the circle needs a policy".into()));
         }
-        let points =
-            crate::rl::evaluate::circle_points(crate::rl::evaluate::FIG8_CIRCLE, CIRCLE_POINTS);
+        let points = crate::rl::env::circle_points(crate::rl::env::FIG8_CIRCLE, CIRCLE_POINTS);
         self.mode = Mode::Policy;
         self.drive_to(points[0]);
         if let Some(run) = &mut self.run {
