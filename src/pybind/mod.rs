@@ -150,7 +150,15 @@ impl EnvBatch {
         max_steps: Option<u32>,
         threads: usize,
     ) -> PyResult<Self> {
-        let task = Task::parse_scene(task).map_err(PyValueError::new_err)?;
+        // Every navigation task, the app's scenes and the Fig. 8 band; not the pendulum.
+        let task = Task::parse(task)
+            .ok()
+            .filter(|t| *t != Task::Pendulum)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "unknown task '{task}' (expected free-cylinder, free-sphere, free-circle or stomach)"
+                ))
+            })?;
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be at least 1"));
         }

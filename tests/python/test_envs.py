@@ -151,7 +151,7 @@ def test_a_missing_or_damaged_file_raises_the_loaders_message(root):
     bad = root / "tests/fixtures/bad_version.msh"
     with pytest.raises(ValueError, match="MSH version 5.0 is not supported"):
         gym.make("endonav/FreeCylinder-v0", mesh=str(bad))
-    with pytest.raises(ValueError, match="unknown scene 'pendulum'"):
+    with pytest.raises(ValueError, match="unknown task 'pendulum'"):
         endonav.NavigationEnv(task="pendulum")
 
 
