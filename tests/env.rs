@@ -109,33 +109,29 @@ fn chained_episodes_start_where_the_last_reached_its_target() {
         targets.windows(2).all(|t| t[0] != t[1]),
         "each episode a new target"
     );
+    let chained = |config: EnvConfig| {
+        let config = EnvConfig {
+            chain_episodes: 2,
+            ..config
+        };
+        let world = default_world(WorldConfig::default());
+        let mut e = NavEnv::new(world, TargetRegion::free_cylinder(), config);
+        e.reset(1);
+        e
+    };
     // A truncated episode (the step limit) hands on a robot at rest.
-    let config = EnvConfig {
+    let mut e = chained(EnvConfig {
         tolerance_mm: 0.0,
         max_steps: 1,
-        chain_episodes: 2,
         ..EnvConfig::default()
-    };
-    let mut e = NavEnv::new(
-        default_world(WorldConfig::default()),
-        TargetRegion::free_cylinder(),
-        config,
-    );
-    e.reset(1);
+    });
     assert!(e.step(&[1.0, 0.0, 0.0, 0.0, 1.0]).truncated);
     assert_eq!(e.next_episode(2)[..8], rest[..8]);
     // `reset` (evaluations, the app) starts at rest after a success too.
-    let config = EnvConfig {
+    let mut e = chained(EnvConfig {
         tolerance_mm: 1e6,
-        chain_episodes: 2,
         ..EnvConfig::default()
-    };
-    let mut e = NavEnv::new(
-        default_world(WorldConfig::default()),
-        TargetRegion::free_cylinder(),
-        config,
-    );
-    e.reset(1);
+    });
     assert!(e.step(&[1.0, 0.0, 0.0, 0.0, 1.0]).success);
     assert_eq!(e.reset(2)[..8], rest[..8]);
 }
