@@ -291,8 +291,15 @@
 //! z = −175 mm are missed and none above −130 mm. They need the most insertion, so the
 //! longest, softest free length, where a unit of action moves the tip most; a missed
 //! episode comes within 1.0–3.6 mm (median 1.28) and then drifts 3–20 mm away by step 128.
-//! The 12-d observation has no tip velocity. Next to try: episodes that go on inside the
-//! tolerance, a shaped approach term, or velocity in the observation (a change of the MDP).
+//! The 12-d observation has no tip velocity.
+//!
+//! With π1's observation statistics frozen as well (`assets/configs/precise-frozen.toml`,
+//! the same command with `--out runs/pi1-1mm-frozen`, from the clean tree of commit
+//! `90bea50`; 14 min 38 s on a quiet machine), training success at 1 mm rose steadily, from
+//! 69 to 80–83 % (means of 20 updates), and the same evaluation gives within 1 mm 81.6 %
+//! (noise 0) and 73.8 % (30 %), within 3 mm 99.0 and 99.3 %, median final distance 0.87 mm.
+//! Better, still short of 95 %. Next to try: episodes that go on inside the tolerance, a
+//! shaped approach term, or velocity in the observation (a change of the MDP).
 //!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!
