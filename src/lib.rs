@@ -138,8 +138,8 @@
 //!   obvious next experiments.
 //! - **π1's precision.** It stops as soon as it is inside 3 mm (median final distance
 //!   2.6 mm); in episodes that end at 1 mm it gets there in 66.9 % of them at noise 0.
-//!   Retrained at 1 mm it reaches 72.3 %, missing mostly the deep targets (the `rl` docs):
-//!   a finer policy needs more than a smaller tolerance.
+//!   Retrained at 1 mm it reaches 72.3 %, missing mostly the deep targets, and 92.9 % with
+//!   its observation statistics frozen and 1.2 M steps (the `rl` docs; not shipped).
 //! - **The circle.** On the wedge element a 50 mm horizontal circle fits at no height
 //!   (`endonav workspace`: 37.1 mm at z = −150 mm, 42.9 mm at most), so Fig. 8 is traced on
 //!   the largest circle with 2 mm to spare, 40 mm at z = −108 mm, by a policy retrained for

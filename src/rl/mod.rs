@@ -293,13 +293,28 @@
 //! episode comes within 1.0–3.6 mm (median 1.28) and then drifts 3–20 mm away by step 128.
 //! The 12-d observation has no tip velocity.
 //!
-//! With π1's observation statistics frozen as well (`assets/configs/precise-frozen.toml`,
-//! the same command with `--out runs/pi1-1mm-frozen`, from the clean tree of commit
-//! `90bea50`; 14 min 38 s on a quiet machine), training success at 1 mm rose steadily, from
-//! 69 to 80–83 % (means of 20 updates), and the same evaluation gives within 1 mm 81.6 %
-//! (noise 0) and 73.8 % (30 %), within 3 mm 99.0 and 99.3 %, median final distance 0.87 mm.
-//! Better, still short of 95 %. Next to try: episodes that go on inside the tolerance, a
-//! shaped approach term, or velocity in the observation (a change of the MDP).
+//! With π1's observation statistics frozen as well, and then for twice the steps:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-free-cylinder --config assets/configs/precise-frozen.toml --tolerance-mm 1 --steps 600000 --seed 11 --out runs/pi1-1mm-frozen
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-free-cylinder --config assets/configs/precise-frozen.toml --tolerance-mm 1 --steps 1200000 --seed 12 --out runs/pi1-1mm-frozen-long
+//! ```
+//!
+//! (the clean tree of commits `90bea50` and `8f7379b`, 14 min 38 s and 30 min 25 s on 2
+//! threads), evaluated as above:
+//!
+//! | run | ≤ 1 mm, noise 0 | ≤ 1 mm, 30 % | ≤ 3 mm, noise 0 | ≤ 3 mm, 30 % | median final |
+//! |---|---|---|---|---|---|
+//! | `precise.toml`, 600 k steps | 72.3 % | 68.1 % | 98.1 % | 99.6 % | 0.90 mm |
+//! | `precise-frozen.toml`, 600 k | 81.6 % | 73.8 % | 99.0 % | 99.3 % | 0.87 mm |
+//! | `precise-frozen.toml`, 1.2 M | 92.9 % | 81.7 % | 99.6 % | 99.9 % | 0.80 mm |
+//!
+//! The long run's training success (stochastic) rose from 71 to 89–93 % and was still rising
+//! slowly at the end. Close to the aim (≥ 95 % within 1 mm and ≥ 99.8 % within 3 mm at noise
+//! 0 and 30 %, median ≤ 0.7 mm) and not there; noise costs 11 points at 1 mm. Not shipped: a
+//! new π1 would also change what π2, π3, π4 and the circle policy were retrained from. Next
+//! to try: a longer run still, episodes that go on inside the tolerance, a shaped approach
+//! term, or velocity in the observation (a change of the MDP).
 //!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!
