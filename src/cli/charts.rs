@@ -294,30 +294,16 @@ pub fn circle(
         .draw()
         .map_err(plot_err)?;
     if let Some([tendon, between, inner]) = edge_mm {
-        let edge = (0..=360).map(|k| {
-            let phi = (k as f64).to_radians();
-            let r = tendon + (between - tendon) * (2.0 * phi).sin().abs();
-            (r * phi.cos(), r * phi.sin())
-        });
-        chart
-            .draw_series(LineSeries::new(edge, PALETTE[2].stroke_width(2)))
-            .map_err(plot_err)?
-            .label("workspace edge at this height")
-            .legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[2].stroke_width(2))
-            });
+        let outer = |phi: f64| tendon + (between - tendon) * (2.0 * phi).sin().abs();
+        draw_loop(
+            &mut chart,
+            outer,
+            PALETTE[2],
+            "workspace edge at this height",
+        )?;
         if inner > 0.0 {
-            let inner_edge = (0..=360).map(|k| {
-                let phi = (k as f64).to_radians();
-                (inner * phi.cos(), inner * phi.sin())
-            });
-            chart
-                .draw_series(LineSeries::new(inner_edge, PALETTE[3].stroke_width(2)))
-                .map_err(plot_err)?
-                .label("inner edge (inside it the tip hangs lower)")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[3].stroke_width(2))
-                });
+            let label = "inner edge (inside it the tip hangs lower)";
+            draw_loop(&mut chart, |_| inner, PALETTE[3], label)?;
         }
     }
     let closed: Vec<(f64, f64)> = planned
@@ -363,6 +349,28 @@ pub fn circle(
         .draw()
         .map_err(plot_err)?;
     root.present().map_err(plot_err)
+}
+
+/// Draws the closed curve r(φ) about the origin (mm) with its legend entry.
+fn draw_loop(
+    chart: &mut ChartContext<
+        BitMapBackend,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    radius: impl Fn(f64) -> f64,
+    color: RGBColor,
+    label: &str,
+) -> Result<(), CliError> {
+    let curve = (0..=360).map(|k| {
+        let phi = (k as f64).to_radians();
+        (radius(phi) * phi.cos(), radius(phi) * phi.sin())
+    });
+    chart
+        .draw_series(LineSeries::new(curve, color.stroke_width(2)))
+        .map_err(plot_err)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    Ok(())
 }
 
 /// The workspace's sections: for each direction the outer and inner radius against height,

@@ -126,16 +126,13 @@ fn section_at(path: &std::path::Path, z_mm: f64) -> Result<SectionAt, CliError> 
     // Between the straight robot's highest and lowest tips some insertion puts the tip on
     // the axis at this height, and bending from there fills the disc: the section has no
     // inner edge, however coarse the map's insertion steps.
-    let straight: Vec<f64> = map["points"]
+    let (lowest, highest) = map["points"]
         .as_array()
         .into_iter()
         .flatten()
         .filter(|p| p["pull_mm"].as_f64() == Some(0.0))
         .filter_map(|p| p["tip_mm"][2].as_f64())
-        .collect();
-    let (lowest, highest) = straight
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &z| {
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| {
             (lo.min(z), hi.max(z))
         });
     let inner_mm = if (lowest..=highest).contains(&nearest.0) {

@@ -124,6 +124,11 @@ impl PpoConfig {
         self.num_envs * self.num_steps
     }
 
+    /// The observation statistics are updated with every rollout (normalised and not frozen).
+    pub fn updates_obs_norm(&self) -> bool {
+        self.norm_obs && !self.freeze_obs_norm
+    }
+
     /// Reads a TOML file of overrides on top of the defaults.
     pub fn from_toml(text: &str) -> Result<Self, RlError> {
         let config: Self =

@@ -294,7 +294,7 @@ impl<E: Environment> Trainer<E> {
         let n = self.envs.len();
         self.current_obs = (0..n).map(|i| self.reset_env(i)).collect();
         let first: Vec<Vec<f64>> = self.current_obs.iter().map(|o| widen(o)).collect();
-        if self.config.norm_obs && !self.config.freeze_obs_norm {
+        if self.config.updates_obs_norm() {
             self.obs_norm.update(&first);
         }
     }

@@ -201,7 +201,7 @@ impl<E: Environment> Trainer<E> {
         self.rollout.push(&pending, &step, &final_values);
         self.global_step += self.envs.len() as u64;
         self.advance_episodes(step);
-        if self.config.norm_obs && !self.config.freeze_obs_norm {
+        if self.config.updates_obs_norm() {
             let batch: Vec<Vec<f64>> = self.current_obs.iter().map(|o| widen(o)).collect();
             self.obs_norm.update(&batch);
         }
