@@ -175,10 +175,11 @@ fn an_evaluation_episode_replays_bit_for_bit_and_bad_files_are_refused() {
     assert_eq!(r["matches_recording"], true, "{r}");
 
     let text = std::fs::read_to_string(&file).unwrap();
-    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
-    json["events"][2]["action"][1] = serde_json::json!(0.5);
+    // Edited in place, so that only the one number differs from what was written.
+    let target = text.find("\"target_mm\":[").unwrap() + "\"target_mm\":[".len();
+    let end = target + text[target..].find(',').unwrap();
     let damaged = dir.join("damaged.json");
-    std::fs::write(&damaged, json.to_string()).unwrap();
+    std::fs::write(&damaged, format!("{}12.5{}", &text[..target], &text[end..])).unwrap();
     let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
     json["version"] = serde_json::json!(99);
     let newer = dir.join("newer.json");
@@ -236,4 +237,14 @@ fn live_training_replays_by_its_slice_schedule() {
     let shifted = endonav::rl::recording::replay_training(&recording, &|_| unreachable!()).unwrap();
     assert!(!shifted.matches, "a shifted schedule must not match");
     assert!(shifted.max_tip_deviation_mm > 0.0);
+}
+
+/// A recording written by an earlier build (the page's example, recorded at 1ef2478, before
+/// fields with defaults were added to the settings it holds) still loads and replays to
+/// its recorded tip trajectory bit for bit.
+#[test]
+fn a_recording_from_an_earlier_build_replays() {
+    let r = replay_json(Path::new("web/example-recording.json"), &[]);
+    assert_eq!(r["matches_recording"], true, "{r}");
+    assert_eq!(r["steps"], 21, "{r}");
 }

@@ -182,11 +182,22 @@ impl Recorder {
     }
 }
 
-/// FNV-1a over the recording's JSON with an empty checksum field.
+/// FNV-1a over the recording's JSON as [`save`] writes it, with an empty checksum field.
 fn checksum(r: &Recording) -> String {
     let mut blank = r.clone();
     blank.checksum.clear();
-    let text = serde_json::to_string(&blank).unwrap_or_default();
+    fnv1a(&serde_json::to_string(&blank).unwrap_or_default())
+}
+
+/// FNV-1a over a file's own text with its checksum's value blanked. The file's text, not
+/// this build's re-serialisation of it: a field added since (with its default) must not
+/// make a file of the same version read as damaged.
+fn checksum_of_text(text: &str, checksum: &str) -> Option<String> {
+    let field = format!("\"checksum\":\"{checksum}\"");
+    (text.matches(&field).count() == 1).then(|| fnv1a(&text.replacen(&field, "\"checksum\":\"\"", 1)))
+}
+
+fn fnv1a(text: &str) -> String {
     let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     });
@@ -235,7 +246,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Recording, RlError> {
     }
     let recording: Recording =
         serde_json::from_value(value).map_err(|e| bad(format!("damaged: {e}")))?;
-    if checksum(&recording) != recording.checksum {
+    if checksum_of_text(text, &recording.checksum).as_deref() != Some(recording.checksum.as_str()) {
         return Err(bad(
             "damaged or edited: its checksum does not match its contents".into(),
         ));
