@@ -16,8 +16,7 @@
 use crate::app::frames::Frames;
 use crate::cli::CliError;
 use crate::rl::env::ACTION_DIM;
-use crate::rl::environment::for_each_parallel;
-use crate::rl::evaluate::disturb;
+use crate::rl::environment::{disturb, for_each_parallel};
 use crate::rl::tasks::{Task, nav_env, with_world};
 use crate::rl::{NavEnv, Step, StepInfo};
 use crate::sim::contact::ContactSummary;

@@ -7,6 +7,8 @@
 
 use super::env::{ACTION_DIM, NavEnv, OBSERVATION_DIM, StepResult};
 use super::pendulum::{PENDULUM_ACTION_DIM, PENDULUM_OBSERVATION_DIM, Pendulum};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 
 /// What a step reports besides reward and episode ends.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -160,5 +162,51 @@ pub fn thread_count(requested: usize) -> usize {
         requested
     } else {
         std::thread::available_parallelism().map_or(1, |n| n.get())
+    }
+}
+
+/// Adds the paper's disturbance noise to an action and clips it to [-1, 1]: each component
+/// moves by a uniform sample in ±`noise_percent` / 100 of the action range's half-width.
+pub fn disturb(action: &mut [f32], noise_percent: f64, rng: &mut ChaCha8Rng) {
+    let x = noise_percent / 100.0;
+    for a in action.iter_mut() {
+        let n = if x > 0.0 {
+            rng.random_range(-x..=x)
+        } else {
+            0.0
+        };
+        *a = (f64::from(*a) + n).clamp(-1.0, 1.0) as f32;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The paper's disturbance: each component moves by at most x/100, the result stays in
+    /// [-1, 1], and the draws fill the band (not a fixed offset).
+    #[test]
+    fn noise_stays_within_its_bound_and_the_action_range() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut lowest, mut highest) = (f64::INFINITY, f64::NEG_INFINITY);
+        for _ in 0..2000 {
+            let clean = [0.0f32, 0.5, -0.5, 0.95, -0.95];
+            let mut a = clean;
+            disturb(&mut a, 30.0, &mut rng);
+            for (d, c) in a.iter().zip(clean) {
+                assert!((-1.0..=1.0).contains(d));
+                let shift = f64::from(*d) - f64::from(c);
+                assert!(shift.abs() <= 0.3 + 1e-6, "{shift}");
+                if c == 0.0 {
+                    lowest = lowest.min(shift);
+                    highest = highest.max(shift);
+                }
+            }
+        }
+        assert!(lowest < -0.29 && highest > 0.29, "{lowest} {highest}");
+        let mut a = [0.25f32; 5];
+        disturb(&mut a, 0.0, &mut rng);
+        assert_eq!(a, [0.25; 5]);
     }
 }

@@ -14,10 +14,11 @@
 //! [-x/100, x/100] added to each action component, then clipped to [-1, 1].
 
 use super::env::{ACTION_DIM, NavEnv};
+use super::environment::disturb;
 use super::policy_file::Policy;
 use super::recording::Recorder;
 use crate::sim::contact::{ContactSummary, ContactUnsure};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// How one evaluation episode went: its distances step by step, and the rest as the
@@ -89,19 +90,6 @@ impl WallLoad {
     }
 }
 
-/// Adds the disturbance noise (`noise_percent`) to an action and clips it.
-pub fn disturb(action: &mut [f32], noise_percent: f64, rng: &mut ChaCha8Rng) {
-    let x = noise_percent / 100.0;
-    for a in action.iter_mut() {
-        let n = if x > 0.0 {
-            rng.random_range(-x..=x)
-        } else {
-            0.0
-        };
-        *a = (f64::from(*a) + n).clamp(-1.0, 1.0) as f32;
-    }
-}
-
 /// Drives `env` from its current state toward its current target until its tolerance or
 /// the step limit ends the episode. The outcome's fields other than the distances are
 /// those of the episode ending at `report_mm` (at or above the environment's tolerance):
@@ -152,36 +140,5 @@ pub fn drive_to_target(
             return outcome;
         }
         obs = r.observation.to_vec();
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The paper's disturbance: each component moves by at most x/100, the result stays in
-    /// [-1, 1], and the draws fill the band (not a fixed offset).
-    #[test]
-    fn noise_stays_within_its_bound_and_the_action_range() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let (mut lowest, mut highest) = (f64::INFINITY, f64::NEG_INFINITY);
-        for _ in 0..2000 {
-            let clean = [0.0f32, 0.5, -0.5, 0.95, -0.95];
-            let mut a = clean;
-            disturb(&mut a, 30.0, &mut rng);
-            for (d, c) in a.iter().zip(clean) {
-                assert!((-1.0..=1.0).contains(d));
-                let shift = f64::from(*d) - f64::from(c);
-                assert!(shift.abs() <= 0.3 + 1e-6, "{shift}");
-                if c == 0.0 {
-                    lowest = lowest.min(shift);
-                    highest = highest.max(shift);
-                }
-            }
-        }
-        assert!(lowest < -0.29 && highest > 0.29, "{lowest} {highest}");
-        let mut a = [0.25f32; 5];
-        disturb(&mut a, 0.0, &mut rng);
-        assert_eq!(a, [0.25; 5]);
     }
 }

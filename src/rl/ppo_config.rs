@@ -64,6 +64,11 @@ pub struct PpoConfig {
     /// moved by 0.2 σ against the tip's (about 4 mm) within 60 k steps, and the policy lost
     /// its 2 mm success at any learning rate tried (3e-4, 1e-4, 5e-5).
     pub freeze_obs_norm: bool,
+    /// The paper's disturbance noise (%, as `eval --noise`) added to every action the
+    /// environments are given while training, on top of the exploration; the stored action
+    /// and its log-probability stay the policy's own, so the noise is part of the
+    /// environment's dynamics. 0 (the default) trains as the paper does, without it.
+    pub disturbance_percent: f64,
     /// Generalized state-dependent exploration (gSDE, SB3's `use_sde`): noise linear in the
     /// actor's last hidden layer, with a learned `[64, act_dim]` σ (see `rl::policy`).
     pub use_sde: bool,
@@ -107,6 +112,7 @@ impl Default for PpoConfig {
             learn_log_std: true,
             retrain_log_std: None,
             freeze_obs_norm: false,
+            disturbance_percent: 0.0,
             use_sde: false,
             sde_sample_freq: 0,
             actor_hidden: 128,
@@ -181,6 +187,12 @@ impl PpoConfig {
                     "{name} must be a finite non-negative number, got {v}"
                 )));
             }
+        }
+        if !(0.0..=100.0).contains(&self.disturbance_percent) {
+            return Err(RlError::Config(format!(
+                "disturbance_percent must be between 0 and 100, got {}",
+                self.disturbance_percent
+            )));
         }
         if !self.log_std_init.is_finite() || self.retrain_log_std.is_some_and(|v| !v.is_finite()) {
             return Err(RlError::Config(

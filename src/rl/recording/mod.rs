@@ -194,7 +194,8 @@ fn checksum(r: &Recording) -> String {
 /// make a file of the same version read as damaged.
 fn checksum_of_text(text: &str, checksum: &str) -> Option<String> {
     let field = format!("\"checksum\":\"{checksum}\"");
-    (text.matches(&field).count() == 1).then(|| fnv1a(&text.replacen(&field, "\"checksum\":\"\"", 1)))
+    (text.matches(&field).count() == 1)
+        .then(|| fnv1a(&text.replacen(&field, "\"checksum\":\"\"", 1)))
 }
 
 fn fnv1a(text: &str) -> String {

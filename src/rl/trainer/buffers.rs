@@ -10,6 +10,9 @@ pub(super) struct Pending {
     pub(super) obs: Vec<Vec<f32>>,
     /// Each environment's raw sampled action (only the environment clips).
     pub(super) actions: Vec<Vec<f32>>,
+    /// What each environment is given: the action, or with `disturbance_percent` the
+    /// action clipped and disturbed.
+    pub(super) env_actions: Vec<Vec<f32>>,
     /// Log-probability of each action.
     pub(super) logp: Vec<f32>,
     /// V(s) of each observation.

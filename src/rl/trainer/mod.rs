@@ -17,6 +17,7 @@ mod buffers;
 mod random;
 mod report;
 mod rollout;
+mod sampling;
 mod tensors;
 mod update;
 

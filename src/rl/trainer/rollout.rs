@@ -6,16 +6,12 @@
 //! terminated and failed steps never are (ppo.md).
 
 use super::buffers::{Pending, Rollout};
-use super::random::{mix_seed, standard_normal};
 use super::tensors::{tensor2, to_vec, widen};
 use super::{EpisodeRecord, Phase, RolloutStart, Trainer};
 use crate::rl::environment::{Environment, Step, step_parallel};
 use crate::rl::gae::{Transition, gae};
-use crate::rl::policy::{ACTOR_LATENT, SDE_EPSILON};
 use crate::rl::policy_file::normalized;
 use burn::tensor::Device;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use web_time::Instant;
 
 /// A finished vector step's outcome per environment, as the rollout stores it.
@@ -70,7 +66,7 @@ impl<E: Environment> Trainer<E> {
             let from = pending.next_env;
             let results = step_parallel(
                 &mut self.envs[from..],
-                &pending.actions[from..],
+                &pending.env_actions[from..],
                 self.threads,
             );
             for (slot, r) in pending.results[from..].iter_mut().zip(results) {
@@ -80,7 +76,7 @@ impl<E: Environment> Trainer<E> {
             n - from
         } else {
             let i = pending.next_env;
-            pending.results[i] = Some(self.envs[i].step(&pending.actions[i]));
+            pending.results[i] = Some(self.envs[i].step(&pending.env_actions[i]));
             pending.next_env += 1;
             1
         }
@@ -96,7 +92,7 @@ impl<E: Environment> Trainer<E> {
         let mean = to_vec(mean);
         let values = to_vec(self.inference.critic.forward(x));
         let log_std = to_vec(self.inference.actor.log_std.val());
-        let (actions, logp) = if self.config.use_sde {
+        let (actions, logp): (Vec<Vec<f32>>, Vec<f32>) = if self.config.use_sde {
             let latent = to_vec(latent);
             (0..n)
                 .map(|i| self.sample_sde_action(i, &mean, &latent, &log_std))
@@ -106,77 +102,16 @@ impl<E: Environment> Trainer<E> {
                 .map(|i| self.sample_action(i, &mean, &log_std))
                 .unzip()
         };
+        let env_actions = self.disturbed(&actions);
         Pending {
             obs,
             actions,
+            env_actions,
             logp,
             values,
             results: vec![None; n],
             next_env: 0,
         }
-    }
-
-    /// Environment `i`'s raw Gaussian action around its mean, and its log-probability.
-    fn sample_action(&self, i: usize, mean: &[f32], log_std: &[f32]) -> (Vec<f32>, f32) {
-        // One stream per (update, environment, step): independent of slicing.
-        let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(
-            self.seed ^ 0xA5A5,
-            self.updates * 1_000_003 + self.rollout.steps as u64,
-            i as u64,
-        ));
-        let mut a = Vec::with_capacity(self.act_dim);
-        let mut lp = 0.0f64;
-        for k in 0..self.act_dim {
-            let z = standard_normal(&mut rng);
-            let s = f64::from(log_std[k]);
-            a.push((f64::from(mean[i * self.act_dim + k]) + s.exp() * z) as f32);
-            lp += -0.5 * z * z - s - 0.5 * (std::f64::consts::TAU).ln();
-        }
-        (a, lp as f32)
-    }
-
-    /// Environment `i`'s gSDE action μ + h·W and its log-probability under the Gaussian of
-    /// variance Σ_j h_j² σ_jk² + ε (`rl::policy`). W is drawn afresh every
-    /// `sde_sample_freq` steps of the rollout (or once per rollout), from a stream of (update,
-    /// block of steps, environment), so it needs no state of its own.
-    fn sample_sde_action(
-        &self,
-        i: usize,
-        mean: &[f32],
-        latent: &[f32],
-        log_std: &[f32],
-    ) -> (Vec<f32>, f32) {
-        let (n, a) = (ACTOR_LATENT, self.act_dim);
-        let block = match self.config.sde_sample_freq {
-            0 => 0,
-            freq => (self.rollout.steps / freq) as u64,
-        };
-        let mut rng = ChaCha8Rng::seed_from_u64(mix_seed(
-            self.seed ^ 0x5DE5,
-            self.updates * 1_000_003 + block,
-            i as u64,
-        ));
-        let h = &latent[i * n..(i + 1) * n];
-        let mut noise = vec![0.0f64; a];
-        let mut variance = vec![SDE_EPSILON; a];
-        for (j, &hj) in h.iter().enumerate() {
-            let hj = f64::from(hj);
-            for k in 0..a {
-                let sigma = f64::from(log_std[j * a + k]).exp();
-                noise[k] += hj * sigma * standard_normal(&mut rng);
-                variance[k] += hj * hj * sigma * sigma;
-            }
-        }
-        let mut lp = 0.0f64;
-        let act = (0..a)
-            .map(|k| {
-                lp += -0.5 * noise[k] * noise[k] / variance[k]
-                    - 0.5 * variance[k].ln()
-                    - 0.5 * (std::f64::consts::TAU).ln();
-                (f64::from(mean[i * a + k]) + noise[k]) as f32
-            })
-            .collect();
-        (act, lp as f32)
     }
 
     /// Every environment's current observation as the networks see it.
