@@ -58,6 +58,30 @@ fn reward_is_eq7_and_success_terminates() {
     assert!((r.reward - (1000.0 - 8.0 * r.distance_mm - 2.0)).abs() < 1e-9);
 }
 
+/// The shaped approach term: a reaching step at distance d inside the tolerance T earns
+/// w (T - d) on top of Eq. 7; the steps that do not reach earn nothing more.
+#[test]
+fn the_depth_reward_pays_for_arriving_inside_the_tolerance() {
+    let w = 500.0;
+    let mut e = env(TargetRegion::free_cylinder()).with_depth_reward(w);
+    e.reset(1);
+    let r = e.step(&[0.0; 5]);
+    assert!(!r.success);
+    assert!(
+        (r.reward - (-8.0 * r.distance_mm - 1.0)).abs() < 1e-9,
+        "{r:?}"
+    );
+    let tip = e.world().tip_mm();
+    e.set_target([tip[0] + 1.0, tip[1], tip[2]]);
+    let r = e.step(&[0.0; 5]);
+    assert!(
+        r.success && r.distance_mm > 0.5 && r.distance_mm < 1.5,
+        "{r:?}"
+    );
+    let shaped = w * (3.0 - r.distance_mm);
+    assert!((r.reward - (1000.0 + shaped - 8.0 * r.distance_mm - 2.0)).abs() < 1e-9);
+}
+
 #[test]
 fn step_limit_truncates() {
     let mut e = env(TargetRegion::free_sphere());

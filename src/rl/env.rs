@@ -205,6 +205,11 @@ pub struct EnvConfig {
     /// Fig. 8 circle goes from point to point this way; training so teaches the starts it
     /// meets there.
     pub chain_episodes: u32,
+    /// A shaped approach term: a reaching step also earns this much per mm that the tip
+    /// arrives inside the tolerance, w·(T − d). With the paper's reward (0 here) every
+    /// point of the tolerance ball pays the same, so a policy arrives at its edge: π1
+    /// retrained at 1 mm ended its episodes a median 0.80 mm from the target.
+    pub depth_reward_per_mm: f64,
 }
 
 impl Default for EnvConfig {
@@ -218,6 +223,7 @@ impl Default for EnvConfig {
             distance_weight: 8.0,
             step_weight: 1.0,
             chain_episodes: 0,
+            depth_reward_per_mm: 0.0,
         }
     }
 }
@@ -276,6 +282,12 @@ impl NavEnv {
             chained: 0,
             reached: false,
         }
+    }
+
+    /// The same environment with [`EnvConfig::depth_reward_per_mm`] set to `w`.
+    pub fn with_depth_reward(mut self, w: f64) -> Self {
+        self.config.depth_reward_per_mm = w;
+        self
     }
 
     /// Starts an episode: the robot at rest, a fresh target drawn with `seed`.
@@ -435,9 +447,14 @@ impl NavEnv {
             Ok(_) => {
                 let success = distance_mm <= cfg.tolerance_mm;
                 self.reached = success;
+                let reach = if success {
+                    cfg.reach_reward + cfg.depth_reward_per_mm * (cfg.tolerance_mm - distance_mm)
+                } else {
+                    0.0
+                };
                 StepResult {
                     observation: self.observation(),
-                    reward: if success { cfg.reach_reward } else { 0.0 } - penalty,
+                    reward: reach - penalty,
                     terminated: success,
                     truncated: !success && self.steps >= cfg.max_steps,
                     distance_mm,

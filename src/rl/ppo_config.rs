@@ -69,6 +69,10 @@ pub struct PpoConfig {
     /// and its log-probability stay the policy's own, so the noise is part of the
     /// environment's dynamics. 0 (the default) trains as the paper does, without it.
     pub disturbance_percent: f64,
+    /// The navigation environments' shaped approach term while training
+    /// ([`EnvConfig::depth_reward_per_mm`](crate::rl::EnvConfig), per mm inside the
+    /// tolerance); `train` sets it on them. 0 (the default) is the paper's reward.
+    pub depth_reward_per_mm: f64,
     /// Generalized state-dependent exploration (gSDE, SB3's `use_sde`): noise linear in the
     /// actor's last hidden layer, with a learned `[64, act_dim]` σ (see `rl::policy`).
     pub use_sde: bool,
@@ -113,6 +117,7 @@ impl Default for PpoConfig {
             retrain_log_std: None,
             freeze_obs_norm: false,
             disturbance_percent: 0.0,
+            depth_reward_per_mm: 0.0,
             use_sde: false,
             sde_sample_freq: 0,
             actor_hidden: 128,
@@ -180,6 +185,7 @@ impl PpoConfig {
             ("ent_coef", self.ent_coef),
             ("vf_coef", self.vf_coef),
             ("max_grad_norm", self.max_grad_norm),
+            ("depth_reward_per_mm", self.depth_reward_per_mm),
         ];
         for (name, v) in finite_non_negative {
             if !v.is_finite() || v < 0.0 {
