@@ -312,9 +312,19 @@
 //! The long run's training success (stochastic) rose from 71 to 89–93 % and was still rising
 //! slowly at the end. Close to the aim (≥ 95 % within 1 mm and ≥ 99.8 % within 3 mm at noise
 //! 0 and 30 %, median ≤ 0.7 mm) and not there; noise costs 11 points at 1 mm. Not shipped: a
-//! new π1 would also change what π2, π3, π4 and the circle policy were retrained from. Next
-//! to try: a longer run still, episodes that go on inside the tolerance, a shaped approach
-//! term, or velocity in the observation (a change of the MDP).
+//! new π1 would also change what π2, π3, π4 and the circle policy were retrained from.
+//!
+//! **Training under the disturbance** (`disturbance_percent` in [`PpoConfig`]: the paper's
+//! noise added to the actions the environments are given, the stored action and its
+//! log-probability the policy's own). The long run retrained on with 30 % of it
+//! (`assets/configs/precise-disturbed.toml`, commit `86da52a`, seed 13) was stopped after
+//! 420 k steps: on the same 300 targets (seed 77) it had fallen from 92.0 / 86.0 % within
+//! 1 mm (noise 0 / 30 %) to 85.0 / 84.7 %, training success flat at 78–80 %:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-frozen-long/policy --config assets/configs/precise-disturbed.toml --tolerance-mm 1 --steps 1200000 --seed 13 --out runs/pi1-1mm-disturbed
+//! endonav eval --policy runs/pi1-1mm-disturbed/policy --targets 300 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1
+//! ```
 //!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!
