@@ -326,6 +326,27 @@
 //! endonav eval --policy runs/pi1-1mm-disturbed/policy --targets 300 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1
 //! ```
 //!
+//! **The shaped approach term** ([`EnvConfig::depth_reward_per_mm`]: a reaching step also
+//! earns w·(T − d)), retrained on from the long run, 600 k steps each (commits `d514679` and
+//! `008c2cb`, 29 min 30 s and 21 min 19 s on 2 threads), evaluated on the 1000 targets above:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-frozen-long/policy --config assets/configs/precise-depth.toml --tolerance-mm 1 --steps 600000 --seed 14 --out runs/pi1-1mm-depth-chained
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-depth-chained/policy --config assets/configs/precise-depth-strong.toml --tolerance-mm 1 --steps 600000 --seed 15 --out runs/pi1-1mm-depth-strong
+//! ```
+//!
+//! | run | ≤ 1 mm, noise 0 | ≤ 1 mm, 30 % | ≤ 3 mm, noise 0 | ≤ 3 mm, 30 % | median final |
+//! |---|---|---|---|---|---|
+//! | then `precise-depth.toml` (w = 500 per mm), 600 k | 95.8 % | 87.5 % | 100.0 % | 99.9 % | 0.80 mm |
+//! | then `precise-depth-strong.toml` (w = 3000), 600 k | 98.1 % | 87.5 % | 100.0 % | 99.8 % | 0.77 mm |
+//!
+//! Noise 0 passes the aim (≥ 95 % within 1 mm, ≥ 99.8 % within 3 mm); the 30 % noise
+//! (87.5 %) and the median (0.77 mm against ≤ 0.7) do not, and the term moves the median
+//! little: the first step inside the ball is what ends the episode, and near the deep
+//! targets a step moves the tip by about as much as the ball's radius. A chain of runs
+//! from `runs/`, so not shippable as it stands: a shipped policy reproduces from a
+//! committed one (`tests/reproduce.rs`).
+//!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!
 //! `assets/policies/pi2-free-sphere`: the shipped π1 retrained on `free-sphere` with the
