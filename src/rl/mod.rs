@@ -339,9 +339,13 @@
 //! |---|---|---|---|---|---|
 //! | then `precise-depth.toml` (w = 500 per mm), 600 k | 95.8 % | 87.5 % | 100.0 % | 99.9 % | 0.80 mm |
 //! | then `precise-depth-strong.toml` (w = 3000), 600 k | 98.1 % | 87.5 % | 100.0 % | 99.8 % | 0.77 mm |
+//! | then `precise-depth-disturbed.toml` (w = 3000, 15 % disturbance), 400 k | 96.3 % | 89.1 % | 100.0 % | 99.9 % | 0.81 mm |
 //!
-//! Noise 0 passes the aim (≥ 95 % within 1 mm, ≥ 99.8 % within 3 mm); the 30 % noise
-//! (87.5 %) and the median (0.77 mm against ≤ 0.7) do not, and the term moves the median
+//! (the last: commit `c12d83d`, seed 16, 24 min 21 s, `--init-from
+//! runs/pi1-1mm-depth-strong/policy`). Noise 0 passes the aim (≥ 95 % within 1 mm, ≥ 99.8 %
+//! within 3 mm); the 30 % noise (at most 89.1 %) and the median (at best 0.77 mm against
+//! ≤ 0.7) do not. Training under the disturbance trades noise-0 success for noise-30 success
+//! instead of raising both, and the term moves the median
 //! little: the first step inside the ball is what ends the episode, and near the deep
 //! targets a step moves the tip by about as much as the ball's radius. A chain of runs
 //! from `runs/`, so not shippable as it stands: a shipped policy reproduces from a
