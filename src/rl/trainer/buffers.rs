@@ -10,9 +10,9 @@ pub(super) struct Pending {
     pub(super) obs: Vec<Vec<f32>>,
     /// Each environment's raw sampled action (only the environment clips).
     pub(super) actions: Vec<Vec<f32>>,
-    /// What each environment is given: the action, or with `disturbance_percent` the
-    /// action clipped and disturbed.
-    pub(super) env_actions: Vec<Vec<f32>>,
+    /// With `disturbance_percent`, each action clipped and disturbed (what the environment
+    /// is given instead); `None` without it.
+    pub(super) disturbed: Option<Vec<Vec<f32>>>,
     /// Log-probability of each action.
     pub(super) logp: Vec<f32>,
     /// V(s) of each observation.
@@ -21,6 +21,13 @@ pub(super) struct Pending {
     pub(super) results: Vec<Option<Step>>,
     /// The next environment to step.
     pub(super) next_env: usize,
+}
+
+impl Pending {
+    /// What the environments are given: the disturbed actions, or the actions themselves.
+    pub(super) fn given(&self) -> &[Vec<f32>] {
+        self.disturbed.as_deref().unwrap_or(&self.actions)
+    }
 }
 
 /// The rollout buffer, indexed t * num_envs + env.

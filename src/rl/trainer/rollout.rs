@@ -66,7 +66,7 @@ impl<E: Environment> Trainer<E> {
             let from = pending.next_env;
             let results = step_parallel(
                 &mut self.envs[from..],
-                &pending.env_actions[from..],
+                &pending.given()[from..],
                 self.threads,
             );
             for (slot, r) in pending.results[from..].iter_mut().zip(results) {
@@ -76,7 +76,7 @@ impl<E: Environment> Trainer<E> {
             n - from
         } else {
             let i = pending.next_env;
-            pending.results[i] = Some(self.envs[i].step(&pending.env_actions[i]));
+            pending.results[i] = Some(self.envs[i].step(&pending.given()[i]));
             pending.next_env += 1;
             1
         }
@@ -102,11 +102,11 @@ impl<E: Environment> Trainer<E> {
                 .map(|i| self.sample_action(i, &mean, &log_std))
                 .unzip()
         };
-        let env_actions = self.disturbed(&actions);
+        let disturbed = self.disturbed(&actions);
         Pending {
             obs,
             actions,
-            env_actions,
+            disturbed,
             logp,
             values,
             results: vec![None; n],

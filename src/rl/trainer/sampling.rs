@@ -11,12 +11,12 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 impl<E: Environment> Trainer<E> {
-    /// The actions as the environments are given them: unchanged, or clipped and disturbed
-    /// by `disturbance_percent` from a stream of (update, step, environment).
-    pub(super) fn disturbed(&self, actions: &[Vec<f32>]) -> Vec<Vec<f32>> {
+    /// With `disturbance_percent`, the actions clipped and disturbed from a stream of
+    /// (update, step, environment); `None` without it (the environments get the actions).
+    pub(super) fn disturbed(&self, actions: &[Vec<f32>]) -> Option<Vec<Vec<f32>>> {
         let percent = self.config.disturbance_percent;
         if percent == 0.0 {
-            return actions.to_vec();
+            return None;
         }
         let stream = self.updates * 1_000_003 + self.rollout.steps as u64;
         let mut disturbed = actions.to_vec();
@@ -25,7 +25,7 @@ impl<E: Environment> Trainer<E> {
             a.iter_mut().for_each(|x| *x = x.clamp(-1.0, 1.0));
             disturb(a, percent, &mut rng);
         }
-        disturbed
+        Some(disturbed)
     }
 
     /// Environment `i`'s raw Gaussian action around its mean, and its log-probability.
