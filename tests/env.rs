@@ -63,7 +63,7 @@ fn reward_is_eq7_and_success_terminates() {
 #[test]
 fn the_depth_reward_pays_for_arriving_inside_the_tolerance() {
     let w = 500.0;
-    let mut e = env(TargetRegion::free_cylinder()).with_depth_reward(w);
+    let mut e = env(TargetRegion::free_cylinder()).with_shaping(w, 0);
     e.reset(1);
     let r = e.step(&[0.0; 5]);
     assert!(!r.success);
@@ -80,6 +80,45 @@ fn the_depth_reward_pays_for_arriving_inside_the_tolerance() {
     );
     let shaped = w * (3.0 - r.distance_mm);
     assert!((r.reward - (1000.0 + shaped - 8.0 * r.distance_mm - 2.0)).abs() < 1e-9);
+}
+
+/// Settle steps: an episode that enters the tolerance goes on until the tip has stayed
+/// inside that many more steps in a row; leaving starts the count again; Rf is paid once,
+/// at the step that ends it, the approach term on every step inside.
+#[test]
+fn with_settle_steps_the_episode_ends_after_the_tip_stays_inside() {
+    let w = 100.0;
+    let mut e = env(TargetRegion::free_cylinder()).with_shaping(w, 2);
+    e.reset(1);
+    e.set_target(e.world().tip_mm());
+    let eq7 = |r: &endonav::rl::StepResult, step: f64| -8.0 * r.distance_mm - step;
+    for step in 1..=2 {
+        let r = e.step(&[0.0; 5]);
+        assert!(r.distance_mm < 1.0 && !r.terminated && !r.success, "{r:?}");
+        let expected = eq7(&r, f64::from(step)) + w * (3.0 - r.distance_mm);
+        assert!((r.reward - expected).abs() < 1e-9, "step {step}: {r:?}");
+    }
+    // Out of the ball for one step: the count starts again.
+    let tip = e.world().tip_mm();
+    e.set_target([tip[0] + 10.0, tip[1], tip[2]]);
+    let r = e.step(&[0.0; 5]);
+    assert!(
+        !r.success && (r.reward - eq7(&r, 3.0)).abs() < 1e-9,
+        "{r:?}"
+    );
+    e.set_target(tip);
+    for step in 4..=6 {
+        let r = e.step(&[0.0; 5]);
+        let last = step == 6;
+        assert_eq!(
+            (r.terminated, r.success),
+            (last, last),
+            "step {step}: {r:?}"
+        );
+        let rf = if last { 1000.0 } else { 0.0 };
+        let expected = rf + eq7(&r, f64::from(step)) + w * (3.0 - r.distance_mm);
+        assert!((r.reward - expected).abs() < 1e-9, "step {step}: {r:?}");
+    }
 }
 
 #[test]
@@ -243,9 +282,16 @@ fn a_simulation_error_truncates_with_its_reason() {
 
 /// The evaluation's shortcut against the definition: one episode run to the smallest
 /// tolerance gives, for every larger tolerance T, the outcome of the episode that ends at
-/// T, run on its own with the same target and noise (the paper's success at T).
+/// T, run on its own with the same target and noise (the paper's success at T); with
+/// settle steps too, where an episode ends once the tip has stayed inside.
 #[test]
 fn one_episode_to_the_smallest_tolerance_is_every_tolerance_s_episode() {
+    for settle_steps in [0, 2] {
+        one_episode_is_every_tolerance_s(settle_steps);
+    }
+}
+
+fn one_episode_is_every_tolerance_s(settle_steps: u32) {
     use endonav::rl::Policy;
     use endonav::rl::evaluate::drive_to_target;
     use rand::SeedableRng;
@@ -253,6 +299,7 @@ fn one_episode_to_the_smallest_tolerance_is_every_tolerance_s_episode() {
     let ending_at = |tolerance_mm: f64| {
         let config = EnvConfig {
             tolerance_mm,
+            settle_steps,
             ..EnvConfig::default()
         };
         NavEnv::new(
@@ -278,7 +325,7 @@ fn one_episode_to_the_smallest_tolerance_is_every_tolerance_s_episode() {
             assert_eq!(
                 all.success_at(tolerance),
                 alone.success,
-                "target {k}, {tolerance} mm"
+                "target {k}, {tolerance} mm, settle {settle_steps}"
             );
             outcomes_seen[usize::from(alone.success)] += 1;
             assert_eq!(
@@ -295,5 +342,8 @@ fn one_episode_to_the_smallest_tolerance_is_every_tolerance_s_episode() {
         }
     }
     // Both outcomes occur, so the comparison covers successes and failures.
-    assert!(outcomes_seen.iter().all(|&n| n > 0), "{outcomes_seen:?}");
+    assert!(
+        outcomes_seen.iter().all(|&n| n > 0),
+        "settle {settle_steps}: {outcomes_seen:?}"
+    );
 }

@@ -48,6 +48,11 @@ pub struct EvalArgs {
     /// the policy's training tolerance); success is counted for each of --tolerances.
     #[arg(long = "tolerance-mm", value_parser = parse_tolerance, allow_hyphen_values = true)]
     pub tolerance_mm: Option<f64>,
+    /// Steps the tip must stay inside a tolerance after entering it for the episode to
+    /// succeed there (0: the paper's, the first step inside ends it); default: the
+    /// policy's training `settle_steps`.
+    #[arg(long = "settle-steps")]
+    pub settle_steps: Option<u32>,
     /// Folder for eval.json, CSV tables and PNG plots.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -236,7 +241,8 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         .iter()
         .map(|(_, t)| *t)
         .fold(tolerance_mm, f64::min);
-    let env = nav_env(task, smallest, args.stomach.as_deref())?;
+    let settle_steps = args.settle_steps.unwrap_or(policy.meta.ppo.settle_steps);
+    let env = nav_env(task, smallest, args.stomach.as_deref())?.with_shaping(0.0, settle_steps);
     let targets = eval_targets(&env, args.targets, args.seed);
     if let Some(dir) = &args.record {
         super::create_out_dir(dir)?;
@@ -296,6 +302,7 @@ pub fn run(args: &EvalArgs) -> Result<String, CliError> {
         "region": env.region(),
         "tolerance_mm": tolerance_mm,
         "episodes_end_at": "each tolerance",
+        "settle_steps": settle_steps,
         "seed": args.seed,
         "targets": args.targets,
         "noise": noise_json,
@@ -423,9 +430,13 @@ fn summary(
     wall_s: f64,
 ) -> String {
     let mut s = format!(
-        "{} targets on {} (episodes end at each tolerance; final distances at {} mm), {} episode steps in {:.0} s ({:.0} steps/s)\nsuccess rate by tolerance (mm):\n{:>8}",
+        "{} targets on {} (episodes end at each tolerance{}; final distances at {} mm), {} episode steps in {:.0} s ({:.0} steps/s)\nsuccess rate by tolerance (mm):\n{:>8}",
         args.targets,
         report["env"].as_str().unwrap_or(""),
+        match report["settle_steps"].as_u64() {
+            Some(k) if k > 0 => format!(", once the tip has stayed inside {k} more steps"),
+            _ => String::new(),
+        },
         report["tolerance_mm"],
         steps_total,
         wall_s,

@@ -186,7 +186,10 @@ pub fn run(args: &TrainArgs) -> Result<String, CliError> {
             drive(trainer, &out, &info, args.stop_after_updates)
         }
         Some(env) => {
-            let envs = vec![env.with_depth_reward(config.depth_reward_per_mm); config.num_envs];
+            let envs = vec![
+                env.with_shaping(config.depth_reward_per_mm, config.settle_steps);
+                config.num_envs
+            ];
             let trainer = started_trainer(envs, config, args, budget, init.as_ref())?;
             drive(trainer, &out, &info, args.stop_after_updates)
         }
@@ -250,7 +253,7 @@ fn resume(dir: &Path, budget: Budget, args: &TrainArgs) -> Result<String, CliErr
                 info.tolerance_mm.unwrap_or(3.0),
                 info.stomach.as_deref(),
             )?;
-            let env = env.with_depth_reward(state.config.depth_reward_per_mm);
+            let env = env.with_shaping(state.config.depth_reward_per_mm, state.config.settle_steps);
             let trainer = Trainer::resume(vec![env; n], state, model, optim)?;
             record_resume(dir)?;
             drive(trainer, dir, &info, args.stop_after_updates)

@@ -10,7 +10,9 @@
 //!   the more negative". Rf = 1000, μ1 = 8, μ2 = 1.
 //! - Reaching the target within the tolerance terminates the episode; the step limit (128)
 //!   truncates it; a simulation error truncates it too, with the reason, and counts as a
-//!   failure.
+//!   failure. Two training options leave this MDP as the default: a shaped approach term
+//!   ([`EnvConfig::depth_reward_per_mm`]) and episodes that go on for a few steps after the
+//!   tip enters the tolerance ([`EnvConfig::settle_steps`]).
 //!
 //! Target regions (world frame, mm), from the robot's measured workspace (`endonav sim
 //! --cables 7,-7,-7,-7 --insert X` gives a static lateral reach of 42 mm at insertion 0 and
@@ -210,6 +212,26 @@ pub struct EnvConfig {
     /// point of the tolerance ball pays the same, so a policy arrives at its edge: π1
     /// retrained at 1 mm ended its episodes a median 0.80 mm from the target.
     pub depth_reward_per_mm: f64,
+    /// Steps the tip must stay inside the tolerance after entering it before the episode
+    /// ends as a success (0, the paper's MDP: the first step inside ends it). With k, the
+    /// episode succeeds at the (k+1)-th step in a row inside ([`settled_at`]); leaving the
+    /// ball starts the count again. Rf is paid once, at that step; the approach term on
+    /// every step inside. Episodes that go on after the tip enters teach a policy to stop
+    /// at the target rather than pass through its edge.
+    pub settle_steps: u32,
+}
+
+/// The step (0-based) at which an episode with these tip–target distances (mm), one per
+/// step, ends as a success at `tolerance_mm` when the tip must stay inside for
+/// `settle_steps` more steps after entering: the first step that closes `settle_steps + 1`
+/// in a row within the tolerance. `None`: it never does.
+pub fn settled_at(distances_mm: &[f64], tolerance_mm: f64, settle_steps: u32) -> Option<usize> {
+    let needed = settle_steps as usize + 1;
+    let mut inside = 0;
+    distances_mm.iter().position(|d| {
+        inside = if *d <= tolerance_mm { inside + 1 } else { 0 };
+        inside >= needed
+    })
 }
 
 impl Default for EnvConfig {
@@ -224,6 +246,7 @@ impl Default for EnvConfig {
             step_weight: 1.0,
             chain_episodes: 0,
             depth_reward_per_mm: 0.0,
+            settle_steps: 0,
         }
     }
 }
@@ -263,6 +286,9 @@ pub struct NavEnv {
     chained: u32,
     /// The last step reached the target (the next episode may start from there).
     reached: bool,
+    /// Steps in a row the tip has been inside the tolerance (see
+    /// [`EnvConfig::settle_steps`]).
+    inside_steps: u32,
 }
 
 impl NavEnv {
@@ -281,12 +307,16 @@ impl NavEnv {
             steps: 0,
             chained: 0,
             reached: false,
+            inside_steps: 0,
         }
     }
 
-    /// The same environment with [`EnvConfig::depth_reward_per_mm`] set to `w`.
-    pub fn with_depth_reward(mut self, w: f64) -> Self {
+    /// The same environment with the training's shaping terms:
+    /// [`EnvConfig::depth_reward_per_mm`] set to `w` and [`EnvConfig::settle_steps`] to
+    /// `settle_steps`.
+    pub fn with_shaping(mut self, w: f64, settle_steps: u32) -> Self {
         self.config.depth_reward_per_mm = w;
+        self.config.settle_steps = settle_steps;
         self
     }
 
@@ -315,6 +345,7 @@ impl NavEnv {
     fn new_target(&mut self, seed: u64) -> Observation {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         self.reached = false;
+        self.inside_steps = 0;
         self.target_mm = self.region.sample(&mut self.rng);
         self.last_axial_mm = 0.0;
         self.steps = 0;
@@ -332,6 +363,7 @@ impl NavEnv {
         self.steps = other.steps;
         self.chained = other.chained;
         self.reached = other.reached;
+        self.inside_steps = other.inside_steps;
     }
 
     /// Sets the target (mm) of the running episode, e.g. for a clicked point.
@@ -344,6 +376,7 @@ impl NavEnv {
     pub fn retarget(&mut self, target_mm: [f64; 3]) {
         self.target_mm = target_mm;
         self.steps = 0;
+        self.inside_steps = 0;
     }
 
     /// The current target (mm).
@@ -445,10 +478,13 @@ impl NavEnv {
                 }),
             },
             Ok(_) => {
-                let success = distance_mm <= cfg.tolerance_mm;
+                let inside = distance_mm <= cfg.tolerance_mm;
+                self.inside_steps = if inside { self.inside_steps + 1 } else { 0 };
+                let success = self.inside_steps > cfg.settle_steps;
                 self.reached = success;
-                let reach = if success {
-                    cfg.reach_reward + cfg.depth_reward_per_mm * (cfg.tolerance_mm - distance_mm)
+                let reach = if inside {
+                    cfg.reach_reward * f64::from(u8::from(success))
+                        + cfg.depth_reward_per_mm * (cfg.tolerance_mm - distance_mm)
                 } else {
                     0.0
                 };

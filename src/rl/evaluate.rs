@@ -8,12 +8,15 @@
 //! do not depend on where the episode will end, so the episode ending at T is the prefix,
 //! up to the first distance ≤ T, of the one ending at any smaller tolerance. One episode
 //! run to the smallest tolerance gives every larger one (`tests/env.rs` checks this
-//! against episodes run apart).
+//! against episodes run apart). With settle steps ([`EnvConfig::settle_steps`](super::env::EnvConfig::settle_steps)) an episode
+//! succeeds once the tip has stayed inside for that many steps after entering; steps in a
+//! row within a small tolerance are within every larger one too, so the prefix argument
+//! holds as it is.
 //!
 //! Noise x (%) is the paper's maximum disturbance error: a uniform sample in
 //! [-x/100, x/100] added to each action component, then clipped to [-1, 1].
 
-use super::env::{ACTION_DIM, NavEnv};
+use super::env::{ACTION_DIM, NavEnv, settled_at};
 use super::environment::disturb;
 use super::policy_file::Policy;
 use super::recording::Recorder;
@@ -40,6 +43,9 @@ pub struct EpisodeOutcome {
     pub final_tip_mm: [f64; 3],
     /// What the robot did to the wall (all zero in free space).
     pub wall: WallLoad,
+    /// Steps the tip had to stay inside a tolerance to succeed there
+    /// ([`EnvConfig::settle_steps`](super::env::EnvConfig::settle_steps) of the environment it ran in).
+    pub settle_steps: u32,
 }
 
 impl EpisodeOutcome {
@@ -47,7 +53,7 @@ impl EpisodeOutcome {
     /// before the step limit and before any simulation error. Exact for tolerances at or
     /// above the one the episode was run to (see the module docs).
     pub fn success_at(&self, tolerance_mm: f64) -> bool {
-        self.distances_mm.iter().any(|d| *d <= tolerance_mm)
+        settled_at(&self.distances_mm, tolerance_mm, self.settle_steps).is_some()
     }
 }
 
@@ -107,6 +113,7 @@ pub fn drive_to_target(
     let mut distances_mm = Vec::new();
     let mut wall = WallLoad::default();
     let mut reported: Option<EpisodeOutcome> = None;
+    let settle_steps = env.config().settle_steps;
     loop {
         let mut action = policy.act(&obs);
         disturb(&mut action, noise_percent, &mut rng);
@@ -122,7 +129,9 @@ pub fn drive_to_target(
         if r.error.is_none() {
             distances_mm.push(r.distance_mm);
         }
-        let reached = r.error.is_none() && r.distance_mm <= report_mm;
+        // The first time the tip has settled is this step (`reported` is set then).
+        let reached =
+            r.error.is_none() && settled_at(&distances_mm, report_mm, settle_steps).is_some();
         if reported.is_none() && (reached || ended) {
             reported = Some(EpisodeOutcome {
                 distances_mm: Vec::new(),
@@ -132,6 +141,7 @@ pub fn drive_to_target(
                 error: r.error.clone(),
                 final_tip_mm: env.world().tip_mm(),
                 wall: wall.averaged(steps),
+                settle_steps,
             });
         }
         if ended {

@@ -73,6 +73,11 @@ pub struct PpoConfig {
     /// ([`EnvConfig::depth_reward_per_mm`](crate::rl::EnvConfig), per mm inside the
     /// tolerance); `train` sets it on them. 0 (the default) is the paper's reward.
     pub depth_reward_per_mm: f64,
+    /// The navigation environments' settle steps while training
+    /// ([`EnvConfig::settle_steps`](crate::rl::EnvConfig): steps the tip must stay inside
+    /// the tolerance before the episode succeeds); `train` sets it on them, and `eval
+    /// --settle-steps` measures the same way. 0 (the default) is the paper's episode.
+    pub settle_steps: u32,
     /// Generalized state-dependent exploration (gSDE, SB3's `use_sde`): noise linear in the
     /// actor's last hidden layer, with a learned `[64, act_dim]` σ (see `rl::policy`).
     pub use_sde: bool,
@@ -118,6 +123,7 @@ impl Default for PpoConfig {
             freeze_obs_norm: false,
             disturbance_percent: 0.0,
             depth_reward_per_mm: 0.0,
+            settle_steps: 0,
             use_sde: false,
             sde_sample_freq: 0,
             actor_hidden: 128,
