@@ -1,0 +1,127 @@
+//! π1 at a 1 mm tolerance (issue "Policies retrained", point 1): the experiments, each with
+//! the command that ran it and the figures it gave. None ships yet; the shipped π1 is the
+//! paper's 3 mm policy ([`crate::rl`], "The shipped policies"). The best so far, at the end:
+//! 98.5 % within 1 mm at noise 0 and 96.0 % at 30 %, from episodes that go on inside the
+//! tolerance.
+//!
+//! The aim: ≥ 95 % within 1 mm and ≥ 99.8 % within 3 mm at noise 0 and 30 % on fresh
+//! targets, median final distance ≤ 0.7 mm at noise 0. Every evaluation below is
+//! `endonav eval --policy runs/X/policy --targets 1000 --seed 77 --noise 0,30 --tolerances
+//! 1,3 --tolerance-mm 1` unless it says otherwise.
+//!
+//! **Narrowed exploration.** From the clean tree of commit
+//! `af083e7`, with π1's exploration narrowed (`assets/configs/precise.toml`):
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-free-cylinder --config assets/configs/precise.toml --tolerance-mm 1 --steps 600000 --seed 11 --out runs/pi1-1mm
+//! endonav eval --policy runs/pi1-1mm/policy --targets 1000 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1
+//! ```
+//!
+//! 600 064 steps, 24 min 43 s. Training success at 1 mm (stochastic) rose from 70 to 84 %
+//! by 270 k steps and fell back to 72–76 %. On 1000 fresh targets the policy gets within
+//! 1 mm of 72.3 % (noise 0) and 68.1 % (30 %), within 3 mm of 98.1 and 99.6 %, median final
+//! distance 0.90 mm: above the shipped π1's 66.9 %, far below the 95 % aimed at. The misses
+//! are the deep targets: of 200 (seed 77, recorded with `--record`), 73 % of those below
+//! z = −175 mm are missed and none above −130 mm. They need the most insertion, so the
+//! longest, softest free length, where a unit of action moves the tip most; a missed
+//! episode comes within 1.0–3.6 mm (median 1.28) and then drifts 3–20 mm away by step 128.
+//! The 12-d observation has no tip velocity.
+//!
+//! With π1's observation statistics frozen as well, and then for twice the steps:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-free-cylinder --config assets/configs/precise-frozen.toml --tolerance-mm 1 --steps 600000 --seed 11 --out runs/pi1-1mm-frozen
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-free-cylinder --config assets/configs/precise-frozen.toml --tolerance-mm 1 --steps 1200000 --seed 12 --out runs/pi1-1mm-frozen-long
+//! ```
+//!
+//! (the clean tree of commits `90bea50` and `8f7379b`, 14 min 38 s and 30 min 25 s on 2
+//! threads), evaluated as above:
+//!
+//! | run | ≤ 1 mm, noise 0 | ≤ 1 mm, 30 % | ≤ 3 mm, noise 0 | ≤ 3 mm, 30 % | median final |
+//! |---|---|---|---|---|---|
+//! | `precise.toml`, 600 k steps | 72.3 % | 68.1 % | 98.1 % | 99.6 % | 0.90 mm |
+//! | `precise-frozen.toml`, 600 k | 81.6 % | 73.8 % | 99.0 % | 99.3 % | 0.87 mm |
+//! | `precise-frozen.toml`, 1.2 M | 92.9 % | 81.7 % | 99.6 % | 99.9 % | 0.80 mm |
+//!
+//! The long run's training success (stochastic) rose from 71 to 89–93 % and was still rising
+//! slowly at the end. Close to the aim (≥ 95 % within 1 mm and ≥ 99.8 % within 3 mm at noise
+//! 0 and 30 %, median ≤ 0.7 mm) and not there; noise costs 11 points at 1 mm. Not shipped: a
+//! new π1 would also change what π2, π3, π4 and the circle policy were retrained from.
+//!
+//! **Training under the disturbance** (`disturbance_percent` in [`PpoConfig`](crate::rl::PpoConfig): the paper's
+//! noise added to the actions the environments are given, the stored action and its
+//! log-probability the policy's own). The long run retrained on with 30 % of it
+//! (`assets/configs/precise-disturbed.toml`, commit `86da52a`, seed 13) was stopped after
+//! 420 k steps: on the same 300 targets (seed 77) it had fallen from 92.0 / 86.0 % within
+//! 1 mm (noise 0 / 30 %) to 85.0 / 84.7 %, training success flat at 78–80 %:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-frozen-long/policy --config assets/configs/precise-disturbed.toml --tolerance-mm 1 --steps 1200000 --seed 13 --out runs/pi1-1mm-disturbed
+//! endonav eval --policy runs/pi1-1mm-disturbed/policy --targets 300 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1
+//! ```
+//!
+//! **The shaped approach term** ([`EnvConfig::depth_reward_per_mm`](crate::rl::EnvConfig::depth_reward_per_mm): a reaching step also
+//! earns w·(T − d)), retrained on from the long run, 600 k steps each (commits `d514679` and
+//! `008c2cb`, 29 min 30 s and 21 min 19 s on 2 threads), evaluated on the 1000 targets above:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-frozen-long/policy --config assets/configs/precise-depth.toml --tolerance-mm 1 --steps 600000 --seed 14 --out runs/pi1-1mm-depth-chained
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-depth-chained/policy --config assets/configs/precise-depth-strong.toml --tolerance-mm 1 --steps 600000 --seed 15 --out runs/pi1-1mm-depth-strong
+//! ```
+//!
+//! | run | ≤ 1 mm, noise 0 | ≤ 1 mm, 30 % | ≤ 3 mm, noise 0 | ≤ 3 mm, 30 % | median final |
+//! |---|---|---|---|---|---|
+//! | then `precise-depth.toml` (w = 500 per mm), 600 k | 95.8 % | 87.5 % | 100.0 % | 99.9 % | 0.80 mm |
+//! | then `precise-depth-strong.toml` (w = 3000), 600 k | 98.1 % | 87.5 % | 100.0 % | 99.8 % | 0.77 mm |
+//! | then `precise-depth-disturbed.toml` (w = 3000, 15 % disturbance), 400 k | 96.3 % | 89.1 % | 100.0 % | 99.9 % | 0.81 mm |
+//!
+//! (the last: commit `c12d83d`, seed 16, 24 min 21 s, `--init-from
+//! runs/pi1-1mm-depth-strong/policy`). Noise 0 passes the aim (≥ 95 % within 1 mm, ≥ 99.8 %
+//! within 3 mm); the 30 % noise (at most 89.1 %) and the median (at best 0.77 mm against
+//! ≤ 0.7) do not. Training under the disturbance trades noise-0 success for noise-30 success
+//! instead of raising both, and the term moves the median
+//! little: the first step inside the ball is what ends the episode, and near the deep
+//! targets a step moves the tip by about as much as the ball's radius. A chain of runs
+//! from `runs/`, so not shippable as it stands: a shipped policy reproduces from a
+//! committed one (`tests/reproduce.rs`).
+//!
+//! **Why noise costs at 1 mm.** Of 200 targets (seed 77) at 30 % noise the strong-term
+//! policy missed 23 (`eval … --noise 30 --record DIR`, read back from the recordings): in
+//! each, the tip came within 1.0–2.1 mm (median 1.15) and then swung 2–18 mm about the
+//! target for the rest of the 128 steps, shallow targets (z = −117 mm) as well as deep ones.
+//! The disturbance sets off the hanging robot's swing, which this model damps little
+//! (×0.981 of the amplitude per period, `sim::world`), and the 12-d observation has no
+//! velocity to damp it with; an episode that ends at the first step inside the ball never
+//! asks the policy to stop there.
+//!
+//! **Episodes that go on inside the tolerance** ([`EnvConfig::settle_steps`](crate::rl::EnvConfig::settle_steps)):
+//! with 2, an episode succeeds once the tip has stayed inside 1 mm for 2 more steps (3 in a
+//! row), Rf paid then, the approach term on each step inside. Retrained on from the strong
+//! term's policy with `assets/configs/precise-settle.toml` (commit `7700ddc`, clean tree),
+//! then once more from that:
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-depth-strong/policy --config assets/configs/precise-settle.toml --tolerance-mm 1 --steps 400000 --seed 17 --threads 1 --out runs/pi1-1mm-settle
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-settle/policy --config assets/configs/precise-settle.toml --tolerance-mm 1 --steps 800000 --seed 19 --out runs/pi1-1mm-settle-long
+//! endonav eval --policy runs/pi1-1mm-settle-long/policy --targets 1000 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1 --settle-steps 0
+//! ```
+//!
+//! (27 min 0 s on one thread beside the run below, and 39 min 53 s on 2 threads). Training
+//! success (stochastic, settled) went from 35 to 65 % and from 54 to 80–86 %. Evaluated both
+//! ways, `--settle-steps 0` (the paper's success, the first step inside ends the episode)
+//! and `--settle-steps 2` (the training's episode; final distances after settling):
+//!
+//! | run | episodes | ≤ 1 mm, noise 0 | ≤ 1 mm, 30 % | ≤ 3 mm, noise 0 | ≤ 3 mm, 30 % | median final, noise 0 / 30 % |
+//! |---|---|---|---|---|---|---|
+//! | `precise-settle.toml`, 400 k | paper's | 95.7 % | 90.0 % | 100.0 % | 100.0 % | 0.79 / 0.83 mm |
+//! | | settle 2 | 81.4 % | 28.0 % | 100.0 % | 99.2 % | 0.75 / 2.93 mm |
+//! | then 800 k more | paper's | **98.5 %** | **96.0 %** | 100.0 % | 100.0 % | 0.80 / 0.81 mm |
+//! | | settle 2 | 93.0 % | 50.8 % | 100.0 % | 99.9 % | **0.68** / 0.97 mm |
+//!
+//! (The strong term's policy itself, on 200 of these targets: 96.5 / 85.0 % the paper's
+//! way, 74.0 / 21.0 % settled.) The paper's success now passes the aim at both noise levels
+//! (≥ 95 % within 1 mm, ≥ 99.8 % within 3 mm), and the settled episode's median passes
+//! ≤ 0.7 mm; the median of the paper's episode (0.80 mm) does not, nor does the settled
+//! success. The same retraining with 15 % training disturbance on top
+//! (`assets/configs/precise-settle-disturbed.toml`, seed 18, one thread) kept its training
+//! success flat at 31–36 % over 400 k steps, and was left there.
