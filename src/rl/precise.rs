@@ -1,8 +1,8 @@
 //! π1 at a 1 mm tolerance (issue "Policies retrained", point 1): the experiments, each with
 //! the command that ran it and the figures it gave. None ships yet; the shipped π1 is the
 //! paper's 3 mm policy ([`crate::rl`], "The shipped policies"). The best so far, at the end:
-//! 98.5 % within 1 mm at noise 0 and 96.0 % at 30 %, from episodes that go on inside the
-//! tolerance.
+//! 98.7 % within 1 mm at noise 0 and 96.6 % at 30 % on 5000 targets, from episodes that
+//! go on inside the tolerance; its median final distance (0.80 mm) misses the aim.
 //!
 //! The aim: ≥ 95 % within 1 mm and ≥ 99.8 % within 3 mm at noise 0 and 30 % on fresh
 //! targets, median final distance ≤ 0.7 mm at noise 0. Every evaluation below is
@@ -117,6 +117,11 @@
 //! | | settle 2 | 81.4 % | 28.0 % | 100.0 % | 99.2 % | 0.75 / 2.93 mm |
 //! | then 800 k more | paper's | **98.5 %** | **96.0 %** | 100.0 % | 100.0 % | 0.80 / 0.81 mm |
 //! | | settle 2 | 93.0 % | 50.8 % | 100.0 % | 99.9 % | **0.68** / 0.97 mm |
+//!
+//! On 5000 fresh targets (a seed not used before, `--targets 5000 --seed 5000
+//! --settle-steps 0 --json`, 13 min 41 s on 2 threads, commit `f9fd812`) the longer run
+//! gets within 1 mm of **98.68 %** at noise 0 and **96.64 %** at 30 %, within 3 mm of
+//! 100.0 % at both, median final distance 0.80 and 0.79 mm, no simulation error.
 //!
 //! (The strong term's policy itself, on 200 of these targets: 96.5 / 85.0 % the paper's
 //! way, 74.0 / 21.0 % settled.) The paper's success now passes the aim at both noise levels
