@@ -505,3 +505,49 @@ fn bad_input_is_named_with_exit_code_2() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `eval --settle-steps`: the episode goes on after the tip enters a tolerance, so success
+/// at any tolerance can only drop and episodes only lengthen; without the flag it is the
+/// policy's own training value (0 for the shipped π1: the paper's episode).
+#[test]
+fn eval_counts_success_once_the_tip_has_settled() {
+    let eval = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "eval",
+            "--policy",
+            "assets/policies/pi1-free-cylinder",
+            "--targets",
+            "6",
+            "--noise",
+            "30",
+            "--tolerances",
+            "1,3,5",
+            "--tolerance-mm",
+            "5",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        serde_json::from_str(&ok(&args)).unwrap()
+    };
+    let paper = eval(&[]);
+    assert_eq!(paper["settle_steps"], 0);
+    assert_eq!(paper["noise"], eval(&["--settle-steps", "0"])["noise"]);
+    let settled = eval(&["--settle-steps", "3"]);
+    assert_eq!(settled["settle_steps"], 3);
+    let (p, q) = (&paper["noise"]["30"], &settled["noise"]["30"]);
+    for tol in ["1", "3", "5"] {
+        let rate = |r: &serde_json::Value| r["success_rate_by_tolerance"][tol].as_f64().unwrap();
+        assert!(rate(q) <= rate(p), "{tol} mm: {q} against {p}");
+    }
+    assert!(q["mean_steps"].as_f64().unwrap() > p["mean_steps"].as_f64().unwrap());
+    fails_with(
+        &[
+            "eval",
+            "--policy",
+            "assets/policies/pi1-free-cylinder",
+            "--settle-steps",
+            "-1",
+        ],
+        "settle-steps",
+    );
+}

@@ -51,7 +51,7 @@ pub struct EvalArgs {
     /// Steps the tip must stay inside a tolerance after entering it for the episode to
     /// succeed there (0: the paper's, the first step inside ends it); default: the
     /// policy's training `settle_steps`.
-    #[arg(long = "settle-steps")]
+    #[arg(long = "settle-steps", allow_hyphen_values = true)]
     pub settle_steps: Option<u32>,
     /// Folder for eval.json, CSV tables and PNG plots.
     #[arg(long)]
