@@ -434,7 +434,8 @@ fn summary(
         args.targets,
         report["env"].as_str().unwrap_or(""),
         match report["settle_steps"].as_u64() {
-            Some(k) if k > 0 => format!(", once the tip has stayed inside {k} more steps"),
+            Some(1) => ", once the tip has stayed inside 1 more step".to_string(),
+            Some(k) if k > 1 => format!(", once the tip has stayed inside {k} more steps"),
             _ => String::new(),
         },
         report["tolerance_mm"],

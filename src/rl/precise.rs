@@ -109,7 +109,7 @@
 //! (27 min 0 s on one thread beside the run below, and 39 min 53 s on 2 threads). Training
 //! success (stochastic, settled) went from 35 to 65 % and from 54 to 80–86 %. Evaluated both
 //! ways, `--settle-steps 0` (the paper's success, the first step inside ends the episode)
-//! and `--settle-steps 2` (the training's episode; final distances after settling):
+//! and `--settle-steps 2` (the training's episode; final distances after settling), and 1:
 //!
 //! | run | episodes | ≤ 1 mm, noise 0 | ≤ 1 mm, 30 % | ≤ 3 mm, noise 0 | ≤ 3 mm, 30 % | median final, noise 0 / 30 % |
 //! |---|---|---|---|---|---|---|
@@ -117,6 +117,7 @@
 //! | | settle 2 | 81.4 % | 28.0 % | 100.0 % | 99.2 % | 0.75 / 2.93 mm |
 //! | then 800 k more | paper's | **98.5 %** | **96.0 %** | 100.0 % | 100.0 % | 0.80 / 0.81 mm |
 //! | | settle 2 | 93.0 % | 50.8 % | 100.0 % | 99.9 % | **0.68** / 0.97 mm |
+//! | | settle 1 | 97.8 % | 79.0 % | 100.0 % | 100.0 % | **0.62** / 0.81 mm |
 //!
 //! On 5000 fresh targets (a seed not used before, `--targets 5000 --seed 5000
 //! --settle-steps 0 --json`, 13 min 41 s on 2 threads, commit `f9fd812`) the longer run
@@ -127,6 +128,7 @@
 //! way, 74.0 / 21.0 % settled.) The paper's success now passes the aim at both noise levels
 //! (≥ 95 % within 1 mm, ≥ 99.8 % within 3 mm), and the settled episode's median passes
 //! ≤ 0.7 mm; the median of the paper's episode (0.80 mm) does not, nor does the settled
-//! success. The same retraining with 15 % training disturbance on top
+//! success at 30 % noise (one step of settling, measured at commit `841b690`, passes both
+//! at noise 0: 97.8 % and 0.62 mm). The same retraining with 15 % training disturbance on top
 //! (`assets/configs/precise-settle-disturbed.toml`, seed 18, one thread) kept its training
 //! success flat at 31–36 % over 400 k steps, and was left there.
