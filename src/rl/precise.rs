@@ -107,8 +107,8 @@
 //! ```
 //!
 //! (27 min 0 s on one thread beside the run below, and 39 min 53 s on 2 threads). Training
-//! success (stochastic, settled) went from 35 to 65 % and from 54 to 80–86 %. Evaluated both
-//! ways, `--settle-steps 0` (the paper's success, the first step inside ends the episode)
+//! success (stochastic, settled) went from 35 to 65 % and from 54 to 80–86 %. Evaluated three
+//! ways: `--settle-steps 0` (the paper's success, the first step inside ends the episode)
 //! and `--settle-steps 2` (the training's episode; final distances after settling), and 1:
 //!
 //! | run | episodes | ≤ 1 mm, noise 0 | ≤ 1 mm, 30 % | ≤ 3 mm, noise 0 | ≤ 3 mm, 30 % | median final, noise 0 / 30 % |
