@@ -482,15 +482,15 @@ impl NavEnv {
                 self.inside_steps = if inside { self.inside_steps + 1 } else { 0 };
                 let success = self.inside_steps > cfg.settle_steps;
                 self.reached = success;
-                let reach = if inside {
-                    cfg.reach_reward * f64::from(u8::from(success))
-                        + cfg.depth_reward_per_mm * (cfg.tolerance_mm - distance_mm)
+                let rf = if success { cfg.reach_reward } else { 0.0 };
+                let approach = if inside {
+                    cfg.depth_reward_per_mm * (cfg.tolerance_mm - distance_mm)
                 } else {
                     0.0
                 };
                 StepResult {
                     observation: self.observation(),
-                    reward: reach - penalty,
+                    reward: rf + approach - penalty,
                     terminated: success,
                     truncated: !success && self.steps >= cfg.max_steps,
                     distance_mm,

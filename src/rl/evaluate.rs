@@ -114,6 +114,8 @@ pub fn drive_to_target(
     let mut wall = WallLoad::default();
     let mut reported: Option<EpisodeOutcome> = None;
     let settle_steps = env.config().settle_steps;
+    // Steps in a row within `report_mm` (the running form of `settled_at`).
+    let mut inside_report = 0u32;
     loop {
         let mut action = policy.act(&obs);
         disturb(&mut action, noise_percent, &mut rng);
@@ -129,9 +131,9 @@ pub fn drive_to_target(
         if r.error.is_none() {
             distances_mm.push(r.distance_mm);
         }
-        // The first time the tip has settled is this step (`reported` is set then).
-        let reached =
-            r.error.is_none() && settled_at(&distances_mm, report_mm, settle_steps).is_some();
+        let within = r.error.is_none() && r.distance_mm <= report_mm;
+        inside_report = if within { inside_report + 1 } else { 0 };
+        let reached = inside_report > settle_steps;
         if reported.is_none() && (reached || ended) {
             reported = Some(EpisodeOutcome {
                 distances_mm: Vec::new(),
