@@ -4,7 +4,9 @@
 //! `metrics.csv` again, timing columns aside. That holds bit for bit on a machine with the
 //! CPU features and platform the run recorded; elsewhere the test prints what differs
 //! instead of failing. The README gives π1's recorded command, the `rl` module's docs
-//! every policy's.
+//! every policy's. The 1 mm π1 was trained in a chain of runs, each started from the one
+//! before in `runs/`; those ship under its `links/`, and each link is rerun from the
+//! committed copy of the one before it.
 
 mod common;
 use common::{endonav, scratch};
@@ -63,6 +65,46 @@ fn the_shipped_fig8_circle_policy_reproduces_its_first_two_updates() {
     reproduces("fig8", "assets/policies/fig8-free-circle", "src/rl/mod.rs");
 }
 
+/// The 1 mm π1 of `rl::precise`, trained in a chain of runs each from the one before.
+const PRECISE: &str = "assets/policies/pi1-precise";
+
+/// The chain's runs before the last, in order; each ships under `PRECISE/links/`.
+const PRECISE_LINKS: [&str; 5] = [
+    "pi1-1mm-frozen-long",
+    "pi1-1mm-depth-chained",
+    "pi1-1mm-depth-strong",
+    "pi1-1mm-settle",
+    "pi1-1mm-settle-long",
+];
+
+#[test]
+fn the_precise_pi1_reproduces_its_first_two_updates() {
+    reproduces("precise π1", PRECISE, "src/rl/precise.rs");
+}
+
+#[test]
+fn every_link_of_the_precise_pi1_s_chain_reproduces_its_first_two_updates() {
+    for link in PRECISE_LINKS {
+        reproduces(
+            link,
+            &format!("{PRECISE}/links/{link}"),
+            "src/rl/precise.rs",
+        );
+    }
+}
+
+/// A chain's run was started from `runs/NAME/policy`, which ships as `PRECISE/links/NAME`;
+/// any other policy path is used as recorded.
+fn committed_init(recorded: &str) -> String {
+    let link = recorded
+        .strip_prefix("runs/")
+        .and_then(|rest| rest.strip_suffix("/policy"));
+    match link {
+        Some(name) if PRECISE_LINKS.contains(&name) => format!("{PRECISE}/links/{name}"),
+        _ => recorded.to_string(),
+    }
+}
+
 /// Runs the command `policy`'s `run.json` records for 2 updates and compares the rows;
 /// `docs` (a file of the repository) must give that command.
 fn reproduces(name: &str, policy: &str, docs: &str) {
@@ -85,6 +127,9 @@ fn reproduces(name: &str, policy: &str, docs: &str) {
     let mut rerun = args.clone();
     let at = rerun.iter().position(|a| a == "--out").unwrap() + 1;
     rerun[at] = out.join("run").to_str().unwrap().into();
+    if let Some(at) = rerun.iter().position(|a| a == "--init-from") {
+        rerun[at + 1] = committed_init(&rerun[at + 1]);
+    }
     rerun.extend(["--stop-after-updates".into(), "2".into()]);
     let rerun: Vec<&str> = rerun.iter().map(String::as_str).collect();
     let (code, _, err) = endonav(&rerun);

@@ -276,7 +276,9 @@
 //! `assets/policies/pi1-free-cylinder/training.png`.
 //!
 //! **π1 retrained at 1 mm**: experiments toward sub-millimetre navigation, in
-//! [`precise`] (none ships yet).
+//! [`precise`]. The best ships as `assets/policies/pi1-precise` (not built into the app): on
+//! 5000 fresh targets 99.56 % within 1 mm at noise 0 and 96.52 % at 30 %, median final
+//! distance 0.78 mm.
 //!
 //! ## π2: free-sphere, and the Fig. 8 circle
 //!

@@ -1,8 +1,9 @@
 //! π1 at a 1 mm tolerance (issue "Policies retrained", point 1): the experiments, each with
-//! the command that ran it and the figures it gave. None ships yet; the shipped π1 is the
-//! paper's 3 mm policy ([`crate::rl`], "The shipped policies"). The best so far, at the end:
-//! 98.7 % within 1 mm at noise 0 and 96.6 % at 30 % on 5000 targets, from episodes that
-//! go on inside the tolerance; its median final distance (0.80 mm) misses the aim.
+//! the command that ran it and the figures it gave. The paper's 3 mm π1 stays the default
+//! ([`crate::rl`], "The shipped policies"); the best 1 mm policy ships beside it as
+//! `assets/policies/pi1-precise` (the last section): on 5000 fresh targets 99.56 % within
+//! 1 mm at noise 0 and 96.52 % at 30 %, 100 % within 3 mm at both, median final distance
+//! 0.78 mm, which misses the aim of ≤ 0.7 mm.
 //!
 //! The aim: ≥ 95 % within 1 mm and ≥ 99.8 % within 3 mm at noise 0 and 30 % on fresh
 //! targets, median final distance ≤ 0.7 mm at noise 0. Every evaluation below is
@@ -132,3 +133,49 @@
 //! at noise 0: 97.8 % and 0.62 mm). The same retraining with 15 % training disturbance on top
 //! (`assets/configs/precise-settle-disturbed.toml`, seed 18, one thread) kept its training
 //! success flat at 31–36 % over 400 k steps, and was left there.
+//!
+//! **A 0.6 mm curriculum step** (`assets/configs/precise-fine.toml`: the paper's episode,
+//! trained at 0.6 mm, the strong approach term, exploration narrowed to std e^-3.5),
+//! retrained on from the longer settle run (commit `cbcf9ee`, clean tree, 19 min 26 s on 2
+//! threads, 401 408 steps):
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from runs/pi1-1mm-settle-long/policy --config assets/configs/precise-fine.toml --tolerance-mm 0.6 --steps 400000 --seed 21 --out runs/pi1-fine
+//! ```
+//!
+//! Training success at 0.6 mm started at 92 % and stayed at 87–98 % per update: the
+//! settled policy already gets within 0.6 mm when the episode lets it. On the 1000
+//! development targets it gets within 1 mm of 99.6 % (noise 0) and 96.1 % (30 %), within
+//! 3 mm of 100.0 % at both, median final distance 0.78 mm at both.
+//!
+//! **Why the median stays near 0.8 mm.** The paper's episode ends at the first step inside
+//! the ball, and that step is short and not aimed at the centre precisely. On 100 targets
+//! (seed 4242, noise 0, `--record`, read back from the recordings) the tip was a median
+//! 1.32 mm from the target before that step (quartiles 1.18–1.60), the step moved it
+//! 0.84 mm (0.59–1.18) and it landed at 0.79 mm: aimed at the centre it would have landed
+//! at about 0.48 mm. The landing's own error, about 0.6 mm, is the policy's precision per
+//! step; a uniform landing in the 1 mm ball would give a median of 0.79 mm. Training at a
+//! smaller tolerance improved success (98.7 → 99.6 % at noise 0 on 5000 targets) but not
+//! the median of the step that first crosses 1 mm.
+//!
+//! **What ships**: `assets/policies/pi1-precise` is `runs/pi1-fine`, the sixth run of a
+//! chain from the shipped π1 (frozen-long → depth-chained → depth-strong → settle →
+//! settle-long → fine, 4.0 M steps in all); the five runs before it ship under its
+//! `links/`, each with its `run.json` and `metrics.csv`. `cargo test --release --test
+//! reproduce` reruns every link's and the last run's first 2 updates, each from the
+//! committed copy of the link before it (a recorded `--init-from runs/NAME/policy` is read
+//! as `links/NAME`). It is not built into the app; use it with `--policy
+//! assets/policies/pi1-precise`. Evaluated on 5000 fresh targets (commit `cbcf9ee`,
+//! 12 min 57 s on 2 threads):
+//!
+//! ```sh
+//! endonav eval --policy assets/policies/pi1-precise --targets 5000 --seed 5000 --noise 0,30 --tolerances 1,3 --tolerance-mm 1 --settle-steps 0 --out assets/policies/pi1-precise/eval --json
+//! ```
+//!
+//! | noise | ≤ 1 mm | ≤ 3 mm | median final distance | mean steps |
+//! |---|---|---|---|---|
+//! | 0 % | 99.56 % | 100.0 % | 0.78 mm | 32.1 |
+//! | 30 % | 96.52 % | 100.0 % | 0.79 mm | 47.1 |
+//!
+//! No simulation error. The success aims hold (≥ 95 % within 1 mm, ≥ 99.8 % within
+//! 3 mm, at noise 0 and 30 %); the median (≤ 0.7 mm) does not.
