@@ -4,6 +4,8 @@
 //! PNGs and as a GIF; a damaged file, one of another version and a file that is not a
 //! recording are refused with exit code 2.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -12,10 +14,7 @@ fn endonav() -> Command {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("endonav-replay-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch(&format!("replay-{name}"))
 }
 
 fn replay_json(file: &Path, extra: &[&str]) -> serde_json::Value {
@@ -142,6 +141,7 @@ fn an_autotest_session_replays_bit_for_bit() {
     );
     let bytes = std::fs::read(gif.join("replay.gif")).unwrap();
     assert!(bytes.starts_with(b"GIF89a") && bytes.len() > 1000);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -199,6 +199,7 @@ fn an_evaluation_episode_replays_bit_for_bit_and_bad_files_are_refused() {
         assert_eq!(out.status.code(), Some(2), "{}: {stderr}", path.display());
         assert!(stderr.contains(message), "{}: {stderr}", path.display());
     }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Live training in an autotest (a run from scratch, then one retraining the loaded policy)
@@ -237,6 +238,7 @@ fn live_training_replays_by_its_slice_schedule() {
     let shifted = endonav::rl::recording::replay_training(&recording, &|_| unreachable!()).unwrap();
     assert!(!shifted.matches, "a shifted schedule must not match");
     assert!(shifted.max_tip_deviation_mm > 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A recording written by an earlier build (the page's example, recorded at 1ef2478, before

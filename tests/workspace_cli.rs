@@ -117,6 +117,7 @@ fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
         assert_eq!(bad.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&bad.stderr).contains(message));
     }
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// The default Fig. 8 circle is the largest the shipped map's sections hold with the circle
