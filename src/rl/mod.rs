@@ -239,6 +239,15 @@
 //! --policy runs/seed7/policy --targets 1000 --seed 99 --noise 0,15,30` gave 100.0 %,
 //! 100.0 % and 99.9 % within 3 mm.
 //!
+//! A quarter of an hour on the wedge element (issue "Speed", point 4: π1 from scratch in
+//! ≤ 15 min to ≥ 90 % within 3 mm): the same command with `--steps 307200 --seed 31 --out
+//! runs/pi1-15min` took 15 min 24 s at commit `42fc339` (a median 2.62 ms a step, 19.9 ms
+//! a minibatch), training success ending at 72–83 %, and `endonav eval --policy
+//! runs/pi1-15min/policy --targets 1000 --seed 99 --noise 0,15,30 --tolerances 3
+//! --tolerance-mm 3` gave 78.0, 82.9 and 87.8 % within 3 mm. A larger learning rate with
+//! shorter rollouts did worse (20–41 % after 300 k steps, commit `d006734`'s configs, since
+//! removed). The step's cost is the lever.
+//!
 //! Evaluation on 1000 fresh targets (`assets/policies/pi1-free-cylinder/eval/eval.json`),
 //! Fig. 6a and 6b, each tolerance its own episodes, measured at commit `14b68cf` on the
 //! wedge element:

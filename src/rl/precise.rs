@@ -178,4 +178,9 @@
 //! | 30 % | 96.52 % | 100.0 % | 0.79 mm | 47.1 |
 //!
 //! No simulation error. The success aims hold (≥ 95 % within 1 mm, ≥ 99.8 % within
-//! 3 mm, at noise 0 and 30 %); the median (≤ 0.7 mm) does not.
+//! 3 mm, at noise 0 and 30 %); the median (≤ 0.7 mm) does not. With episodes that go on
+//! inside the ball (the 1000 development targets, commit `cbcf9ee`), the median passes and
+//! the 30 % success does not: `--settle-steps 1` gives 99.1 % within 1 mm and a median of
+//! 0.61 mm at noise 0, 76.6 % at 30 %; `--settle-steps 2` 94.4 % and 0.66 mm, 47.0 %.
+//! The disturbance's tendon and insertion increments stay until the policy takes them
+//! back, so each step under it starts the tip swinging anew.
