@@ -13,10 +13,6 @@ fn endonav() -> Command {
     Command::new(env!("CARGO_BIN_EXE_endonav"))
 }
 
-fn scratch(name: &str) -> PathBuf {
-    common::scratch(&format!("replay-{name}"))
-}
-
 fn replay_json(file: &Path, extra: &[&str]) -> serde_json::Value {
     let out = endonav()
         .arg("replay")
@@ -54,7 +50,7 @@ fn autotest(script: &Path, out: &Path) -> serde_json::Value {
 
 #[test]
 fn an_autotest_session_replays_bit_for_bit() {
-    let dir = scratch("session");
+    let dir = common::scratch("replay-session");
     let script = dir.join("session.txt");
     std::fs::write(
         &script,
@@ -146,7 +142,7 @@ fn an_autotest_session_replays_bit_for_bit() {
 
 #[test]
 fn an_evaluation_episode_replays_bit_for_bit_and_bad_files_are_refused() {
-    let dir = scratch("eval");
+    let dir = common::scratch("replay-eval");
     let recs = dir.join("recs");
     let out = endonav()
         .args([
@@ -207,7 +203,7 @@ fn an_evaluation_episode_replays_bit_for_bit_and_bad_files_are_refused() {
 /// environment's tip after every frame bit for bit; a schedule off by one slice does not.
 #[test]
 fn live_training_replays_by_its_slice_schedule() {
-    let dir = scratch("training");
+    let dir = common::scratch("replay-training");
     let script = dir.join("training.txt");
     std::fs::write(
         &script,

@@ -5,6 +5,8 @@
 //! `circle --workspace` reads the section at the circle's height, and bad input is refused
 //! with exit code 2.
 
+mod common;
+
 use std::process::Command;
 
 fn endonav() -> Command {
@@ -13,8 +15,7 @@ fn endonav() -> Command {
 
 #[test]
 fn the_workspace_sweep_keeps_the_robots_symmetry_and_writes_its_map() {
-    let out = std::env::temp_dir().join(format!("endonav-workspace-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+    let out = common::scratch("workspace");
     let run = endonav()
         .args([
             "workspace",

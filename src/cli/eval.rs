@@ -434,8 +434,10 @@ fn summary(
         args.targets,
         report["env"].as_str().unwrap_or(""),
         match report["settle_steps"].as_u64() {
-            Some(1) => ", once the tip has stayed inside 1 more step".to_string(),
-            Some(k) if k > 1 => format!(", once the tip has stayed inside {k} more steps"),
+            Some(k) if k > 0 => format!(
+                ", once the tip has stayed inside {k} more step{}",
+                if k == 1 { "" } else { "s" }
+            ),
             _ => String::new(),
         },
         report["tolerance_mm"],

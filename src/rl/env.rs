@@ -221,17 +221,30 @@ pub struct EnvConfig {
     pub settle_steps: u32,
 }
 
+/// Steps in a row the tip has been inside a tolerance: the one rule of
+/// [`EnvConfig::settle_steps`], kept by the environment, the evaluation and
+/// [`settled_at`] alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SettleCount(u32);
+
+impl SettleCount {
+    /// Counts one step (`inside`: within the tolerance; leaving restarts the count) and
+    /// says whether the tip has now settled: `settle_steps + 1` steps in a row inside.
+    pub fn step(&mut self, inside: bool, settle_steps: u32) -> bool {
+        self.0 = if inside { self.0 + 1 } else { 0 };
+        self.0 > settle_steps
+    }
+}
+
 /// The step (0-based) at which an episode with these tip–target distances (mm), one per
 /// step, ends as a success at `tolerance_mm` when the tip must stay inside for
 /// `settle_steps` more steps after entering: the first step that closes `settle_steps + 1`
 /// in a row within the tolerance. `None`: it never does.
 pub fn settled_at(distances_mm: &[f64], tolerance_mm: f64, settle_steps: u32) -> Option<usize> {
-    let needed = settle_steps as usize + 1;
-    let mut inside = 0;
-    distances_mm.iter().position(|d| {
-        inside = if *d <= tolerance_mm { inside + 1 } else { 0 };
-        inside >= needed
-    })
+    let mut count = SettleCount::default();
+    distances_mm
+        .iter()
+        .position(|d| count.step(*d <= tolerance_mm, settle_steps))
 }
 
 impl Default for EnvConfig {
@@ -286,9 +299,8 @@ pub struct NavEnv {
     chained: u32,
     /// The last step reached the target (the next episode may start from there).
     reached: bool,
-    /// Steps in a row the tip has been inside the tolerance (see
-    /// [`EnvConfig::settle_steps`]).
-    inside_steps: u32,
+    /// Steps in a row the tip has been inside the tolerance.
+    inside_steps: SettleCount,
 }
 
 impl NavEnv {
@@ -307,7 +319,7 @@ impl NavEnv {
             steps: 0,
             chained: 0,
             reached: false,
-            inside_steps: 0,
+            inside_steps: SettleCount::default(),
         }
     }
 
@@ -345,7 +357,7 @@ impl NavEnv {
     fn new_target(&mut self, seed: u64) -> Observation {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
         self.reached = false;
-        self.inside_steps = 0;
+        self.inside_steps = SettleCount::default();
         self.target_mm = self.region.sample(&mut self.rng);
         self.last_axial_mm = 0.0;
         self.steps = 0;
@@ -376,7 +388,7 @@ impl NavEnv {
     pub fn retarget(&mut self, target_mm: [f64; 3]) {
         self.target_mm = target_mm;
         self.steps = 0;
-        self.inside_steps = 0;
+        self.inside_steps = SettleCount::default();
     }
 
     /// The current target (mm).
@@ -479,8 +491,7 @@ impl NavEnv {
             },
             Ok(_) => {
                 let inside = distance_mm <= cfg.tolerance_mm;
-                self.inside_steps = if inside { self.inside_steps + 1 } else { 0 };
-                let success = self.inside_steps > cfg.settle_steps;
+                let success = self.inside_steps.step(inside, cfg.settle_steps);
                 self.reached = success;
                 let rf = if success { cfg.reach_reward } else { 0.0 };
                 let approach = if inside {

@@ -16,7 +16,7 @@
 //! Noise x (%) is the paper's maximum disturbance error: a uniform sample in
 //! [-x/100, x/100] added to each action component, then clipped to [-1, 1].
 
-use super::env::{ACTION_DIM, NavEnv, settled_at};
+use super::env::{ACTION_DIM, NavEnv, SettleCount, settled_at};
 use super::environment::disturb;
 use super::policy_file::Policy;
 use super::recording::Recorder;
@@ -114,8 +114,7 @@ pub fn drive_to_target(
     let mut wall = WallLoad::default();
     let mut reported: Option<EpisodeOutcome> = None;
     let settle_steps = env.config().settle_steps;
-    // Steps in a row within `report_mm` (the running form of `settled_at`).
-    let mut inside_report = 0u32;
+    let mut inside_report = SettleCount::default();
     loop {
         let mut action = policy.act(&obs);
         disturb(&mut action, noise_percent, &mut rng);
@@ -132,8 +131,7 @@ pub fn drive_to_target(
             distances_mm.push(r.distance_mm);
         }
         let within = r.error.is_none() && r.distance_mm <= report_mm;
-        inside_report = if within { inside_report + 1 } else { 0 };
-        let reached = inside_report > settle_steps;
+        let reached = inside_report.step(within, settle_steps);
         if reported.is_none() && (reached || ended) {
             reported = Some(EpisodeOutcome {
                 distances_mm: Vec::new(),
