@@ -6,7 +6,7 @@ mod common;
 use common::{endonav, scratch};
 
 use endonav::rl::stomach_scene::{
-    ReachCache, SHIPPED_OBJ, SHIPPED_PATH, SHIPPED_REACH, fingerprint, load_wall, scene, world_in,
+    ReachCache, SHIPPED_PATH, fingerprint, load_wall, scene, shipped_obj, shipped_reach, world_in,
 };
 use endonav::rl::{EnvConfig, NavEnv, TargetRegion};
 use endonav::sim::surface::TriSurface;
@@ -17,8 +17,8 @@ use rand::{Rng, SeedableRng};
 /// again (the tet-era cache once passed for the wedge robot's).
 #[test]
 fn the_shipped_reach_cache_belongs_to_the_shipped_stomach() {
-    let cache: ReachCache = serde_json::from_str(SHIPPED_REACH).unwrap();
-    let surface = TriSurface::from_obj_str(SHIPPED_OBJ).unwrap();
+    let cache: ReachCache = serde_json::from_str(shipped_reach().unwrap()).unwrap();
+    let surface = TriSurface::from_obj_str(shipped_obj().unwrap()).unwrap();
     let world = world_in(load_wall(None).unwrap(), SHIPPED_PATH).unwrap();
     assert_eq!(
         cache.fingerprint,

@@ -43,6 +43,13 @@ size() { # raw and gzip -9 bytes of the files
 }
 echo "bundle (wasm + js): $(size "$wasm" "$js")"
 echo "  wasm $(size "$wasm"); js $(size "$js")"
+shipped() { # the shipped files (src/rl/shipped.rs) under web/dist/assets
+    size "${@/#/web/dist/assets/}"
+}
+echo "fetched before the page starts (π1 and the circle policy): $(shipped \
+    policies/{pi1-free-cylinder,fig8-free-circle}/{policy.json,model.bpk})"
+echo "fetched when the stomach scene opens (π3, the wall and its reachable set): $(shipped \
+    policies/pi3-stomach-retrained/{policy.json,model.bpk} stomach/stomach.obj{,.reach.json})"
 
 port=$((18000 + RANDOM % 1000))
 python3 -m http.server "$port" --bind 127.0.0.1 --directory web/dist >/dev/null 2>&1 &

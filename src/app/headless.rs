@@ -43,7 +43,7 @@ impl HeadlessApp {
             wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         );
         let ctx = egui::Context::default();
-        ctx.set_visuals(super::ui::visuals());
+        super::ui::style(&ctx);
         Ok(Self {
             app,
             gpu,

@@ -275,7 +275,10 @@
 //! (seconds) into `/var/cache/endonav-tools` (or `~/.cache/endonav-tools`), then builds: about
 //! 8 min from clean on 2 cores with the `web` profile's LTO, and wasm-opt (binaryen.js) a few
 //! minutes more (`web/README.md` has the bundle's make-up). The shipped
-//! policies π1, π2, π3 and the stomach are built in, so a click drives to a target at once.
+//! policies and the stomach's wall are not built into the bundle: the page fetches them
+//! from the `assets/` folder beside it (`rl::shipped`) when a scene first needs them, π1 and
+//! the circle policy before it starts, the stomach's π3 and wall when that scene is opened
+//! (commands wait for them meanwhile, and the status line says so).
 //! Everything runs on the page's main thread (the web has no threads): the simulator's
 //! control steps and the trainer's slices fit into each frame as on the desktop. Keys are the
 //! desktop's; help is on `H` (browsers keep F1). The page shows the download's progress,

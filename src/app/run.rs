@@ -139,7 +139,7 @@ fn open_window(app: AppUi, script: Option<WindowScript>) -> Result<(), AppError>
         "endonav",
         options,
         Box::new(move |cc| {
-            cc.egui_ctx.set_visuals(super::ui::visuals());
+            super::ui::style(&cc.egui_ctx);
             Ok(Box::new(WindowApp::new(app, script)))
         }),
     )

@@ -2,16 +2,16 @@
 //! [`NavEnv`] the headless commands build), its drawable statics and the shipped policy
 //! (free-cylinder π1, free-sphere π2, stomach π3).
 //!
-//! The shipped policies are built into the binary, so the app (and the browser build,
-//! which has no file system) can drive clicked targets wherever it runs; on the desktop a
-//! policy folder in `assets/policies` takes precedence, so a retrained policy saved there
-//! is picked up without a rebuild.
+//! The shipped policies come from [`shipped`] (built into the desktop binary, fetched by
+//! the page: [`files_of`] names what a scene needs), so the app can drive clicked targets
+//! wherever it runs; on the desktop a policy folder in `assets/policies` takes precedence,
+//! so a retrained policy saved there is picked up without a rebuild.
 
 use super::error::AppError;
 use super::platform;
 use super::scene::SceneStatics;
 use crate::rl::tasks::{Task, nav_env};
-use crate::rl::{NavEnv, Policy};
+use crate::rl::{NavEnv, Policy, RlError, shipped};
 use std::path::{Path, PathBuf};
 
 /// A scene ready to run.
@@ -31,23 +31,19 @@ pub struct LoadedScene {
     pub circle_policy: Option<Policy>,
 }
 
-/// The shipped policy of each scene: its `policy.json` and `model.bpk`, built in.
-fn embedded_policy(kind: Task) -> Option<(&'static str, &'static [u8])> {
-    macro_rules! policy {
-        ($name:literal) => {
-            (
-                include_str!(concat!("../../assets/policies/", $name, "/policy.json")),
-                include_bytes!(concat!("../../assets/policies/", $name, "/model.bpk")).as_slice(),
-            )
-        };
+/// The files a scene needs from [`shipped`] before it loads: its policy, the circle
+/// policy in the free scenes, and the stomach's wall.
+pub fn files_of(kind: Task) -> Vec<String> {
+    let mut files: Vec<String> = kind
+        .shipped_policy()
+        .into_iter()
+        .chain((kind != Task::Stomach).then_some("fig8-free-circle"))
+        .flat_map(shipped::policy_files)
+        .collect();
+    if kind == Task::Stomach {
+        files.extend(shipped::STOMACH_FILES.map(String::from));
     }
-    Some(match kind {
-        Task::FreeCylinder => policy!("pi1-free-cylinder"),
-        Task::FreeSphere => policy!("pi2-free-sphere"),
-        Task::Stomach => policy!("pi3-stomach-retrained"),
-        Task::FreeCircle => policy!("fig8-free-circle"),
-        Task::Pendulum => return None,
-    })
+    files
 }
 
 /// `assets/` of this checkout: the working directory's when it has one, else the one the
@@ -89,7 +85,7 @@ pub fn load(kind: Task, stomach: Option<&Path>) -> Result<LoadedScene, AppError>
 /// The scene's shipped policy and where it came from: the folder in `assets/policies`
 /// when there is one (desktop), else the built-in copy.
 fn shipped_policy(kind: Task) -> Result<(Policy, String), AppError> {
-    let (Some(name), Some((json, bpk))) = (kind.shipped_policy(), embedded_policy(kind)) else {
+    let Some(name) = kind.shipped_policy() else {
         return Err(AppError::Input(format!("{} is not a scene", kind.name())));
     };
     let dir = assets_dir().join("policies").join(name);
@@ -97,7 +93,12 @@ fn shipped_policy(kind: Task) -> Result<(Policy, String), AppError> {
         return Ok((load_policy(&dir, kind)?, dir.display().to_string()));
     }
     let built_in = |source| AppError::BuiltInPolicy { name, source };
-    let policy = Policy::from_parts(json, bpk.to_vec()).map_err(built_in)?;
+    let [json, bpk] = shipped::policy_files(name).map(|path| {
+        shipped::file(&path)
+            .ok_or_else(|| built_in(RlError::Policy(format!("assets/{path} is not loaded"))))
+    });
+    let json = std::str::from_utf8(json?).map_err(|e| built_in(RlError::Policy(e.to_string())))?;
+    let policy = Policy::from_parts(json, bpk?.to_vec()).map_err(built_in)?;
     Ok((fits(policy, kind)?, format!("{name} (built in)")))
 }
 

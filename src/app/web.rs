@@ -13,7 +13,10 @@
 use super::autotest::{Runner, Script};
 use super::core::AppCore;
 use super::error::AppError;
-use super::platform::web::{document, element, log, set_text};
+use super::platform::web::{
+    document, element, fetch_text, fetched, js_text, log, next_tick, set_text,
+};
+use super::scenes;
 use super::ui::AppUi;
 use super::window::{WindowApp, WindowScript};
 use crate::rl::Task;
@@ -36,7 +39,11 @@ pub fn start() {
 
 async fn run() -> Result<(), AppError> {
     let canvas = canvas()?;
-    set_status("building the robot's FEM mesh and loading the policies…");
+    set_status("fetching the policies…");
+    fetched(&scenes::files_of(Task::FreeCylinder))
+        .await
+        .map_err(AppError::Page)?;
+    set_status("building the robot's FEM mesh…");
     next_tick().await; // let the page show the status before the mesh is built
     let core = AppCore::new(Task::FreeCylinder, None)?;
     let mesh = core.scene.env.world().model();
@@ -109,7 +116,7 @@ async fn start_eframe(
             canvas,
             options,
             Box::new(move |cc| {
-                cc.egui_ctx.set_visuals(super::ui::visuals());
+                super::ui::style(&cc.egui_ctx);
                 Ok(Box::new(WindowApp::new(app, script)))
             }),
         )
@@ -154,49 +161,4 @@ fn query_value(name: &str) -> Option<String> {
     js_sys::decode_uri_component(&raw.replace('+', " "))
         .ok()
         .map(String::from)
-}
-
-/// The text at `url`, or why it could not be fetched.
-async fn fetch_text(url: &str) -> Result<String, String> {
-    let window = web_sys::window().ok_or("no window")?;
-    let response = wasm_bindgen_futures::JsFuture::from(window.fetch_with_str(url))
-        .await
-        .map_err(|e| format!("cannot fetch it: {}", js_text(&e)))?
-        .dyn_into::<web_sys::Response>()
-        .map_err(|_| "the fetch gave no response".to_string())?;
-    if !response.ok() {
-        return Err(format!(
-            "the server answered {} {}",
-            response.status(),
-            response.status_text()
-        ));
-    }
-    let text = response.text().map_err(|e| js_text(&e))?;
-    wasm_bindgen_futures::JsFuture::from(text)
-        .await
-        .map_err(|e| format!("cannot read it: {}", js_text(&e)))?
-        .as_string()
-        .ok_or_else(|| "it is not text".to_string())
-}
-
-/// A JS value as text (errors are usually strings or Error objects).
-fn js_text(value: &wasm_bindgen::JsValue) -> String {
-    value
-        .as_string()
-        .or_else(|| {
-            value
-                .dyn_ref::<js_sys::Error>()
-                .map(|e| String::from(e.message()))
-        })
-        .unwrap_or_else(|| format!("{value:?}"))
-}
-
-/// Resolves on the next turn of the browser's event loop (so the page repaints).
-async fn next_tick() {
-    let promise = js_sys::Promise::new(&mut |resolve, _| {
-        if let Some(w) = web_sys::window() {
-            let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, 0);
-        }
-    });
-    let _ = wasm_bindgen_futures::JsFuture::from(promise).await;
 }

@@ -59,6 +59,9 @@ impl WindowApp {
             self.app.core.frozen = false;
         }
         let Some(s) = &mut self.script else { return };
+        if self.app.core.waiting_for_files() {
+            return; // the page is fetching a scene's files: the script holds still
+        }
         match s.runner.next(&mut self.app) {
             Next::Frame => {}
             Next::Screenshot(name) => {

@@ -214,7 +214,9 @@
 //!
 //! Each policy folder in `assets/policies/` holds its `metrics.csv`, `training.png`, and
 //! `eval/` (π2 also `circle/`; π2, π3 and π4 `eval-stomach/`) as the commands below wrote
-//! them; the figures here are read from those files.
+//! them; the figures here are read from those files. The policy and model files of the
+//! app's four (π1, π2, π3 and the Fig. 8 circle policy) are built into the binary, or
+//! fetched by the browser page ([`shipped`]).
 //!
 //! ## π1: free-cylinder
 //!
@@ -417,8 +419,8 @@
 //! 35 144 triangles, 15.2 % of the wall's area**, from 100 096 tip positions (304 s on 2
 //! threads, commit `203aec0`, wedge element; the stiffer tet element reached 10.2 %; the
 //! same triangles again at `5db9bb2`, whose fingerprint covers the robot's elements). The
-//! result is cached as `<mesh>.reach.json` beside the mesh (the shipped one is built into
-//! the binary) and recomputed when the wall, the robot's model (nodes, elements) or its
+//! result is cached as `<mesh>.reach.json` beside the mesh (the shipped one ships with it:
+//! [`shipped`]) and recomputed when the wall, the robot's model (nodes, elements) or its
 //! configuration changes:
 //!
 //! ```sh
@@ -514,6 +516,7 @@ pub mod precise;
 pub mod reach;
 pub mod recording;
 pub mod run_folder;
+pub mod shipped;
 pub mod stomach_scene;
 pub mod tasks;
 pub mod trainer;

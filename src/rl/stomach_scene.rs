@@ -5,10 +5,11 @@
 //! The reachable wall comes from a sweep (see [`crate::rl::reach`]) of 10^5 steps, a few
 //! minutes on two cores, so it is cached beside the mesh as `<mesh>.reach.json` and reused
 //! while the mesh, the robot's configuration and the sweep settings are unchanged. The
-//! shipped stomach's cache is built into the binary; `endonav reach` recomputes a cache.
+//! shipped stomach's cache ships with it (see [`super::shipped`]); `endonav reach` recomputes a cache.
 
 use super::RlError;
 use super::reach::{SweepSettings, WallTargets, sweep_tips, triangles_near};
+use super::shipped::STOMACH_FILES;
 use crate::sim::World;
 use crate::sim::contact::Obstacle;
 use crate::sim::model::RobotModel;
@@ -16,10 +17,15 @@ use crate::sim::surface::TriSurface;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// The shipped stomach (`assets/stomach/stomach.obj`), built in.
-pub const SHIPPED_OBJ: &str = include_str!("../../assets/stomach/stomach.obj");
-/// Its reachable-wall cache (`assets/stomach/stomach.obj.reach.json`), built in.
-pub const SHIPPED_REACH: &str = include_str!("../../assets/stomach/stomach.obj.reach.json");
+/// The shipped stomach (`assets/stomach/stomach.obj`; see [`super::shipped`]).
+pub fn shipped_obj() -> Result<&'static str, RlError> {
+    super::shipped::text(STOMACH_FILES[0]).map_err(RlError::ShippedStomach)
+}
+
+/// Its reachable-wall cache (`assets/stomach/stomach.obj.reach.json`).
+pub fn shipped_reach() -> Result<&'static str, RlError> {
+    super::shipped::text(STOMACH_FILES[1]).map_err(RlError::ShippedStomach)
+}
 /// Where the shipped stomach lives in the repository.
 pub const SHIPPED_PATH: &str = "assets/stomach/stomach.obj";
 
@@ -63,7 +69,7 @@ pub fn load_wall(path: Option<&Path>) -> Result<Arc<Obstacle>, RlError> {
             p.display().to_string(),
         ),
         None => (
-            TriSurface::from_obj_str(SHIPPED_OBJ)
+            TriSurface::from_obj_str(shipped_obj()?)
                 .map_err(|e| RlError::ShippedStomach(e.to_string()))?,
             SHIPPED_PATH.to_string(),
         ),
@@ -94,7 +100,7 @@ pub fn scene(path: Option<&Path>) -> Result<StomachScene, RlError> {
     let settings = SweepSettings::default();
     let fingerprint = fingerprint(wall.surface(), world.model());
     let cached = match path {
-        None => Some(SHIPPED_REACH.to_string()),
+        None => Some(shipped_reach()?.to_string()),
         Some(p) => std::fs::read_to_string(cache_path(p)).ok(),
     }
     .and_then(|text| serde_json::from_str::<ReachCache>(&text).ok())

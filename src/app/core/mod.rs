@@ -29,6 +29,7 @@ pub use training::{
 };
 
 use super::error::AppError;
+use super::platform;
 use super::scene::{SceneStatics, add_cut_data, scene_of, target_marker};
 use super::scenes::{self, LoadedScene};
 use crate::render::{Camera, RouteMarker, SceneData, SpringMarker, ViewMode, ViewOptions};
@@ -177,6 +178,8 @@ pub struct AppCore {
     next_random_target: u64,
     /// Timing of the last frame.
     pub last_frame: FrameStats,
+    /// Commands waiting for a scene's files (see [`AppCore::waiting_for_files`]).
+    waiting: Vec<Command>,
 }
 
 impl AppCore {
@@ -224,6 +227,7 @@ impl AppCore {
             stomach_path: stomach.map(Path::to_path_buf),
             next_random_target: 1,
             last_frame: FrameStats::default(),
+            waiting: Vec::new(),
         })
     }
 
@@ -254,7 +258,15 @@ impl AppCore {
             self.last_frame = stats;
             return stats;
         }
-        for c in &input.commands {
+        let commands: Vec<Command> = std::mem::take(&mut self.waiting)
+            .into_iter()
+            .chain(input.commands.iter().cloned())
+            .collect();
+        for (i, c) in commands.iter().enumerate() {
+            if self.waits_for_files(c) {
+                self.waiting = commands[i..].to_vec();
+                break;
+            }
             if let Err(e) = self.apply(c, input.viewport_px) {
                 self.status = e.to_string();
             }
@@ -271,6 +283,33 @@ impl AppCore {
         }
         self.last_frame = stats;
         stats
+    }
+
+    /// Whether commands wait for shipped files the page is still fetching (the browser
+    /// build: another scene's policies or wall); they run, in order, once the files are in.
+    pub fn waiting_for_files(&self) -> bool {
+        !self.waiting.is_empty()
+    }
+
+    /// Whether `command` needs a scene whose files are still being fetched (saying so in
+    /// the status line); a fetch that failed lets it run, to fail with the reason.
+    fn waits_for_files(&mut self, command: &Command) -> bool {
+        let task = match command {
+            Command::SetScene(k) => *k,
+            Command::PlayRecording { name, text } => {
+                match crate::rl::recording::parse(text, Path::new(name)) {
+                    Ok(r) => r.task,
+                    Err(_) => return false,
+                }
+            }
+            _ => return false,
+        };
+        let loading = task != self.scene.kind
+            && platform::fetch_files(&scenes::files_of(task)) == platform::Files::Loading;
+        if loading {
+            self.status = format!("{}: downloading the scene's files…", task.name());
+        }
+        loading
     }
 
     /// Carries out one command; what it cannot do comes back as the error the status

@@ -13,6 +13,11 @@ pub const HAS_FILE_SYSTEM: bool = true;
 /// The `mode` of a windowed autotest's report.
 pub const REPORT_MODE: &str = "window";
 
+/// The shipped files are built in: always ready.
+pub fn fetch_files(_paths: &[String]) -> super::Files {
+    super::Files::Ready
+}
+
 /// One line on stderr.
 pub fn log(line: &str) {
     eprintln!("{line}");

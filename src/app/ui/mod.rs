@@ -54,6 +54,33 @@ pub fn visuals() -> egui::Visuals {
     v
 }
 
+/// The app's look on `ctx`: [`visuals`] and [`fonts`].
+pub fn style(ctx: &egui::Context) {
+    ctx.set_visuals(visuals());
+    ctx.set_fonts(fonts());
+}
+
+/// The one typeface the app draws text in, egui's Ubuntu Light, for proportional and
+/// monospaced text alike (the app shows no code), with egui's few icons behind it. egui's
+/// own set adds Hack for monospace: 0.3 MB more for the browser to download, for no text
+/// the app shows.
+pub fn fonts() -> egui::FontDefinitions {
+    use egui::{FontData, FontFamily, FontTweak};
+    let icons = FontData::from_static(epaint_default_fonts::EGUI_ICONS).tweak(FontTweak {
+        scale: 0.90, // as egui's own set has them
+        ..Default::default()
+    });
+    let mut defs = egui::FontDefinitions::empty();
+    let text = FontData::from_static(epaint_default_fonts::UBUNTU_LIGHT);
+    defs.font_data.insert("Ubuntu-Light".into(), text.into());
+    defs.font_data.insert("egui-icons".into(), icons.into());
+    let chain = vec!["Ubuntu-Light".to_string(), "egui-icons".to_string()];
+    defs.families
+        .insert(FontFamily::Proportional, chain.clone());
+    defs.families.insert(FontFamily::Monospace, chain);
+    defs
+}
+
 /// The colour the window is cleared to: egui's dark panel fill (gamma-encoded RGB).
 pub const WINDOW_CLEAR: [f64; 3] = [27.0 / 255.0, 27.0 / 255.0, 27.0 / 255.0];
 
