@@ -111,9 +111,10 @@
 //!   63–83 env steps/s at 31 FPS, against 161–243 for `train` on 1–2 threads (`app` module
 //!   docs). Hiding the training environment drops the window to 10 FPS, leaving the rest to
 //!   training.
-//! - **The shipped policies are built into the binary.** A folder in `assets/policies/` of
-//!   the working directory (or of the build checkout) takes precedence on the desktop, so a
-//!   retrained policy saved there is used without a rebuild.
+//! - **The shipped policies are built into the binary** (the browser page fetches them
+//!   beside its bundle: `rl::shipped`). A folder in `assets/policies/` of the working
+//!   directory (or of the build checkout) takes precedence on the desktop, so a retrained
+//!   policy saved there is used without a rebuild.
 //! - **The browser page on a software WebGL draws 8–14 FPS at 1280×800** (headless
 //!   Chromium on SwiftShader), 8–12 FPS while training, and trains slowly there with the
 //!   training environment drawn: one environment step a frame, 8–10 steps/s. Hidden, the

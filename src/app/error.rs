@@ -58,7 +58,7 @@ pub enum AppError {
     /// The browser page lacks what the app needs (its canvas, WebGPU and WebGL2).
     #[error("{0}")]
     Page(String),
-    /// A policy built into the binary that does not load (a broken build).
+    /// A shipped policy (built in, or fetched by the page) that does not load.
     #[error("built-in {name}: {source}")]
     BuiltInPolicy {
         /// The policy's folder name in `assets/policies`.

@@ -188,6 +188,22 @@ pub enum Command {
     SetTrainThreads(usize),
 }
 
+impl Command {
+    /// The scene the command loads, if it loads one (a recording of another scene loads
+    /// that scene; one that does not parse loads none, and the command says why).
+    pub fn scene_to_load(&self) -> Option<Task> {
+        match self {
+            Command::SetScene(k) => Some(*k),
+            Command::PlayRecording { name, text } => {
+                crate::rl::recording::parse(text, std::path::Path::new(name))
+                    .ok()
+                    .map(|r| r.task)
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Input for one frame.
 #[derive(Clone, Debug, Default)]
 pub struct FrameInput {

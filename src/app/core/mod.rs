@@ -263,11 +263,15 @@ impl AppCore {
             .chain(input.commands.iter().cloned())
             .collect();
         for (i, c) in commands.iter().enumerate() {
-            if self.waits_for_files(c) {
-                self.waiting = commands[i..].to_vec();
-                break;
-            }
-            if let Err(e) = self.apply(c, input.viewport_px) {
+            let result = match self.files_for(c) {
+                platform::Files::Ready => self.apply(c, input.viewport_px),
+                platform::Files::Loading => {
+                    self.waiting = commands[i..].to_vec();
+                    break;
+                }
+                platform::Files::Failed(why) => Err(AppError::Page(why)),
+            };
+            if let Err(e) = result {
                 self.status = e.to_string();
             }
         }
@@ -291,25 +295,18 @@ impl AppCore {
         !self.waiting.is_empty()
     }
 
-    /// Whether `command` needs a scene whose files are still being fetched (saying so in
-    /// the status line); a fetch that failed lets it run, to fail with the reason.
-    fn waits_for_files(&mut self, command: &Command) -> bool {
-        let task = match command {
-            Command::SetScene(k) => *k,
-            Command::PlayRecording { name, text } => {
-                match crate::rl::recording::parse(text, Path::new(name)) {
-                    Ok(r) => r.task,
-                    Err(_) => return false,
-                }
-            }
-            _ => return false,
+    /// Where the files stand that `command` needs (a scene's, in the browser build, where
+    /// the page fetches them; the status line says when they are being fetched).
+    fn files_for(&mut self, command: &Command) -> platform::Files {
+        let scene = command.scene_to_load();
+        let Some(task) = scene.filter(|t| *t != self.scene.kind) else {
+            return platform::Files::Ready;
         };
-        let loading = task != self.scene.kind
-            && platform::fetch_files(&scenes::files_of(task)) == platform::Files::Loading;
-        if loading {
+        let files = platform::fetch_files(&scenes::files_of(task));
+        if files == platform::Files::Loading {
             self.status = format!("{}: downloading the scene's files…", task.name());
         }
-        loading
+        files
     }
 
     /// Carries out one command; what it cannot do comes back as the error the status
