@@ -97,7 +97,8 @@ thread_local! {
 }
 
 /// Where `paths` (under `assets/`) stand; starts fetching those not asked for yet, each
-/// from `assets/PATH` beside the page, into [`shipped::provide`].
+/// from `assets/PATH` beside the page, into [`shipped::provide`]. A failed fetch is
+/// reported once and tried again the next time it is asked for.
 pub fn fetch_files(paths: &[String]) -> Files {
     if shipped::has_all(paths) {
         return Files::Ready;
@@ -105,7 +106,11 @@ pub fn fetch_files(paths: &[String]) -> Files {
     FETCHES.with_borrow_mut(|fetches| {
         for path in paths.iter().filter(|p| shipped::file(p).is_none()) {
             match fetches.get(path) {
-                Some(Some(why)) => return Files::Failed(format!("assets/{path}: {why}")),
+                Some(Some(_)) => {
+                    // Said once; asking again (the scene chosen again) fetches it again.
+                    let why = fetches.remove(path).flatten().unwrap_or_default();
+                    return Files::Failed(format!("assets/{path}: {why}"));
+                }
                 Some(None) => {}
                 None => {
                     fetches.insert(path.clone(), None);
