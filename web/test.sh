@@ -61,24 +61,36 @@ for _ in $(seq 50); do
 done
 phase bundle
 
+# The page's timed steps (web/autotest.txt, part 2) are run again in the native app
+# (release, headless) just before and just after the page, for the ratio: the host's speed
+# drifts over a run, so the page is compared with both. A report, not a check: without a
+# Vulkan or GL adapter (lavapipe) the headless app cannot start, and the page's own checks
+# stand.
+cargo build --release --quiet --bin endonav
+native_bench() { # native_bench DIR: the native app's timed steps into DIR/autotest.json
+    "${CARGO_TARGET_DIR:-target}/release/endonav" --autotest web/native-bench.txt \
+        --out "$1" --headless >"$1.txt" 2>&1
+}
+echo "== web: the page's timed steps in the native app, before the page"
+native_bench "$out/native-before" || echo "the native app did not run headless here ($out/native-before.txt)"
+phase native-before
+
 echo "== web: the autotest in headless Chromium"
 python3 web/browser.py autotest "http://127.0.0.1:$port/index.html?autotest=1" "$out"
 phase autotest
 
-echo "== web: the page's timed steps again in the native app (release, headless), for the ratio"
-# A report, not a check: without a Vulkan or GL adapter (lavapipe) the headless app cannot
-# start, and the page's own checks above stand.
-cargo build --release --quiet --bin endonav
-if "${CARGO_TARGET_DIR:-target}/release/endonav" --autotest web/native-bench.txt \
-    --out "$out/native" --headless >"$out/native.txt" 2>&1; then
-    python3 - "$out/autotest.json" "$out/native/autotest.json" <<'PY'
+echo "== web: the page's timed steps in the native app, after the page"
+if native_bench "$out/native" && [ -f "$out/native-before/autotest.json" ]; then
+    python3 - "$out/autotest.json" "$out/native-before/autotest.json" "$out/native/autotest.json" <<'PY'
 import json, sys
 def rate(path):
     log = json.load(open(path))["log"]
     return next(e["bench_steps_per_s"] for e in log if e["instruction"].startswith("bench"))
-page, native = rate(sys.argv[1]), rate(sys.argv[2])
-print(f"control steps per second, 300 back to back: page {page:.1f}, native {native:.1f}, "
-      f"page / native {page / native:.2f}")
+page, before, after = (rate(p) for p in sys.argv[1:])
+native = (before + after) / 2
+print(f"control steps per second, 300 back to back: page {page:.1f}, native {before:.1f} "
+      f"before and {after:.1f} after, page / native {page / native:.2f} "
+      f"({page / before:.2f} to before, {page / after:.2f} to after)")
 PY
 else
     echo "the native app did not run headless here ($out/native.txt): no ratio"

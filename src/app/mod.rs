@@ -301,7 +301,8 @@
 //! say so). The same script runs natively in `cargo test` (`tests/render.rs`), so a change
 //! that breaks it fails without a browser too.
 //!
-//! Its output on a 2-core VM at commit `e0b9b5b` (headless Chromium 156, WebGL2 on
+//! Its output on a 2-core VM for the code of commit `745fcd6` (with the `web/test.sh` of
+//! the commit after it, which times the native app before and after the page; headless Chromium 156, WebGL2 on
 //! SwiftShader: no GPU, no WebGPU adapter; the build phase relinked endonav with LTO and ran
 //! wasm-opt; from clean, `.ci/run` took 35 min in all before LTO, of which the tools 10 min
 //! and the wasm build 7 min):
@@ -309,44 +310,48 @@
 //! ```text
 //! == web: tools
 //! trunk 0.21.14, wasm-bindgen 0.2.130, Chromium 156.0.8078.159 built on Debian GNU/Linux 12 (bookworm)
-//! -- phase 'tools': 2 s
+//! -- phase 'tools': 1 s
 //! == web: trunk build --release
-//! -- phase 'build': 311 s
+//! -- phase 'build': 263 s
 //! == web: bundle
-//! bundle (wasm + js): 12.59 MB raw, 4.57 MB gzipped
-//!   wasm 12.44 MB raw, 4.55 MB gzipped; js 0.16 MB raw, 0.02 MB gzipped
+//! bundle (wasm + js): 10.22 MB raw, 3.25 MB gzipped
+//!   wasm 10.06 MB raw, 3.23 MB gzipped; js 0.16 MB raw, 0.02 MB gzipped
+//! fetched before the page starts (π1 and the circle policy): 0.64 MB raw, 0.59 MB gzipped
+//! fetched when the stomach scene opens (π3, the wall and its reachable set): 1.48 MB raw, 0.60 MB gzipped
 //! -- phase 'bundle': 3 s
+//! == web: the page's timed steps in the native app, before the page
+//! -- phase 'native-before': 61 s
 //! == web: the autotest in headless Chromium
 //! page: FEM mesh: 1599 nodes, 1464 elements (4392 tetrahedra drawn), the desktop app's (the paper's: 1920 nodes, 4728 tetrahedra)
-//! autotest in the browser: 63 s, 8 console lines
+//! autotest in the browser: 54 s, 8 console lines
 //!   tendon key W: tip y change (mm): -32.5
-//!   control steps per second (60 back to back, free scene): 135.8
-//!   control steps per second in the real-time loop: 30.0
+//!   control steps per second (300 back to back, free scene): 233.3
+//!   control steps per second in the real-time loop: 29.9
 //!   frame rate, real-time teleoperation (FPS): 11.2
 //!   clicked wall point to target (mm): 0.01
-//!   policy: final distance to the clicked target (mm): 13.4685
-//!   policy: control steps: 126
+//!   policy: final distance to the clicked target (mm): 4.9317
+//!   policy: control steps: 14
 //!   training: environment steps in 200 frames: 200
-//!   training: environment steps per second: 10.0
-//!   frame rate while training (FPS): 10.2
-//!   training, environment hidden: environment steps per second: 41.7
-//!   frame rate, training environment hidden (FPS): 7.1
+//!   training: environment steps per second: 10.6
+//!   frame rate while training (FPS): 10.7
+//!   training, environment hidden: environment steps per second: 52.2
+//!   frame rate, training environment hidden (FPS): 7.4
 //!   screenshot web/test-out/teleop.png: 1324 colours, the commonest covers 64 %
 //!   screenshot web/test-out/tets.png: 952 colours, the commonest covers 63 %
 //!   screenshot web/test-out/cut.png: 1082 colours, the commonest covers 63 %
-//!   screenshot web/test-out/stomach-policy.png: 2108 colours, the commonest covers 55 %
-//!   screenshot web/test-out/stomach-tip-camera.png: 2875 colours, the commonest covers 49 %
-//!   screenshot web/test-out/training.png: 1199 colours, the commonest covers 51 %
-//! -- phase 'autotest': 63 s
-//! == web: the page's timed steps again in the native app (release, headless), for the ratio
-//! control steps per second, 60 back to back: page 135.8, native 138.3, page / native 0.98
-//! -- phase 'native': 54 s
+//!   screenshot web/test-out/stomach-policy.png: 2319 colours, the commonest covers 55 %
+//!   screenshot web/test-out/stomach-tip-camera.png: 3170 colours, the commonest covers 49 %
+//!   screenshot web/test-out/training.png: 1239 colours, the commonest covers 51 %
+//! -- phase 'autotest': 54 s
+//! == web: the page's timed steps in the native app, after the page
+//! control steps per second, 300 back to back: page 233.3, native 415.0 before and 436.5 after, page / native 0.55 (0.56 to before, 0.53 to after)
+//! -- phase 'native': 2 s
 //! == web: loading progress over a throttled connection
-//! while loading at 2 MB/s the page says: downloading endonav: 0.5 of 13.8 MB | downloading endonav: 1.3 of 13.8 MB | downloading endonav: 2.1 of 13.8 MB
+//! while loading at 2 MB/s the page says: downloading endonav: 0.6 of 11.4 MB | downloading endonav: 1.5 of 11.4 MB | downloading endonav: 2.4 of 11.4 MB
 //! -- phase 'loading': 3 s
 //! == web: a recording given in the page's URL
 //! the page, given a recording in its URL, says: recording played: 21 steps, largest tip deviation 1.599e-11 mm
-//! -- phase 'recording': 5 s
+//! -- phase 'recording': 4 s
 //! == web: the page without WebGL and WebGPU
 //! without WebGL and WebGPU the page says: This browser cannot draw endonav's 3D view: neither WebGPU nor WebGL2 could start. Turn on hardware acceleration or WebGL in the browser's settings, or run the desktop app (cargo run --release).
 //! -- phase 'no-webgl': 2 s
