@@ -93,12 +93,11 @@ fn shipped_policy(kind: Task) -> Result<(Policy, String), AppError> {
         return Ok((load_policy(&dir, kind)?, dir.display().to_string()));
     }
     let built_in = |source| AppError::BuiltInPolicy { name, source };
-    let [json, bpk] = shipped::policy_files(name).map(|path| {
-        shipped::file(&path)
-            .ok_or_else(|| built_in(RlError::Policy(format!("assets/{path} is not loaded"))))
-    });
-    let json = std::str::from_utf8(json?).map_err(|e| built_in(RlError::Policy(e.to_string())))?;
-    let policy = Policy::from_parts(json, bpk?.to_vec()).map_err(built_in)?;
+    let [json, bpk] = shipped::policy_files(name);
+    let missing = |why| built_in(RlError::Policy(why));
+    let json = shipped::text(&json).map_err(missing)?;
+    let bpk = shipped::bytes(&bpk).map_err(missing)?;
+    let policy = Policy::from_parts(json, bpk.to_vec()).map_err(built_in)?;
     Ok((fits(policy, kind)?, format!("{name} (built in)")))
 }
 

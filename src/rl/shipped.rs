@@ -2,9 +2,9 @@
 //! and its reachable-wall cache, and the scenes' policies. The commands, the desktop app and
 //! the Python module have them built in. The browser build does not: the page fetches each
 //! file from beside the bundle (`web/index.html` copies them there) the first time a scene
-//! needs it and hands it over with [`provide`], so the download a page starts with stays
-//! small (the wall and the four policies are 2.4 MB, more than a third of the bundle they
-//! would be in). A file is named by its path under `assets/`, as [`policy_files`] and
+//! needs it and hands it over (`provide`, in that build only), so the download a page
+//! starts with stays small (the wall and the four policies are 2.4 MB, more than a third of
+//! the bundle they would be in). A file is named by its path under `assets/`, as [`policy_files`] and
 //! [`STOMACH_FILES`] give them.
 
 /// The shipped stomach's wall and reachable-wall cache, by their paths under `assets/`.
@@ -18,27 +18,20 @@ pub fn policy_files(name: &str) -> [String; 2] {
     ]
 }
 
-/// A shipped file's bytes, or `None` when this build does not have it (the browser build
-/// before the page fetched it).
-pub fn file(path: &str) -> Option<&'static [u8]> {
-    stored(path)
+/// A shipped file's bytes, or why this build does not have it (the browser build before
+/// the page fetched it).
+pub fn bytes(path: &str) -> Result<&'static [u8], String> {
+    file(path).ok_or_else(|| format!("assets/{path} is not loaded"))
 }
 
 /// A shipped text file, or why it cannot be read.
 pub fn text(path: &str) -> Result<&'static str, String> {
-    let bytes = file(path).ok_or_else(|| format!("assets/{path} is not loaded"))?;
-    std::str::from_utf8(bytes).map_err(|e| format!("assets/{path}: {e}"))
+    std::str::from_utf8(bytes(path)?).map_err(|e| format!("assets/{path}: {e}"))
 }
 
 /// Whether every one of `paths` is at hand.
 pub fn has_all<S: AsRef<str>>(paths: &[S]) -> bool {
     paths.iter().all(|p| file(p.as_ref()).is_some())
-}
-
-/// Hands over a file the page fetched (the browser build; natively every file is built in
-/// and this does nothing). The bytes live as long as the program, as built-in ones do.
-pub fn provide(path: &str, bytes: Vec<u8>) {
-    store(path, bytes);
 }
 
 #[cfg(not(target_arch = "wasm32"))]
@@ -67,22 +60,25 @@ static BUILT_IN: &[(&str, &[u8])] = built_in!(
 #[cfg(target_arch = "wasm32")]
 static FETCHED: std::sync::Mutex<Vec<(String, &'static [u8])>> = std::sync::Mutex::new(Vec::new());
 
+/// A shipped file's bytes, or `None` when this build does not have it (the browser build
+/// before the page fetched it).
 #[cfg(not(target_arch = "wasm32"))]
-fn stored(path: &str) -> Option<&'static [u8]> {
+pub fn file(path: &str) -> Option<&'static [u8]> {
     BUILT_IN.iter().find(|(p, _)| *p == path).map(|(_, b)| *b)
 }
 
+/// A shipped file's bytes, or `None` when this build does not have it (the browser build
+/// before the page fetched it).
 #[cfg(target_arch = "wasm32")]
-fn stored(path: &str) -> Option<&'static [u8]> {
+pub fn file(path: &str) -> Option<&'static [u8]> {
     let fetched = FETCHED.lock().unwrap_or_else(|p| p.into_inner());
     fetched.iter().find(|(p, _)| p == path).map(|(_, b)| *b)
 }
 
-#[cfg(not(target_arch = "wasm32"))]
-fn store(_path: &str, _bytes: Vec<u8>) {}
-
+/// Hands over a file the page fetched. The bytes live as long as the program, as built-in
+/// ones do. (Natively every file is built in, and nothing calls this.)
 #[cfg(target_arch = "wasm32")]
-fn store(path: &str, bytes: Vec<u8>) {
+pub fn provide(path: &str, bytes: Vec<u8>) {
     let mut fetched = FETCHED.lock().unwrap_or_else(|p| p.into_inner());
     if !fetched.iter().any(|(p, _)| p == path) {
         fetched.push((path.to_string(), Vec::leak(bytes)));

@@ -258,15 +258,13 @@ impl AppCore {
             self.last_frame = stats;
             return stats;
         }
-        let commands: Vec<Command> = std::mem::take(&mut self.waiting)
-            .into_iter()
-            .chain(input.commands.iter().cloned())
-            .collect();
-        for (i, c) in commands.iter().enumerate() {
+        let waiting = std::mem::take(&mut self.waiting);
+        let mut commands = waiting.iter().chain(&input.commands);
+        while let Some(c) = commands.next() {
             let result = match self.files_for(c) {
                 platform::Files::Ready => self.apply(c, input.viewport_px),
                 platform::Files::Loading => {
-                    self.waiting = commands[i..].to_vec();
+                    self.waiting = std::iter::once(c).chain(commands).cloned().collect();
                     break;
                 }
                 platform::Files::Failed(why) => Err(AppError::Page(why)),
