@@ -158,6 +158,8 @@ struct Work {
     start_rot: Vec<Matrix3<f64>>,
     /// The new polar rotations, warm-started from the start's.
     rot_new: Vec<UnitQuaternion<f64>>,
+    /// The new deformation gradients of those points, for the rotations' extraction.
+    point_f: Vec<Matrix3<f64>>,
     rhs: Mat<f64>,
     grads: [CableGradient; 4],
     x_new: Vec<Vector3<f64>>,
@@ -253,6 +255,7 @@ impl World {
             stress_blocks: Vec::new(),
             start_rot: vec![Matrix3::identity(); model.point_count],
             rot_new: vec![UnitQuaternion::identity(); model.point_count],
+            point_f: Vec::with_capacity(model.point_count),
             rhs: Mat::zeros(m, 5),
             grads: Default::default(),
             x_new: vec![Vector3::zeros(); n],

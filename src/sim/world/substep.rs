@@ -18,10 +18,10 @@ use super::constraints::{Solved, solve_constraints};
 use super::{Work, World, WorldState};
 use crate::sim::contact::{Contact, FrictionDamping, Obstacle, clearance_at, lagged_friction, mm};
 use crate::sim::error::Divergence;
-use crate::sim::fem::extract_rotation;
+use crate::sim::fem::extract_rotations;
 use crate::sim::model::{RobotModel, StepSize};
 use crate::util::units::mm_to_m;
-use nalgebra::{Vector3, Vector4};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
 use web_time::Instant;
 
 /// Where a step's time goes (ms, summed over its sub-steps): what `bench --json` prints as
@@ -91,7 +91,7 @@ impl World {
 
         check_motion(w, free, &solved)?;
         // Cells that entered the box in this sub-step turn back with it too.
-        let turn_rad = update_rotations(m, w, free.max(m.free_nodes(st.insert_mm)))?;
+        let turn_rad = update_rotations(m, w, &st.point_rot, free.max(m.free_nodes(st.insert_mm)))?;
         w.phases.rotations_ms += lap(&mut clock);
         st.contacts = wall_contacts(wall, w, &solved, &friction, dt.h);
         st.unsure.add(&solved.unsure);
@@ -180,14 +180,24 @@ fn check_motion(w: &Work, free: usize, solved: &Solved) -> Result<(), Divergence
     Ok(())
 }
 
-/// The polar rotations (into `w.rot_new`, warm-started from it) of every point of the
-/// cells that touch a free node, at the new positions `w.x_new`. Cells wholly in the box
-/// move rigidly along its axis and keep their rotations. Refuses an inverted point.
-/// Returns the largest angle (rad) between a point's old and new rotation.
-fn update_rotations(m: &RobotModel, w: &mut Work, free: usize) -> Result<f64, Divergence> {
-    // cos(φ/2) = |q_old · q_new|: the smallest dot product is the largest turn.
-    let mut least_dot: f64 = 1.0;
-    for (ci, c) in m.cells[..m.active_cells(free)].iter().enumerate() {
+/// The polar rotations (into `w.rot_new`, warm-started from the start's, `old`) of every
+/// point of the cells that touch a free node, at the new positions `w.x_new`. Cells wholly
+/// in the box move rigidly along its axis and keep their rotations. Refuses an inverted
+/// point. Returns the largest angle (rad) between a point's old and new rotation.
+fn update_rotations(
+    m: &RobotModel,
+    w: &mut Work,
+    old: &[UnitQuaternion<f64>],
+    free: usize,
+) -> Result<f64, Divergence> {
+    let cells = &m.cells[..m.active_cells(free)];
+    let points = cells
+        .iter()
+        .map(|c| c.first_point + c.points.len())
+        .max()
+        .unwrap_or(0);
+    w.point_f.resize(points, Matrix3::zeros());
+    for (ci, c) in cells.iter().enumerate() {
         for (k, p) in c.points.iter().enumerate() {
             let f = c.deformation_gradient(p, &w.x_new);
             let det = f.determinant();
@@ -195,12 +205,16 @@ fn update_rotations(m: &RobotModel, w: &mut Work, free: usize) -> Result<f64, Di
             if det.is_nan() || det <= 0.0 {
                 return Err(Divergence::Inverted { element: ci, det });
             }
-            let q = &mut w.rot_new[c.first_point + k];
-            let old = *q;
-            extract_rotation(&f, q, 8);
-            least_dot = least_dot.min(old.coords.dot(&q.coords).abs());
+            w.point_f[c.first_point + k] = f;
         }
     }
+    extract_rotations(&w.point_f[..points], &mut w.rot_new[..points], 8);
+    // cos(φ/2) = |q_old · q_new|: the smallest dot product is the largest turn.
+    let least_dot = old[..points]
+        .iter()
+        .zip(&w.rot_new[..points])
+        .map(|(a, b)| a.coords.dot(&b.coords).abs())
+        .fold(1.0, f64::min);
     Ok(2.0 * least_dot.min(1.0).acos())
 }
 
