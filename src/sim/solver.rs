@@ -45,7 +45,8 @@ pub struct SystemPattern {
     /// Per node, the positions of its 3×3 diagonal block (row-major; the spare slot below
     /// the diagonal), for terms that act on one node alone (contact friction).
     node_slots: Vec<[u32; 9]>,
-    /// Per stencil: its node count and the offset of its n×n×9 slot table in `slots`.
+    /// Per stencil: its node count and the offset of its slot table in `slots`: 9 slots
+    /// per corner pair a <= b, row by row (the pairs the assembly adds, in its order).
     stencils: Vec<(usize, usize)>,
     /// Value positions; an entry outside the system (a node that never leaves the box)
     /// goes to the spare slot past the stored entries, which nothing reads.
@@ -115,8 +116,8 @@ impl SystemPattern {
         let mut slots = Vec::new();
         for nodes in stencils {
             table.push((nodes.len(), slots.len()));
-            for &a in nodes {
-                for &b in nodes {
+            for (k, &a) in nodes.iter().enumerate() {
+                for &b in &nodes[k..] {
                     for r in 0..3 {
                         for c in 0..3 {
                             slots.push(find(3 * a + r, 3 * b + c));
@@ -147,7 +148,8 @@ impl SystemPattern {
         self.dim
     }
 
-    /// The pattern of the leading `dim` block, with each column's entry count `col_nnz`.
+    /// The pattern of the leading `dim` block, with each column's entry count `col_nnz`,
+    /// checked by faer (sorted rows in range).
     fn block<'a>(&'a self, dim: usize, col_nnz: &'a [usize]) -> SymbolicSparseColMatRef<'a, usize> {
         SymbolicSparseColMatRef::new_checked(
             dim,
@@ -156,6 +158,24 @@ impl SystemPattern {
             Some(col_nnz),
             &self.row_idx[..self.col_ptr[dim]],
         )
+    }
+
+    /// [`SystemPattern::block`] of a [`LeadingBlock`], whose pattern was checked when it was
+    /// made: faer's check reads every stored row index, 2 % of a step when it ran on each
+    /// factorization.
+    fn checked_block<'a>(&'a self, block: &'a LeadingBlock) -> SymbolicSparseColMatRef<'a, usize> {
+        let dim = block.col_nnz.len();
+        // SAFETY: the same slices passed `new_checked` in `leading` when `block` was made,
+        // and the pattern never changes.
+        unsafe {
+            SymbolicSparseColMatRef::new_unchecked(
+                dim,
+                dim,
+                &self.col_ptr[..=dim],
+                Some(&block.col_nnz),
+                &self.row_idx[..self.col_ptr[dim]],
+            )
+        }
     }
 
     /// The upper-triangular pattern (column pointers, rows) of the leading `dim` block,
@@ -194,6 +214,7 @@ impl SystemPattern {
         };
         // With the identity ordering faer's symbolic analysis reads the upper triangle
         // whatever side it is told, so it gets the block's transpose.
+        self.block(dim, &col_nnz);
         let (upper_ptr, upper_rows) = self.upper_pattern(dim, &col_nnz);
         let upper = SymbolicSparseColMatRef::new_checked(dim, dim, &upper_ptr, None, &upper_rows);
         let cholesky =
@@ -249,8 +270,11 @@ impl SystemMatrix {
         b: usize,
         block: &Matrix3<f64>,
     ) {
+        debug_assert!(a <= b, "only the upper block triangle is stored");
         let (n, offset) = pattern.stencils[k];
-        let slots = &pattern.slots[offset + (a * n + b) * 9..][..9];
+        // Pair (a, b) follows the a rows above it, of n, n − 1, …, n − a + 1 pairs.
+        let pair = a * n - a * a.saturating_sub(1) / 2 + (b - a);
+        let slots = &pattern.slots[offset + pair * 9..][..9];
         for r in 0..3 {
             // A diagonal block adds its upper triangle only: its lower one is the same entries.
             let first = if a == b { r } else { 0 };
@@ -279,7 +303,7 @@ impl SystemMatrix {
         let block = pattern.leading(dim)?;
         let symbolic = &block.cholesky;
         let a = SparseColMatRef::new(
-            pattern.block(dim, &block.col_nnz),
+            pattern.checked_block(&block),
             &self.values[..pattern.col_ptr[dim]],
         );
         self.factor.resize(symbolic.len_val(), 0.0);
