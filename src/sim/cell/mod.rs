@@ -158,6 +158,12 @@ impl Cell {
         lambda: f64,
         out: &mut [Vector3<f64>],
     ) -> f64 {
+        // Each node's terms once, not once per point that reads it.
+        let n = self.nodes.len();
+        let ys: [Vector3<f64>; MAX_NODES] =
+            std::array::from_fn(|a| if a < n { y(a) } else { Vector3::zeros() });
+        let rest_c: [Vector3<f64>; MAX_NODES] =
+            std::array::from_fn(|a| self.rest.get(a).map_or(Vector3::zeros(), |r| r * c));
         let mut strains = [Matrix3::zeros(); MAX_POINTS];
         let mut theta = 0.0;
         for (k, (p, R)) in self.points.iter().zip(rots).take(MAX_POINTS).enumerate() {
@@ -165,7 +171,7 @@ impl Cell {
             let H: Matrix3<f64> = p
                 .corners
                 .iter()
-                .map(|(a, g)| (Rt * y(*a) - self.rest[*a] * c) * g.transpose())
+                .map(|(a, g)| (Rt * ys[*a] - rest_c[*a]) * g.transpose())
                 .sum();
             let eps = 0.5 * (H + H.transpose());
             theta += p.weight_m3 * eps.trace();
