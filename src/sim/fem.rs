@@ -93,10 +93,42 @@ const LANES: usize = 4;
 
 /// [`extract_rotation`] of each `fs[p]`, warm-started from and written to `qs[p]`, with the
 /// same floating-point results, bit for bit: the common path runs [`LANES`] points side by
-/// side (independent chains the CPU overlaps and the compiler can vectorise), each lane
-/// doing nalgebra's operations in nalgebra's order; a lane that needs the large-turn
-/// update takes it through nalgebra itself.
+/// side (independent chains the CPU overlaps and the compiler vectorises), each lane doing
+/// nalgebra's operations in nalgebra's order; a lane that needs the large-turn update takes
+/// it through nalgebra itself. On an x86-64 CPU with AVX2 the same code runs compiled for
+/// it (four f64 lanes instead of two); Rust never fuses a multiply and an add, so the
+/// results are the same on either path.
 pub fn extract_rotations(fs: &[Matrix3<f64>], qs: &mut [UnitQuaternion<f64>], max_iter: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        unsafe { extract_rotations_avx2(fs, qs, max_iter) };
+        return;
+    }
+    extract_rotations_portable(fs, qs, max_iter);
+}
+
+/// [`extract_rotations_portable`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn extract_rotations_avx2(
+    fs: &[Matrix3<f64>],
+    qs: &mut [UnitQuaternion<f64>],
+    max_iter: usize,
+) {
+    extract_rotations_portable(fs, qs, max_iter);
+}
+
+/// [`extract_rotations`] for any CPU the build targets.
+#[inline(always)]
+fn extract_rotations_portable(
+    fs: &[Matrix3<f64>],
+    qs: &mut [UnitQuaternion<f64>],
+    max_iter: usize,
+) {
     let mut f_chunks = fs.chunks_exact(LANES);
     let mut q_chunks = qs.chunks_exact_mut(LANES);
     for (f, q) in (&mut f_chunks).zip(&mut q_chunks) {
@@ -111,6 +143,7 @@ pub fn extract_rotations(fs: &[Matrix3<f64>], qs: &mut [UnitQuaternion<f64>], ma
 
 /// [`extract_rotation`] on [`LANES`] points at once (see [`extract_rotations`]). The
 /// comments name the nalgebra call each expression reproduces.
+#[inline(always)]
 fn extract_lanes(
     fs: &[Matrix3<f64>; LANES],
     qs: &mut [UnitQuaternion<f64>; LANES],
@@ -308,7 +341,15 @@ mod tests {
                 }
                 let mut lanes = start.clone();
                 extract_rotations(&fs, &mut lanes, iters);
-                for (a, b) in scalar.iter().zip(&lanes) {
+                let mut portable = start.clone();
+                extract_rotations_portable(&fs, &mut portable, iters);
+                let bits = |q: &UnitQuaternion<f64>| q.coords.map(f64::to_bits);
+                for ((a, b), c) in scalar.iter().zip(&lanes).zip(&portable) {
+                    assert_eq!(
+                        bits(b),
+                        bits(c),
+                        "the CPU's own path and the portable one differ"
+                    );
                     let same = a
                         .coords
                         .iter()
