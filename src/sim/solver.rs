@@ -262,6 +262,7 @@ impl SystemMatrix {
     /// Adds `block` as the coupling between corners `a` <= `b` of stencil `k` (and, by
     /// symmetry, its transpose between `b` and `a`). Entries outside the system go to the
     /// spare slot, and those of nodes inside the box to unread slots, so there is no test.
+    #[inline(always)]
     pub fn add_block(
         &mut self,
         pattern: &SystemPattern,

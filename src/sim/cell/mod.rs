@@ -149,6 +149,7 @@ impl Cell {
     /// displacement u_pa = R_pᵀ y_a − c X_a. With y = x and c = 1 this is minus the elastic
     /// force; the integrator passes combinations of positions and velocities (see
     /// `world::assemble`). Returns the mean dilatation θ̄.
+    #[inline(always)]
     pub fn add_stress_forces(
         &self,
         rots: &[Matrix3<f64>],
@@ -191,6 +192,7 @@ impl Cell {
     /// upper block triangle of `blocks` (n × n, row-major by node slot), and the volumetric
     /// coupling vectors c_a = Σ_p w_p R_p g_pa into `c` (the λ part is λ/V c cᵀ). It is the
     /// Jacobian of [`Cell::add_stress_forces`] with the rotations held fixed.
+    #[inline(always)]
     pub fn add_stiffness_blocks(
         &self,
         rots: &[Matrix3<f64>],

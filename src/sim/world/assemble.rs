@@ -60,6 +60,7 @@ pub(super) fn cell_rotations<'a>(c: &Cell, rots: &'a [Matrix3<f64>]) -> &'a [Mat
 
 /// Adds −Σ_cells K(y, c) over the active cells into `target` (see
 /// [`Cell::add_stress_forces`]), for the free nodes.
+#[inline(always)]
 fn subtract_stress_forces(
     m: &RobotModel,
     rots: &[Matrix3<f64>],
@@ -83,6 +84,7 @@ fn subtract_stress_forces(
 }
 
 /// The momentum terms that do not change over the Newton iterations, into `w.base`.
+#[inline(always)]
 pub(super) fn fixed_terms(
     m: &RobotModel,
     dt: StepSize,
@@ -128,6 +130,7 @@ pub(super) fn fixed_terms(
 }
 
 /// The residual at `w.v_guess` with the start's rotations `w.start_rot`, into `w.residual`.
+#[inline(always)]
 pub(super) fn residual(
     m: &RobotModel,
     dt: StepSize,
@@ -162,6 +165,7 @@ pub(super) fn residual(
 /// linearisation point); factorized by the caller. With `stress` it adds the full
 /// tangent's stress part, and its counterpart to the residual (so [`residual`] must have
 /// run first).
+#[inline(always)]
 pub(super) fn assemble_matrix(
     m: &RobotModel,
     dt: StepSize,
@@ -244,6 +248,7 @@ fn add_stress_stiffness(
 /// A cell's warped material stiffness blocks (into `blocks`, cleared first) and
 /// volumetric coupling (into `c`), scaled by `coef` (β² + β β_K in a sub-step:
 /// elasticity and stiffness damping).
+#[inline(always)]
 pub(super) fn cell_blocks(
     m: &RobotModel,
     (blocks, c): (&mut Vec<Matrix3<f64>>, &mut Vec<Vector3<f64>>),
@@ -262,6 +267,7 @@ pub(super) fn cell_blocks(
 /// Scatters a cell's blocks, with its volumetric coupling scaled by `lambda_coef` (λ times
 /// the system's stiffness coefficient), into the system matrix at stencil `stencil` (the
 /// cell's index).
+#[inline(always)]
 pub(super) fn scatter_cell(
     m: &RobotModel,
     w: &mut Work,
@@ -283,6 +289,7 @@ pub(super) fn scatter_cell(
 /// with the given tensions: each segment pulls its ends together along its current
 /// direction, so a lateral motion of the cable rotates that force (λ/ℓ (I - u uᵀ)). Without
 /// it in the implicit matrix, a hard-pulled tendon section flip-flops from step to step.
+#[inline(always)]
 pub(super) fn assemble_cable_stiffness(
     m: &RobotModel,
     x: &[Vector3<f64>],
@@ -362,6 +369,7 @@ fn segment_direction(seg: &CableSegment, x: &[Vector3<f64>]) -> Option<(Vector3<
 
 /// Cable lengths and Jacobians at positions `at` (the start, into `w.grads`), and each
 /// cable's linearised target g = (L_target − L(at) − J (x̂ + β v_guess − at)) / β.
+#[inline(always)]
 pub(super) fn linearise_cables(
     m: &RobotModel,
     dt: StepSize,
