@@ -50,6 +50,13 @@ fn lap(since: &mut Instant) -> f64 {
     ms
 }
 
+#[cfg(target_arch = "x86_64")]
+std::thread_local! {
+    /// Set by a test to take the portable sub-step on an AVX2 CPU too, so that the two
+    /// paths can be compared on one machine.
+    pub(super) static FORCE_PORTABLE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 impl World {
     /// One θ-method sub-step (θ = `config.theta`) of length `dt.h` to tendon values
     /// `tendon_mm` and insertion `insert_mm`; returns the largest turn of a point's rotation
@@ -66,7 +73,7 @@ impl World {
         insert_mm: f64,
     ) -> Result<f64, Divergence> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if !FORCE_PORTABLE.get() && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
             return unsafe { self.substep_avx2(dt, tendon_mm, insert_mm) };
         }

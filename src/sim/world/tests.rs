@@ -104,3 +104,50 @@ fn an_external_force_pushes_the_robot_and_is_counted_in_the_energy() {
     world.reset();
     assert!(world.external_forces().is_empty());
 }
+
+/// The sub-step compiled for AVX2 (taken on a CPU that has it) and the portable one give
+/// the same state bit for bit under pulls, releases and insertion, the cables taut and
+/// slack (on a CPU without AVX2 both runs take the portable path).
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_avx2_and_portable_substeps_agree_bit_for_bit() {
+    let mesh = RobotGeometry::default().build().unwrap();
+    let commands: Vec<Controls> = (0..60)
+        .map(|k| {
+            let t = k as f64 / 10.0;
+            Controls {
+                tendon_mm: [
+                    5.0 * t.sin(),
+                    3.0 * (0.7 * t).cos(),
+                    -2.0,
+                    4.0 * (1.3 * t).sin(),
+                ],
+                insert_mm: 20.0 * (0.4 * t).sin().abs(),
+            }
+        })
+        .collect();
+    let run = |portable: bool| {
+        super::substep::FORCE_PORTABLE.set(portable);
+        let mut world = World::new(WorldConfig::default(), &mesh).unwrap();
+        for c in &commands {
+            world.step(c).unwrap();
+        }
+        super::substep::FORCE_PORTABLE.set(false);
+        world.snapshot()
+    };
+    let (cpu, portable) = (run(false), run(true));
+    let bits = |s: &WorldState| -> Vec<u64> {
+        s.x.iter()
+            .chain(&s.v)
+            .flat_map(|p| p.iter().map(|c| c.to_bits()))
+            .collect()
+    };
+    assert!(
+        bits(&cpu) == bits(&portable),
+        "the two sub-steps' states differ"
+    );
+    assert!(
+        cpu.tension_n.iter().any(|t| *t > 0.0),
+        "no cable was taut at the end"
+    );
+}
