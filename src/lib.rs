@@ -70,12 +70,12 @@
 //! | Undamped energy after that release, E from the hanging pose, 10 s | default θ = 0.65 at 1 MPa: never grows over a period; θ = 0.5 diverges within 0.2–0.77 s at 0.1, 1 and 10 MPa; θ = 0.65 gains up to 2.7 E(0) over a period at 0.1 MPa and 0.85 E(0) at 10 MPa (open; commit `ea93cee`: since the split of `7f9283d` the 0.1 MPa run no longer diverges) | `endonav validate` (`energy_drift`) |
 //! | 10 000 random steps, extremes included | no error; kinetic + elastic energy, sampled at every step, at most 0.052 J against the rod's bound of 0.084 J (1.41 J before steps were split where a point turns over 0.2 rad: [`sim::MAX_TURN_RAD`]) | `cargo test --release --test validation random_command -- --nocapture` |
 //! | Trainer slices, free-cylinder, 1 thread (commit `a8918f2`, 5 runs) | one environment step 3.87–4.04 ms, one minibatch update of 512 16.2–25.3 ms (medians over one update) | `cargo run --release -- bench --json --trainer` (`assets/measurements/bench.jsonl`) |
-//! | Headless training throughput, 2 threads (π1's run at `7f9283d`, wedge element, split steps) | a median of 271 env steps/s per update including updates (127–337), 1 200 128 steps in 1 h 22 min, with tests sharing the cores for its first 37 min; on the tet element a quiet machine gave 527 (`ee758e8`) | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv` |
+//! | Headless training throughput, 2 threads (π1's run at `7f9283d`, wedge element, split steps) | a median of 271 env steps/s per update including updates (127–337), 1 200 128 steps in 1 h 22 min, with tests sharing the cores for its first 37 min; on the tet element a quiet machine gave 527 (`ee758e8`); at `0b3df20` 462 over 32 768 steps against 315 for `e8e3220`'s build run beside it (1 thread: 276 against 187), the metrics the same bit for bit | the README's π1 command; `assets/policies/pi1-free-cylinder/metrics.csv`; the README's training-rate row |
 //! | Contact cost: the same random waypoints in free space and in the stomach, interleaved step by step, 1 thread (commit `6a3c775`) | stomach 1.21× the free-space median over 4096 steps (5.90 against 4.89 ms); steps with contact 8 %, their median 1.25×; `contacts_median` 0, max 4; no unsure contact solve | `cargo run --release -- bench --scene stomach --steps 4096 --json` (`assets/measurements/bench-stomach.json`) |
 //! | Reachable stomach wall (commits `203aec0` and `5db9bb2`, the same triangles) | 15.2 % of the area (5018 of 35 144 triangles; 10.2 % on the tet) from a 100 000-step sweep, 304–329 s on 2 threads | `cargo run --release -- reach` |
 //! | App frame rate, 1280×800 window under Xvfb, lavapipe (commit `6a3c775`) | training 31.9–32.2 FPS, teleoperation 29.9–33.7, π1 29.7–36.3, π3 in the stomach 19.5–25.4 (medians of two runs; drawing 21–43 ms of a frame, the step 5.5–7.7 ms) | `xvfb-run -s "-screen 0 1280x800x24" cargo run --release -- --autotest tests/autotest/fps.txt --out fps` |
 //! | Browser page, headless Chromium (SwiftShader WebGL2), 1280×800 (commit `e27abd6`) | 119 control steps/s back to back, 29.6 steps/s real time, 9.1 FPS (teleoperation), 10.6 FPS while training; bundle 15.2 MB, 5.2 MB gzipped (the tet element of `ee758e8`: 150–190 steps/s, 13–14 FPS, 12.3 FPS) | `web/test.sh` |
-//! | Step time, default robot (1599 nodes, 1464 wedges), random RL-scale commands (commit `a8918f2`, 5 runs) | median 3.65–5.31 ms (four runs 3.65–4.10), p95 4.22–5.95 ms, 188–274 steps/s; phases: assembly 1.35–1.96 ms, factorization 1.00–1.55, constraint solve 0.37–0.69, rotations 0.92–1.04; 5 interleaved runs against the commit before: ×1.13–1.31 | `cargo run --release -- bench --json` (`assets/measurements/bench.jsonl`) |
+//! | Step time, default robot (1599 nodes, 1464 wedges), random RL-scale commands (commit `0b3df20`, 5 runs) | median 1.83–2.67 ms, p95 2.06–3.05 ms, 374–546 steps/s; phases: assembly 0.81–1.27 ms, factorization 0.53–0.77, constraint solve 0.22–0.33, rotations 0.25–0.34; interleaved with the build of `e8e3220`: 2.81–4.03 ms (the same floats) | `cargo run --release -- bench --json` (`assets/measurements/bench.jsonl`) |
 //!
 //! More measurements sit with what they measure: contact penetration and friction in
 //! [`sim`], the policies' evaluations and the Pendulum check in [`rl`], the app's and the
@@ -149,11 +149,12 @@
 //! - **Training time.** π1 took 38 minutes on a quiet 2-core machine on the tet element,
 //!   and 1 h 22 min on the wedge element (commit `7f9283d`), with tests beside it for its
 //!   first 37 min. The simulator's step is nearly all of it.
-//! - **Step time.** On the wedge element it is 3.7–4.1 ms (240–274 steps/s, commit
-//!   `a8918f2`). That misses the 300 steps/s bar the tet element met, and is far from the
-//!   1 ms aim (issue "Speed").
-//!   - `bench` prints the split: assembly 1.3–1.6 ms, factorization 1.0–1.1, constraint
-//!     solve 0.4, rotations 0.9–1.0 (commit `a8918f2`).
+//! - **Step time.** On the wedge element it is 1.8–2.7 ms (374–546 steps/s, commit
+//!   `0b3df20`; 2.8–4.0 ms before the rotations ran side by side and the sub-step
+//!   compiled for AVX2, at the same floats). Far from the 1 ms aim (issue "Speed"): the
+//!   factorization and the solves alone take 0.75–1.1 ms.
+//!   - `bench` prints the split: assembly 0.8–1.3 ms, factorization 0.5–0.8, constraint
+//!     solve 0.2–0.3, rotations 0.25–0.34 (commit `0b3df20`).
 //!   - A constant factorization in rotating frames was tried and diverged (see
 //!     `src/sim/solver.rs`).
 //! - **Loaded meshes are slower.** A Gmsh robot is integrated with quadratic tets, which do
