@@ -3,7 +3,9 @@
 //! [`Element`] is a mesh tet's rest data (corner nodes, shape-function gradients
 //! g_i = ∇N_i from the inverse of [X_1 - X_0, X_2 - X_0, X_3 - X_0], volume), used for
 //! display and strain views; the integrator's elements are in `cell`. [`extract_rotation`]
-//! is the polar rotation every corotational point uses, and [`lame`] the Lamé parameters.
+//! is the polar rotation every corotational point uses ([`extract_rotations`] runs it on
+//! the step's points four side by side, with the same bits), and [`lame`] the Lamé
+//! parameters.
 #![allow(non_snake_case)] // F, R, Dm_inv: the notation of the derivation
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
