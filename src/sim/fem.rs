@@ -94,7 +94,7 @@ pub fn extract_rotation(F: &Matrix3<f64>, q: &mut UnitQuaternion<f64>, max_iter:
 const LANES: usize = 4;
 
 /// [`extract_rotation`] of each `fs[p]`, warm-started from and written to `qs[p]`, with the
-/// same floating-point results, bit for bit: the common path runs [`LANES`] points side by
+/// same floating-point results, bit for bit: the common path runs four points side by
 /// side (independent chains the CPU overlaps and the compiler vectorises), each lane doing
 /// nalgebra's operations in nalgebra's order; a lane that needs the large-turn update takes
 /// it through nalgebra itself. On an x86-64 CPU with AVX2 the same code runs compiled for
