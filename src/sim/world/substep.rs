@@ -63,9 +63,9 @@ impl World {
     /// in it (rad). On failure the state is untouched.
     ///
     /// On an x86-64 CPU with AVX2 the sub-step runs compiled for it, its assembly kernels
-    /// inlined (the matrix assembly measured 16 % faster). The results are the same bits
-    /// on either path: Rust never fuses a multiply and an add nor reorders a sum, and the
-    /// math functions are the same calls.
+    /// inlined (the assembly phase 0.89 → 0.83 ms over 6 interleaved `bench` runs). The
+    /// results are the same bits on either path: Rust never fuses a multiply and an add
+    /// nor reorders a sum, and the math functions are the same calls.
     pub(super) fn substep(
         &mut self,
         dt: StepSize,
