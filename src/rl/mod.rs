@@ -248,7 +248,13 @@
 //! runs/pi1-15min/policy --targets 1000 --seed 99 --noise 0,15,30 --tolerances 3
 //! --tolerance-mm 3` gave 78.0, 82.9 and 87.8 % within 3 mm. A larger learning rate with
 //! shorter rollouts did worse (20–41 % after 300 k steps, commit `d006734`'s configs, since
-//! removed). The step's cost is the lever.
+//! removed). At commit `0b3df20` (the same floats on a step about 1.4× faster) the same
+//! command with `--steps 393216 --seed 31 --out runs/pi1-15min-c` took 16 min 30 s (397
+//! steps/s, the host slow for part of it), training success ending at 82–83 %, and
+//! `endonav eval --policy runs/pi1-15min-c/policy --targets 5000 --seed 99 --noise 0,15,30
+//! --tolerances 3 --tolerance-mm 3` gave 75.2, 79.9 and 85.1 % within 3 mm (18 min 17 s):
+//! the extra steps a faster step buys do not reach 90 % on this schedule either; the shipped
+//! π1's run passed 90 % training success only near 460 k steps.
 //!
 //! Evaluation on 1000 fresh targets (`assets/policies/pi1-free-cylinder/eval/eval.json`),
 //! Fig. 6a and 6b, each tolerance its own episodes, measured at commit `14b68cf` on the

@@ -212,9 +212,11 @@ impl SystemPattern {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
+        // faer checks the block's pattern here, once; each factorization then takes it
+        // as checked (`checked_block`).
+        self.block(dim, &col_nnz);
         // With the identity ordering faer's symbolic analysis reads the upper triangle
         // whatever side it is told, so it gets the block's transpose.
-        self.block(dim, &col_nnz);
         let (upper_ptr, upper_rows) = self.upper_pattern(dim, &col_nnz);
         let upper = SymbolicSparseColMatRef::new_checked(dim, dim, &upper_ptr, None, &upper_rows);
         let cholesky =
