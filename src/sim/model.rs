@@ -299,6 +299,13 @@ impl RobotModel {
         self.cell_min_node.partition_point(|&m| m < free)
     }
 
+    /// Number of quadrature points (a prefix of the world's rotation list) of those cells.
+    pub fn active_points(&self, free: usize) -> usize {
+        self.cells[..self.active_cells(free)]
+            .last()
+            .map_or(0, |c| c.first_point + c.points.len())
+    }
+
     /// Unit vectors from the axis toward each tendon in the rest pose.
     pub fn tendon_dirs(&self) -> [Vector3<f64>; 4] {
         [self.e1, self.e2, -self.e1, -self.e2]

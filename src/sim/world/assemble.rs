@@ -43,12 +43,7 @@ pub(super) fn rotation_matrices(
     out: &mut Vec<Matrix3<f64>>,
 ) {
     out.resize(rots.len(), Matrix3::identity());
-    let active_points = m.cells[..m.active_cells(free)]
-        .iter()
-        .map(|c| c.first_point + c.points.len())
-        .max()
-        .unwrap_or(0);
-    for (r, q) in out.iter_mut().zip(&rots[..active_points]) {
+    for (r, q) in out.iter_mut().zip(&rots[..m.active_points(free)]) {
         *r = q.to_rotation_matrix().into_inner();
     }
 }

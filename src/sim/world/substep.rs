@@ -50,11 +50,21 @@ fn lap(since: &mut Instant) -> f64 {
     ms
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(test, target_arch = "x86_64"))]
 std::thread_local! {
     /// Set by a test to take the portable sub-step on an AVX2 CPU too, so that the two
     /// paths can be compared on one machine.
     pub(super) static FORCE_PORTABLE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether a test asked for the portable sub-step (never outside the unit tests, where the
+/// switch does not exist and the step reads no thread-local).
+#[cfg(target_arch = "x86_64")]
+fn portable_forced() -> bool {
+    #[cfg(test)]
+    return FORCE_PORTABLE.get();
+    #[cfg(not(test))]
+    false
 }
 
 impl World {
@@ -73,7 +83,7 @@ impl World {
         insert_mm: f64,
     ) -> Result<f64, Divergence> {
         #[cfg(target_arch = "x86_64")]
-        if !FORCE_PORTABLE.get() && std::arch::is_x86_feature_detected!("avx2") {
+        if !portable_forced() && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
             return unsafe { self.substep_avx2(dt, tendon_mm, insert_mm) };
         }
@@ -236,11 +246,7 @@ fn update_rotations(
     free: usize,
 ) -> Result<f64, Divergence> {
     let cells = &m.cells[..m.active_cells(free)];
-    let points = cells
-        .iter()
-        .map(|c| c.first_point + c.points.len())
-        .max()
-        .unwrap_or(0);
+    let points = m.active_points(free);
     w.point_f.resize(points, Matrix3::zeros());
     for (ci, c) in cells.iter().enumerate() {
         for (k, p) in c.points.iter().enumerate() {
