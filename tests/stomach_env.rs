@@ -6,7 +6,7 @@ mod common;
 use common::{endonav, scratch};
 
 use endonav::rl::stomach_scene::{
-    ReachCache, SHIPPED_PATH, fingerprint, load_wall, scene, shipped_obj, shipped_reach, world_in,
+    ReachCache, SHIPPED_PATH, StomachTask, fingerprint, load_wall, scene, shipped_obj, world_in,
 };
 use endonav::rl::{EnvConfig, NavEnv, TargetRegion};
 use endonav::sim::surface::TriSurface;
@@ -17,9 +17,10 @@ use rand::{Rng, SeedableRng};
 /// again (the tet-era cache once passed for the wedge robot's).
 #[test]
 fn the_shipped_reach_cache_belongs_to_the_shipped_stomach() {
-    let cache: ReachCache = serde_json::from_str(shipped_reach().unwrap()).unwrap();
+    let cache: ReachCache =
+        serde_json::from_str(StomachTask::Upper.shipped_reach().unwrap()).unwrap();
     let surface = TriSurface::from_obj_str(shipped_obj().unwrap()).unwrap();
-    let world = world_in(load_wall(None).unwrap(), SHIPPED_PATH).unwrap();
+    let world = world_in(load_wall(None).unwrap(), SHIPPED_PATH, StomachTask::Upper).unwrap();
     assert_eq!(
         cache.fingerprint,
         fingerprint(&surface, world.model()),
@@ -31,7 +32,7 @@ fn the_shipped_reach_cache_belongs_to_the_shipped_stomach() {
 
 #[test]
 fn sampled_targets_lie_on_the_reachable_wall() {
-    let scene = scene(None).unwrap();
+    let scene = scene(None, StomachTask::Upper).unwrap();
     let wall = scene.world.obstacle().unwrap().clone();
     let region = TargetRegion::Wall(scene.targets.clone());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(77);
@@ -45,7 +46,7 @@ fn sampled_targets_lie_on_the_reachable_wall() {
 
 #[test]
 fn ten_thousand_random_steps_in_the_stomach_run_clean() {
-    let scene = scene(None).unwrap();
+    let scene = scene(None, StomachTask::Upper).unwrap();
     let env = NavEnv::new(
         scene.world,
         TargetRegion::Wall(scene.targets),

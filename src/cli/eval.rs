@@ -62,7 +62,7 @@ pub struct EvalArgs {
     /// Worker threads (0: every core); the results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
+    /// Stomach wall for --env stomach or stomach-deep: an OBJ or STL in mm, world frame, normals out of
     /// the cavity (default: the shipped assets/stomach/stomach.obj).
     #[arg(long)]
     pub stomach: Option<PathBuf>,

@@ -28,7 +28,8 @@ use std::time::Instant;
 /// Options of `endonav train`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct TrainArgs {
-    /// Task: free-cylinder, free-sphere, free-circle, stomach or pendulum (the PPO sanity check).
+    /// Task: free-cylinder, free-sphere, free-circle, stomach, stomach-deep or pendulum (the PPO
+    /// sanity check).
     #[arg(long, value_parser = Task::parse)]
     pub env: Option<Task>,
     /// Run folder: metrics.csv, checkpoint/, policy/, training.png.
@@ -72,7 +73,7 @@ pub struct TrainArgs {
     /// `threads`, also on --resume. The run does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Stomach wall for --env stomach: an OBJ or STL in mm, world frame, normals out of
+    /// Stomach wall for --env stomach or stomach-deep: an OBJ or STL in mm, world frame, normals out of
     /// the cavity (default: the shipped assets/stomach/stomach.obj).
     #[arg(long)]
     pub stomach: Option<PathBuf>,

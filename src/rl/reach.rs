@@ -7,7 +7,14 @@
 //! contact. Random waypoints reach the workspace's edges that independent random actions,
 //! which average out, never reach. A wall triangle is reachable when it lies within
 //! `radius_mm` of a visited tip position (tip positions are merged on a 0.5 mm grid first).
-//! Targets are then drawn area-weighted on those triangles.
+//! With `min_episode_share` above 0 (the `stomach-deep` task), a triangle must be reached so
+//! in at least that share of the sweep's episodes: the set is then an estimate of where a
+//! random episode reaches with that probability, which settles as the sweep grows, where
+//! the set of every triangle ever reached keeps growing at the workspace's edges.
+//! Targets are then drawn area-weighted on those triangles. Where targets sit off the wall
+//! (`target_inset_mm`, the `stomach-deep` task), each triangle is first moved that far along
+//! its inward normal, and reachable means that the moved triangle, where the targets lie,
+//! comes within `radius_mm` of a visited tip.
 
 use super::RlError;
 use crate::sim::surface::TriSurface;
@@ -32,6 +39,13 @@ pub struct SweepSettings {
     pub insert_step_mm: f64,
     /// Distance from a visited tip position within which a triangle counts (mm).
     pub radius_mm: f64,
+    /// How far the targets sit off the wall, along its inward normal (mm; 0: on it).
+    #[serde(default)]
+    pub target_inset_mm: f64,
+    /// The share of the sweep's episodes that must reach a triangle for it to count (0: one
+    /// episode is enough).
+    #[serde(default)]
+    pub min_episode_share: f64,
 }
 
 impl Default for SweepSettings {
@@ -43,26 +57,28 @@ impl Default for SweepSettings {
             tendon_step_mm: 0.5,
             insert_step_mm: 2.0,
             radius_mm: 5.0,
+            target_inset_mm: 0.0,
+            min_episode_share: 0.0,
         }
     }
 }
 
-/// Tip positions (mm) visited by the sweep, in episode order whatever the thread count.
-/// Steps that fail (divergence) end their episode. `progress` is called with the number of
-/// episodes done.
+/// Tip positions (mm) visited by the sweep, one list per episode, in episode order whatever
+/// the thread count. Steps that fail (divergence) end their episode. `progress` is called
+/// with the number of episodes done.
 pub fn sweep_tips(
     world: &World,
     settings: &SweepSettings,
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Vec<[f64; 3]> {
+) -> Vec<Vec<[f64; 3]>> {
     let episodes = settings.steps.div_ceil(settings.episode_steps.max(1));
     let threads = threads.clamp(1, episodes.max(1));
     if threads == 1 {
         // In place: the browser has no threads to spawn.
         let mut world = world.clone();
         return (0..episodes)
-            .flat_map(|e| {
+            .map(|e| {
                 let tips = sweep_episode(&mut world, settings, e as u64);
                 progress(e + 1, episodes);
                 tips
@@ -70,7 +86,7 @@ pub fn sweep_tips(
             .collect();
     }
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let chunks: Vec<Vec<[f64; 3]>> = std::thread::scope(|scope| {
+    std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
                 let done = &done;
@@ -92,8 +108,7 @@ pub fn sweep_tips(
             .collect();
         all.sort_by_key(|(e, _)| *e);
         all.into_iter().map(|(_, tips)| tips).collect()
-    });
-    chunks.concat()
+    })
 }
 
 fn sweep_episode(world: &mut World, s: &SweepSettings, episode: u64) -> Vec<[f64; 3]> {
@@ -167,8 +182,38 @@ impl WaypointDriver {
     }
 }
 
-/// Indices of the triangles within `radius_mm` of any point (ascending).
-pub fn triangles_near(surface: &TriSurface, points: &[[f64; 3]], radius_mm: f64) -> Vec<u32> {
+/// The reachable triangles (ascending) from the first `episodes` of a sweep's episodes, as
+/// `settings` defines them (see the module docs).
+pub fn reachable_triangles(
+    surface: &TriSurface,
+    episodes: &[Vec<[f64; 3]>],
+    settings: &SweepSettings,
+) -> Vec<u32> {
+    let (radius, inset) = (settings.radius_mm, settings.target_inset_mm);
+    if settings.min_episode_share <= 0.0 {
+        return triangles_near(surface, &episodes.concat(), radius, inset);
+    }
+    let mut count = vec![0_usize; surface.triangles.len()];
+    for tips in episodes {
+        for t in triangles_near(surface, tips, radius, inset) {
+            count[t as usize] += 1;
+        }
+    }
+    let need = ((settings.min_episode_share * episodes.len() as f64).ceil() as usize).max(1);
+    (0..count.len())
+        .filter(|&t| count[t] >= need)
+        .map(|t| t as u32)
+        .collect()
+}
+
+/// Indices of the triangles within `radius_mm` of any point (ascending), each triangle
+/// first moved `inset_mm` along its inward normal (see [`inset_triangle`]).
+pub fn triangles_near(
+    surface: &TriSurface,
+    points: &[[f64; 3]],
+    radius_mm: f64,
+    inset_mm: f64,
+) -> Vec<u32> {
     let merged: HashSet<[i64; 3]> = points
         .iter()
         .map(|p| p.map(|v| (v / 0.5).round() as i64))
@@ -182,7 +227,7 @@ pub fn triangles_near(surface: &TriSurface, points: &[[f64; 3]], radius_mm: f64)
     }
     let mut near = Vec::new();
     for (t, tri) in surface.triangles.iter().enumerate() {
-        let v = tri.map(|i| surface.vertices_mm[i as usize]);
+        let v = inset_triangle(tri.map(|i| surface.vertices_mm[i as usize]), inset_mm);
         let lo = key(
             [0, 1, 2].map(|k| v.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min) - radius_mm)
         );
@@ -204,6 +249,18 @@ pub fn triangles_near(surface: &TriSurface, points: &[[f64; 3]], radius_mm: f64)
         }
     }
     near
+}
+
+/// A wall triangle moved `inset_mm` along its inward normal: the wall's normals point out
+/// of the cavity (as [`TriSurface::validate`] checks), so inward is against the face's
+/// winding normal. A degenerate triangle stays where it is.
+pub fn inset_triangle(v: [[f64; 3]; 3], inset_mm: f64) -> [[f64; 3]; 3] {
+    let n = face_normal(&v);
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if inset_mm == 0.0 || len == 0.0 {
+        return v;
+    }
+    v.map(|p| [0, 1, 2].map(|k| p[k] - inset_mm * n[k] / len))
 }
 
 /// Distance (mm) from a point to a triangle.
@@ -260,8 +317,9 @@ pub struct WallTargets {
 }
 
 impl WallTargets {
-    /// The triangles `indices` of `surface` (an empty set is an error).
-    pub fn new(surface: &TriSurface, indices: &[u32]) -> Result<Arc<Self>, RlError> {
+    /// The triangles `indices` of `surface`, each moved `inset_mm` off the wall along its
+    /// inward normal (see [`inset_triangle`]; 0 keeps them on it). An empty set is an error.
+    pub fn new(surface: &TriSurface, indices: &[u32], inset_mm: f64) -> Result<Arc<Self>, RlError> {
         let corners = |t: [u32; 3]| t.map(|i| surface.vertices_mm[i as usize]);
         let mut triangles = Vec::new();
         let mut cumulative_area = Vec::new();
@@ -270,7 +328,7 @@ impl WallTargets {
             let tri = surface.triangles.get(i as usize).ok_or_else(|| {
                 RlError::Targets(format!("reachable triangle {i} is not in the wall"))
             })?;
-            let v = corners(*tri);
+            let v = inset_triangle(corners(*tri), inset_mm);
             total += triangle_area(&v);
             triangles.push(v);
             cumulative_area.push(total);
@@ -310,7 +368,7 @@ impl WallTargets {
         self.triangles.is_empty()
     }
 
-    /// A point drawn uniformly by area (mm).
+    /// A target drawn uniformly by area (mm).
     pub fn sample(&self, rng: &mut ChaCha8Rng) -> [f64; 3] {
         let a = rng.random_range(0.0..self.area_mm2());
         let i = self
@@ -338,7 +396,8 @@ impl WallTargets {
         (lo, hi)
     }
 
-    /// The reachable wall point nearest to `p` (mm).
+    /// The target nearest to `p` (mm): on the reachable wall, or as far off it as the
+    /// targets are.
     pub fn nearest(&self, p: [f64; 3]) -> [f64; 3] {
         let d2 = |q: [f64; 3]| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>();
         self.triangles
@@ -348,7 +407,7 @@ impl WallTargets {
             .unwrap_or(p)
     }
 
-    /// Whether a point lies on a reachable triangle (within 1e-6 mm).
+    /// Whether a point is one of the targets: on a reachable (moved) triangle, within 1e-6 mm.
     pub fn contains(&self, p: [f64; 3]) -> bool {
         self.triangles
             .iter()
@@ -367,16 +426,21 @@ impl serde::Serialize for WallTargets {
     }
 }
 
-fn triangle_area(v: &[[f64; 3]; 3]) -> f64 {
+/// The winding normal (b − a) × (c − a), twice the area long.
+fn face_normal(v: &[[f64; 3]; 3]) -> [f64; 3] {
     let (a, b) = (
         [0, 1, 2].map(|k| v[1][k] - v[0][k]),
         [0, 1, 2].map(|k| v[2][k] - v[0][k]),
     );
-    let c = [
+    [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
-    ];
+    ]
+}
+
+fn triangle_area(v: &[[f64; 3]; 3]) -> f64 {
+    let c = face_normal(v);
     0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
 }
 
@@ -415,7 +479,7 @@ mod tests {
             ],
             triangles: vec![[0, 1, 2], [0, 2, 3], [4, 5, 6]],
         };
-        let targets = WallTargets::new(&surface, &[0, 2]).unwrap();
+        let targets = WallTargets::new(&surface, &[0, 2], 0.0).unwrap();
         assert!((targets.area_mm2() - 5.0).abs() < 1e-12);
         assert!((targets.share() - 5.0 / 5.5).abs() < 1e-12);
         let mut rng = ChaCha8Rng::seed_from_u64(5);
@@ -427,7 +491,41 @@ mod tests {
         // 4.5 of 5 mm² lie on the far triangle.
         assert!((far as f64 / 2000.0 - 0.9).abs() < 0.03, "{far}");
         assert!(!targets.contains([0.2, 0.8, 0.0]), "the unchosen triangle");
-        assert_eq!(triangles_near(&surface, &[[0.5, 0.0, 0.5]], 0.5), vec![0]);
-        assert!(WallTargets::new(&surface, &[]).is_err());
+        assert_eq!(
+            triangles_near(&surface, &[[0.5, 0.0, 0.5]], 0.5, 0.0),
+            vec![0]
+        );
+        assert!(WallTargets::new(&surface, &[], 0.0).is_err());
+    }
+
+    #[test]
+    fn inset_targets_sit_off_the_wall_against_its_outward_normal() {
+        // One square, wound so that its normal (the wall's outward side) is +z.
+        let surface = TriSurface {
+            vertices_mm: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let targets = WallTargets::new(&surface, &[0, 1], 2.0).unwrap();
+        assert!(
+            (targets.area_mm2() - 1.0).abs() < 1e-12,
+            "moving keeps the area"
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..100 {
+            let p = targets.sample(&mut rng);
+            assert!((p[2] + 2.0).abs() < 1e-12, "{p:?}");
+            assert!(targets.contains(p));
+        }
+        assert_eq!(targets.nearest([0.5, 0.25, 5.0]), [0.5, 0.25, -2.0]);
+        // A tip 2.5 mm below the wall (on the 0.5 mm grid tips are merged on) is 0.5 mm
+        // from the moved triangle (0.61 from the other), 2.5 from the wall.
+        let tip = [[0.5, 0.0, -2.5]];
+        assert_eq!(triangles_near(&surface, &tip, 0.51, 2.0), vec![0]);
+        assert!(triangles_near(&surface, &tip, 0.51, 0.0).is_empty());
     }
 }

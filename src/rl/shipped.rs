@@ -7,8 +7,12 @@
 //! the bundle they would be in). A file is named by its path under `assets/`, as [`policy_files`] and
 //! [`STOMACH_FILES`] give them.
 
-/// The shipped stomach's wall and reachable-wall cache, by their paths under `assets/`.
+/// The shipped stomach's wall and reachable-wall cache (of the `stomach` task, the app's
+/// stomach scene), by their paths under `assets/`.
 pub const STOMACH_FILES: [&str; 2] = ["stomach/stomach.obj", "stomach/stomach.obj.reach.json"];
+
+/// The shipped stomach's reachable-wall cache of the `stomach-deep` task.
+pub const STOMACH_DEEP_REACH: &str = "stomach/stomach.obj.reach-deep.json";
 
 /// A shipped policy's `policy.json` and `model.bpk`, by their paths under `assets/`.
 pub fn policy_files(name: &str) -> [String; 2] {
@@ -46,6 +50,7 @@ macro_rules! built_in {
 static BUILT_IN: &[(&str, &[u8])] = built_in!(
     "stomach/stomach.obj",
     "stomach/stomach.obj.reach.json",
+    "stomach/stomach.obj.reach-deep.json",
     "policies/pi1-free-cylinder/policy.json",
     "policies/pi1-free-cylinder/model.bpk",
     "policies/pi2-free-sphere/policy.json",
@@ -102,6 +107,7 @@ mod tests {
             assert!(has_all(&policy_files(name)), "{name}");
         }
         assert!(has_all(&STOMACH_FILES));
+        assert!(has_all(&[STOMACH_DEEP_REACH]));
         assert!(text(STOMACH_FILES[0]).unwrap().contains("\nf "));
         assert_eq!(file("policies/none/model.bpk"), None);
     }

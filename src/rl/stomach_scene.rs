@@ -1,19 +1,27 @@
-//! The stomach scene of the E_s task, for the commands and the app: the wall (the shipped generated stomach, or a user's
-//! OBJ/STL given with `--stomach PATH`), the world holding the robot inside it, and the
-//! reachable wall that E_s draws its targets from.
+//! The stomach scene of the stomach tasks, for the commands and the app: the wall (the
+//! shipped generated stomach, or a user's OBJ/STL given with `--stomach PATH`), the world
+//! holding the robot inside it, and the reachable wall the task draws its targets from.
 //!
-//! The reachable wall comes from a sweep (see [`crate::rl::reach`]) of 10^5 steps, a few
-//! minutes on two cores, so it is cached beside the mesh as `<mesh>.reach.json` and reused
-//! while the mesh, the robot's configuration and the sweep settings are unchanged. The
-//! shipped stomach's cache ships with it (see [`super::shipped`]); `endonav reach` recomputes a cache.
+//! Two tasks share the wall ([`StomachTask`]): `stomach`, E_s as first built (insertion up
+//! to 80 mm, targets on the wall), on which the shipped π3 and π4 were trained, and
+//! `stomach-deep`, the task that can be won: insertion up to 200 mm, so the robot goes down
+//! into the body of the stomach and its back end lies on the greater curvature, and targets
+//! R + 1 mm off the wall along its inward normal (R the body radius), so that the distal
+//! face's centre can reach a target with the body beside the wall, not in it.
+//!
+//! The reachable wall comes from a sweep (see [`crate::rl::reach`]) of 10^5 steps or more,
+//! minutes on two cores, so it is cached beside the mesh as `<mesh>.reach.json`
+//! (`<mesh>.reach-deep.json` for `stomach-deep`) and reused while the mesh, the robot's
+//! configuration and the target inset are unchanged. The shipped stomach's caches ship with
+//! it (see [`super::shipped`]); `endonav reach` recomputes a cache.
 
 use super::RlError;
-use super::reach::{SweepSettings, WallTargets, sweep_tips, triangles_near};
+use super::reach::{SweepSettings, WallTargets, reachable_triangles, sweep_tips};
 use super::shipped::STOMACH_FILES;
-use crate::sim::World;
 use crate::sim::contact::Obstacle;
 use crate::sim::model::RobotModel;
 use crate::sim::surface::TriSurface;
+use crate::sim::{RobotGeometry, World};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -22,9 +30,81 @@ pub fn shipped_obj() -> Result<&'static str, RlError> {
     super::shipped::text(STOMACH_FILES[0]).map_err(RlError::ShippedStomach)
 }
 
-/// Its reachable-wall cache (`assets/stomach/stomach.obj.reach.json`).
-pub fn shipped_reach() -> Result<&'static str, RlError> {
-    super::shipped::text(STOMACH_FILES[1]).map_err(RlError::ShippedStomach)
+/// Which stomach task a scene is for: how deep the robot may go and where the targets sit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StomachTask {
+    /// `stomach`, E_s as first built: insertion 0–80 mm, which keeps the robot in the upper
+    /// stomach, and targets on the wall, which the distal face's centre reaches only
+    /// head-on (the shipped π3 and π4 were trained on it).
+    Upper,
+    /// `stomach-deep`: insertion 0–200 mm (pushed straight in, the tip meets the greater
+    /// curvature at about 110 mm and slides toward the antrum, the body bending against
+    /// the wall with 8–9 nodes in contact at 200 mm) and targets
+    /// [`StomachTask::target_inset_mm`] off the wall.
+    Deep,
+}
+
+impl StomachTask {
+    /// The insertion range (mm) of the task's world.
+    pub fn insert_range_mm(self) -> [f64; 2] {
+        match self {
+            Self::Upper => [0.0, 80.0],
+            Self::Deep => [0.0, 200.0],
+        }
+    }
+
+    /// How far the targets sit off the wall along its inward normal (mm): 0 for `stomach`,
+    /// the default robot's radius plus 1 mm for `stomach-deep`, so that the distal face's
+    /// centre can be there with the body's side 1 mm from the wall.
+    pub fn target_inset_mm(self) -> f64 {
+        match self {
+            Self::Upper => 0.0,
+            Self::Deep => RobotGeometry::default().diameter_mm / 2.0 + 1.0,
+        }
+    }
+
+    /// The sweep that finds the task's reachable wall: for `stomach` 10^5 steps, every
+    /// triangle any episode reached; for `stomach-deep`, whose robot goes further, 4 × 10^5
+    /// steps and the triangles that at least 1 % of the episodes reached, a set that settles
+    /// as the sweep grows (its growth with the sweep's length is in [`crate::rl`]).
+    pub fn sweep(self) -> SweepSettings {
+        SweepSettings {
+            steps: match self {
+                Self::Upper => 100_000,
+                Self::Deep => 400_000,
+            },
+            target_inset_mm: self.target_inset_mm(),
+            min_episode_share: match self {
+                Self::Upper => 0.0,
+                Self::Deep => 0.01,
+            },
+            ..SweepSettings::default()
+        }
+    }
+
+    /// The task's `--env` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Upper => "stomach",
+            Self::Deep => "stomach-deep",
+        }
+    }
+
+    fn cache_suffix(self) -> &'static str {
+        match self {
+            Self::Upper => ".reach.json",
+            Self::Deep => ".reach-deep.json",
+        }
+    }
+
+    /// The shipped stomach's reachable-wall cache for this task.
+    pub fn shipped_reach(self) -> Result<&'static str, RlError> {
+        let file = match self {
+            Self::Upper => STOMACH_FILES[1],
+            Self::Deep => super::shipped::STOMACH_DEEP_REACH,
+        };
+        super::shipped::text(file).map_err(RlError::ShippedStomach)
+    }
 }
 /// Where the shipped stomach lives in the repository.
 pub const SHIPPED_PATH: &str = "assets/stomach/stomach.obj";
@@ -38,12 +118,25 @@ pub struct ReachCache {
     pub fingerprint: String,
     /// How the sweep ran.
     pub sweep: SweepSettings,
+    /// The reachable share of the wall's area from the first 1/8, 1/4, 1/2 and all of the
+    /// sweep's episodes: how much a longer sweep would still add.
+    #[serde(default)]
+    pub coverage: Vec<Coverage>,
     /// Tip positions the sweep visited.
     pub visited_tips: usize,
     /// Reachable share of the wall's area.
     pub share_of_wall: f64,
     /// Reachable triangle indices, ascending.
     pub triangles: Vec<u32>,
+}
+
+/// The reachable share of the wall from the first `steps` tip positions of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Coverage {
+    /// Tip positions (steps that were taken) of the sweep's prefix.
+    pub steps: usize,
+    /// Reachable share of the wall's area from that prefix.
+    pub share_of_wall: f64,
 }
 
 const REACH_FORMAT: &str = "endonav-reach-1";
@@ -81,9 +174,15 @@ pub fn load_wall(path: Option<&Path>) -> Result<Arc<Obstacle>, RlError> {
     Ok(Arc::new(wall))
 }
 
-/// The default robot inside the wall; fails when the robot cannot enter it.
-pub fn world_in(wall: Arc<Obstacle>, name: &str) -> Result<World, RlError> {
-    let mut world = super::env::default_world()?;
+/// The default robot inside the wall with the task's insertion range; fails when the robot
+/// cannot enter it.
+pub fn world_in(wall: Arc<Obstacle>, name: &str, task: StomachTask) -> Result<World, RlError> {
+    let mesh = RobotGeometry::default()
+        .build()
+        .map_err(RlError::DefaultMesh)?;
+    let mut config = crate::sim::WorldConfig::default();
+    config.box_pose.insert_range_mm = task.insert_range_mm();
+    let mut world = World::new(config, &mesh)?;
     world.set_obstacle(Some(wall)).map_err(|e| RlError::Wall {
         wall: name.to_string(),
         reason: e.to_string(),
@@ -91,35 +190,41 @@ pub fn world_in(wall: Arc<Obstacle>, name: &str) -> Result<World, RlError> {
     Ok(world)
 }
 
-/// The scene for `--stomach PATH` (or the shipped stomach), computing and caching the
-/// reachable wall when no valid cache exists.
-pub fn scene(path: Option<&Path>) -> Result<StomachScene, RlError> {
+/// The scene of `task` for `--stomach PATH` (or the shipped stomach), computing and
+/// caching the reachable wall when no valid cache exists.
+pub fn scene(path: Option<&Path>, task: StomachTask) -> Result<StomachScene, RlError> {
     let wall = load_wall(path)?;
     let source = path.map_or(SHIPPED_PATH.to_string(), |p| p.display().to_string());
-    let world = world_in(wall.clone(), &source)?;
-    let settings = SweepSettings::default();
+    let world = world_in(wall.clone(), &source, task)?;
+    let settings = task.sweep();
     let fingerprint = fingerprint(wall.surface(), world.model());
     let cached = match path {
-        None => Some(shipped_reach()?.to_string()),
-        Some(p) => std::fs::read_to_string(cache_path(p)).ok(),
+        None => Some(task.shipped_reach()?.to_string()),
+        Some(p) => std::fs::read_to_string(cache_path(p, task)).ok(),
     }
     .and_then(|text| serde_json::from_str::<ReachCache>(&text).ok())
-    .filter(|c| c.format == REACH_FORMAT && c.fingerprint == fingerprint);
+    .filter(|c| {
+        c.format == REACH_FORMAT
+            && c.fingerprint == fingerprint
+            && c.sweep.target_inset_mm == settings.target_inset_mm
+            && c.sweep.min_episode_share == settings.min_episode_share
+    });
     let cache = match cached {
         Some(c) => c,
         None => {
             let cache = compute(&world, &settings, 0)?;
             if let Some(p) = path {
-                match write_cache(&cache_path(p), &cache) {
-                    Ok(()) => eprintln!("reachable wall cached in {}", cache_path(p).display()),
+                let out = cache_path(p, task);
+                match write_cache(&out, &cache) {
+                    Ok(()) => eprintln!("reachable wall cached in {}", out.display()),
                     Err(e) => eprintln!("warning: reachable wall not cached: {e}"),
                 }
             }
             cache
         }
     };
-    let targets =
-        WallTargets::new(wall.surface(), &cache.triangles).map_err(|e| RlError::Wall {
+    let targets = WallTargets::new(wall.surface(), &cache.triangles, settings.target_inset_mm)
+        .map_err(|e| RlError::Wall {
             wall: source.clone(),
             reason: e.to_string(),
         })?;
@@ -153,30 +258,61 @@ pub fn compute(
             }
         }
     };
-    let tips = sweep_tips(world, settings, threads, &progress);
-    let triangles = triangles_near(wall.surface(), &tips, settings.radius_mm);
-    let share = WallTargets::new(wall.surface(), &triangles)
-        .map_err(|_| {
-            RlError::Settings(format!(
-                "no wall triangle came within {} mm of the tip in a {}-step sweep; sweep longer (endonav reach --steps N)",
-                settings.radius_mm, settings.steps
-            ))
-        })?
-        .share();
+    let episodes = sweep_tips(world, settings, threads, &progress);
+    let share = |triangles: &[u32]| {
+        WallTargets::new(wall.surface(), triangles, settings.target_inset_mm)
+            .map_or(0.0, |t| t.share())
+    };
+    let reachable = |prefix: &[Vec<[f64; 3]>]| {
+        let mut triangles = reachable_triangles(wall.surface(), prefix, settings);
+        triangles.retain(|&t| body_fits(&wall, t, settings.target_inset_mm));
+        triangles
+    };
+    let triangles = reachable(&episodes);
+    if triangles.is_empty() {
+        return Err(RlError::Settings(format!(
+            "no wall triangle came within {} mm of the tip in a {}-step sweep; sweep longer (endonav reach --steps N)",
+            settings.radius_mm, settings.steps
+        )));
+    }
+    let coverage = [8, 4, 2, 1]
+        .map(|d| &episodes[..episodes.len().div_ceil(d)])
+        .into_iter()
+        .map(|prefix| Coverage {
+            steps: prefix.iter().map(Vec::len).sum(),
+            share_of_wall: share(&reachable(prefix)),
+        })
+        .collect();
     Ok(ReachCache {
         format: REACH_FORMAT.into(),
         fingerprint: fingerprint(wall.surface(), world.model()),
         sweep: *settings,
-        visited_tips: tips.len(),
-        share_of_wall: share,
+        coverage,
+        visited_tips: episodes.iter().map(Vec::len).sum(),
+        share_of_wall: share(&triangles),
         triangles,
     })
 }
 
-/// `<mesh>.reach.json`.
-pub fn cache_path(mesh: &Path) -> PathBuf {
+/// Whether the robot's body fits around the target centre of triangle `t` moved `inset_mm`
+/// off the wall (R + 1 mm): that point is at least R = `inset_mm` − 1 mm from every part of
+/// the wall. In a fold, where the wall turns on itself within a body's width, the moved
+/// point comes close to the wall opposite and the face's centre cannot get there.
+fn body_fits(wall: &Obstacle, t: u32, inset_mm: f64) -> bool {
+    if inset_mm <= 0.0 {
+        return true;
+    }
+    let surface = wall.surface();
+    let corners = surface.triangles[t as usize].map(|i| surface.vertices_mm[i as usize]);
+    let moved = super::reach::inset_triangle(corners, inset_mm);
+    let centre = [0, 1, 2].map(|k| (moved[0][k] + moved[1][k] + moved[2][k]) / 3.0);
+    wall.clearance(centre).gap_mm >= inset_mm - 1.0
+}
+
+/// `<mesh>.reach.json` (`<mesh>.reach-deep.json` for `stomach-deep`).
+pub fn cache_path(mesh: &Path, task: StomachTask) -> PathBuf {
     let mut name = mesh.as_os_str().to_owned();
-    name.push(".reach.json");
+    name.push(task.cache_suffix());
     PathBuf::from(name)
 }
 

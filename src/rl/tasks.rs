@@ -6,6 +6,7 @@
 use super::RlError;
 use super::env::{ACTION_DIM, NAV_OBSERVATION_LAYOUT, NavEnv, OBSERVATION_DIM, default_world};
 use super::pendulum::{PENDULUM_ACTION_DIM, PENDULUM_OBSERVATION_DIM};
+use super::stomach_scene::StomachTask;
 use super::{EnvConfig, PendulumEnv, TargetRegion};
 use std::path::Path;
 
@@ -20,14 +21,18 @@ pub enum Task {
     /// Ours: targets on a band about the largest Fig. 8 circle that fits the workspace, in
     /// chained episodes, for the precise circle policy.
     FreeCircle,
-    /// E_s: targets on the reachable stomach wall, with contact.
+    /// E_s: targets on the reachable stomach wall, with contact, insertion up to 80 mm.
     Stomach,
+    /// E_s made winnable: insertion up to 200 mm, into the body of the stomach, and targets
+    /// R + 1 mm off the reachable wall ([`StomachTask::Deep`]).
+    StomachDeep,
     /// Gymnasium's Pendulum-v1, the PPO sanity task.
     Pendulum,
 }
 
 /// The tasks `--env` accepts.
-pub const TASK_NAMES: &str = "free-cylinder, free-sphere, free-circle, stomach, pendulum";
+pub const TASK_NAMES: &str =
+    "free-cylinder, free-sphere, free-circle, stomach, stomach-deep, pendulum";
 
 impl Task {
     /// The navigation tasks, which are also the app's scenes, in the selector's order.
@@ -40,6 +45,7 @@ impl Task {
             "free-sphere" => Ok(Self::FreeSphere),
             "free-circle" => Ok(Self::FreeCircle),
             "stomach" => Ok(Self::Stomach),
+            "stomach-deep" => Ok(Self::StomachDeep),
             "pendulum" => Ok(Self::Pendulum),
             other => Err(format!(
                 "unknown env '{other}' (expected one of {TASK_NAMES})"
@@ -54,21 +60,31 @@ impl Task {
             Self::FreeSphere => "free-sphere",
             Self::FreeCircle => "free-circle",
             Self::Stomach => "stomach",
+            Self::StomachDeep => "stomach-deep",
             Self::Pendulum => "pendulum",
+        }
+    }
+
+    /// The stomach task of a task with a wall.
+    pub fn stomach_task(self) -> Option<StomachTask> {
+        match self {
+            Self::Stomach => Some(StomachTask::Upper),
+            Self::StomachDeep => Some(StomachTask::Deep),
+            _ => None,
         }
     }
 
     /// The default training tolerance (mm): 3 for E_f1 (the paper's accuracy figure), 20
     /// for E_f2 (the paper trained π2 with 20 mm), 5 for E_s (our choice: the paper does not
     /// say; at 10 mm π2 already reaches 91 % of the reachable wall's targets in training, so
-    /// 10 mm would not ask for anything contact teaches), 2 for the circle band (the Fig. 8
-    /// error asked for).
+    /// 10 mm would not ask for anything contact teaches; the same for `stomach-deep`), 2 for
+    /// the circle band (the Fig. 8 error asked for).
     pub fn default_tolerance_mm(self) -> Option<f64> {
         match self {
             Self::FreeCylinder => Some(3.0),
             Self::FreeSphere => Some(20.0),
             Self::FreeCircle => Some(2.0),
-            Self::Stomach => Some(5.0),
+            Self::Stomach | Self::StomachDeep => Some(5.0),
             Self::Pendulum => None,
         }
     }
@@ -115,7 +131,7 @@ impl Task {
             Self::FreeSphere => Some("pi2-free-sphere"),
             Self::FreeCircle => Some("fig8-free-circle"),
             Self::Stomach => Some("pi3-stomach-retrained"),
-            Self::Pendulum => None,
+            Self::StomachDeep | Self::Pendulum => None,
         }
     }
 }
@@ -137,28 +153,23 @@ pub fn nav_env(task: Task, tolerance_mm: f64, stomach: Option<&Path>) -> Result<
         },
         ..EnvConfig::default()
     };
-    if task != Task::Stomach && stomach.is_some() {
+    if task.stomach_task().is_none() && stomach.is_some() {
         return Err(RlError::Settings(format!(
-            "--stomach only applies to --env stomach, not {}",
+            "--stomach only applies to --env stomach or stomach-deep, not {}",
             task.name()
         )));
     }
-    let (world, region) = match task {
-        Task::FreeCylinder | Task::FreeSphere | Task::FreeCircle => {
-            let region = match task {
-                Task::FreeCylinder => TargetRegion::free_cylinder(),
-                Task::FreeSphere => TargetRegion::free_sphere(),
-                _ => TargetRegion::free_circle(),
-            };
-            (default_world()?, region)
-        }
-        Task::Stomach => {
-            let scene = super::stomach_scene::scene(stomach)?;
-            (scene.world, TargetRegion::Wall(scene.targets))
-        }
-        Task::Pendulum => {
-            return Err(RlError::Settings("pendulum has no targets".into()));
-        }
+    let (world, region) = if let Some(stomach_task) = task.stomach_task() {
+        let scene = super::stomach_scene::scene(stomach, stomach_task)?;
+        (scene.world, TargetRegion::Wall(scene.targets))
+    } else {
+        let region = match task {
+            Task::FreeCylinder => TargetRegion::free_cylinder(),
+            Task::FreeSphere => TargetRegion::free_sphere(),
+            Task::FreeCircle => TargetRegion::free_circle(),
+            _ => return Err(RlError::Settings(format!("{} has no targets", task.name()))),
+        };
+        (default_world()?, region)
     };
     Ok(NavEnv::new(world, region, config))
 }

@@ -5,7 +5,8 @@
 //! constraint solve, rotations; `assembly_ms`, `factor_ms`, `solve_ms`, `rotations_ms` in
 //! the JSON) and the share of steps split because a point turned fast
 //! ([`crate::sim::MAX_TURN_RAD`]; `split_step_share`).
-//! `--scene stomach` compares free space and the stomach under the reachability sweep's
+//! `--scene stomach` (and `stomach-deep`, whose robot goes 200 mm in) compares free space and
+//! the stomach under the reachability sweep's
 //! waypoint commands, which press the robot on the wall; `--scene floor` (`floor.rs`) the
 //! robot pressed along a floor, tens of contacts at once, against free space. `--soak N`
 //! (`soak.rs`) runs N random and extreme steps in the stomach and counts what went wrong.
@@ -16,7 +17,7 @@ mod soak;
 
 use super::CliError;
 use crate::rl::reach::{SweepSettings, WaypointDriver};
-use crate::rl::stomach_scene::{SHIPPED_PATH, load_wall, world_in};
+use crate::rl::stomach_scene::{SHIPPED_PATH, StomachTask, load_wall, world_in};
 use crate::rl::tasks::{Task, nav_env};
 use crate::rl::{Budget, PpoConfig, Trainer};
 use crate::sim::contact::ContactUnsure;
@@ -42,8 +43,8 @@ pub struct BenchArgs {
     /// Also time the PPO trainer's smallest slices (one update, about 10 s).
     #[arg(long)]
     pub trainer: bool,
-    /// free (default), stomach or floor: contact against free space under the same
-    /// commands.
+    /// free (default), stomach, stomach-deep or floor: contact against free space under the
+    /// same commands.
     #[arg(long)]
     pub scene: Option<String>,
     /// Instead of timing, N random and extreme steps in the stomach, with a JSON summary
@@ -151,10 +152,16 @@ impl Unsure {
     }
 }
 
-/// `bench --scene stomach`: the same waypoint commands in free space and in the stomach.
-fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError> {
+/// `bench --scene stomach` (or `stomach-deep`): the same waypoint commands in free space and
+/// in the stomach, with the task's insertion range in both.
+fn stomach_bench(
+    json: bool,
+    steps: usize,
+    seed: u64,
+    task: StomachTask,
+) -> Result<String, CliError> {
     let wall = load_wall(None)?;
-    let mut inside = world_in(wall, SHIPPED_PATH)?;
+    let mut inside = world_in(wall, SHIPPED_PATH, task)?;
     let mut free = inside.clone();
     free.set_obstacle(None)?;
     let steps = steps.max(128);
@@ -174,7 +181,7 @@ fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError
     let max_contacts = counts.iter().copied().max().unwrap_or(0);
     if json {
         return Ok(serde_json::json!({
-            "scene": "stomach", "steps": steps, "seed": seed, "threads": 1,
+            "scene": task.name(), "steps": steps, "seed": seed, "threads": 1,
             "free_step_ms_median": free_median, "stomach_step_ms_median": stomach_median,
             "ratio": stomach_median / free_median,
             "contacts_median": contacts_median, "contacts_max": max_contacts,
@@ -184,11 +191,12 @@ fn stomach_bench(json: bool, steps: usize, seed: u64) -> Result<String, CliError
         .to_string());
     }
     Ok(format!(
-        "endonav bench --scene stomach: {steps} steps of random waypoints (episodes of 128 from the initial pose), 1 thread, interleaved\n\
+        "endonav bench --scene {}: {steps} steps of random waypoints (episodes of 128 from the initial pose), 1 thread, interleaved\n\
          free space: step median {free_median:.3} ms\n\
          stomach:    step median {stomach_median:.3} ms ({:.2}× free), contacts_median {contacts_median}, max {max_contacts}\n\
          steps with contact: {:.0} %, their median {touching_median:.3} ms ({:.2}× free)\n\
          {}",
+        task.name(),
         stomach_median / free_median,
         100.0 * share,
         touching_median / free_median,
@@ -219,11 +227,14 @@ pub fn run(args: &BenchArgs) -> Result<String, CliError> {
         }
         (Some(n), None) => return soak::soak(n, seed),
         (None, None | Some("free")) => {}
-        (None, Some("stomach")) => return stomach_bench(json, steps, seed),
+        (None, Some("stomach")) => return stomach_bench(json, steps, seed, StomachTask::Upper),
+        (None, Some("stomach-deep")) => {
+            return stomach_bench(json, steps, seed, StomachTask::Deep);
+        }
         (None, Some("floor")) => return floor::floor_bench(json, steps, seed),
         (None, Some(other)) => {
             return Err(CliError::input(format!(
-                "--scene: unknown scene '{other}' (expected free, stomach or floor)"
+                "--scene: unknown scene '{other}' (expected free, stomach, stomach-deep or floor)"
             )));
         }
     }

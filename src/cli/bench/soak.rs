@@ -14,7 +14,7 @@
 //! error changed the state or a state held a non-finite number.
 
 use crate::cli::CliError;
-use crate::rl::stomach_scene::{SHIPPED_PATH, load_wall, world_in};
+use crate::rl::stomach_scene::{SHIPPED_PATH, StomachTask, load_wall, world_in};
 use crate::sim::contact::ContactUnsure;
 use crate::sim::{Controls, SimError, StepReport, World};
 use crate::util::median;
@@ -147,7 +147,7 @@ fn fingerprint(world: &World) -> (Vec<f64>, u64) {
 
 /// `bench --soak N` (see the module docs).
 pub(super) fn soak(steps: usize, seed: u64) -> Result<String, CliError> {
-    let mut world = world_in(load_wall(None)?, SHIPPED_PATH)?;
+    let mut world = world_in(load_wall(None)?, SHIPPED_PATH, StomachTask::Upper)?;
     let config = &world.model().config;
     let mut commands = Commands {
         rng: ChaCha8Rng::seed_from_u64(seed),
