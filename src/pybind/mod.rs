@@ -132,8 +132,9 @@ pub struct EnvBatch {
 
 #[pymethods]
 impl EnvBatch {
-    /// `task`: free-cylinder, free-sphere or stomach. `tolerance_mm` defaults to the
-    /// task's; `mesh` is a Gmsh MSH 4.1 robot (mm), `stomach` an OBJ or STL wall (mm);
+    /// `task`: free-cylinder, free-sphere, free-circle, stomach or stomach-deep.
+    /// `tolerance_mm` defaults to the task's; `mesh` is a Gmsh MSH 4.1 robot (mm), `stomach`
+    /// an OBJ or STL wall (mm);
     /// `action_noise` the paper's disturbance in percent of the action range; `threads`
     /// the stepping threads (0: all cores).
     #[new]
@@ -155,7 +156,7 @@ impl EnvBatch {
             .filter(|t| *t != Task::Pendulum)
             .ok_or_else(|| {
                 PyValueError::new_err(format!(
-                    "unknown task '{task}' (expected free-cylinder, free-sphere, free-circle or stomach)"
+                    "unknown task '{task}' (expected free-cylinder, free-sphere, free-circle, stomach or stomach-deep)"
                 ))
             })?;
         if num_envs == 0 {

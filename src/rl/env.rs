@@ -29,6 +29,9 @@
 //!   ([`FIG8_CIRCLE`]), where the precise Fig. 8 policy trains.
 //! - `stomach` (E_s): points on the stomach wall the robot can reach (see [`super::reach`]),
 //!   with the robot inside the stomach and contact on. Same observation, action and reward.
+//! - `stomach-deep` (ours, the stomach task that can be won): the same with insertion up to
+//!   200 mm and each target the body's radius plus 1 mm off the reachable wall, along its
+//!   inward normal ([`super::stomach_scene::StomachTask`]).
 
 use super::reach::WallTargets;
 use crate::sim::{Controls, RobotGeometry, SimError, World, WorldConfig};

@@ -175,6 +175,7 @@ fn stomach_bench(
         .collect();
     let free_median = median(&free_ms);
     let stomach_median = median(&stomach_ms);
+    let (free_p99, stomach_p99) = (quantile(&free_ms, 0.99), quantile(&stomach_ms, 0.99));
     let contacts_median = median(&counts.iter().map(|&c| c as f64).collect::<Vec<_>>());
     let touching_median = median(&touching);
     let share = touching.len() as f64 / counts.len() as f64;
@@ -184,6 +185,8 @@ fn stomach_bench(
             "scene": task.name(), "steps": steps, "seed": seed, "threads": 1,
             "free_step_ms_median": free_median, "stomach_step_ms_median": stomach_median,
             "ratio": stomach_median / free_median,
+            "free_step_ms_p99": free_p99, "stomach_step_ms_p99": stomach_p99,
+            "p99_ratio": stomach_p99 / free_p99,
             "contacts_median": contacts_median, "contacts_max": max_contacts,
             "steps_with_contact": share, "contact_step_ms_median": touching_median,
             "unsure_steps": unsure.steps, "unsure": unsure.counts,
@@ -192,12 +195,13 @@ fn stomach_bench(
     }
     Ok(format!(
         "endonav bench --scene {}: {steps} steps of random waypoints (episodes of 128 from the initial pose), 1 thread, interleaved\n\
-         free space: step median {free_median:.3} ms\n\
-         stomach:    step median {stomach_median:.3} ms ({:.2}× free), contacts_median {contacts_median}, max {max_contacts}\n\
+         free space: step median {free_median:.3} ms, p99 {free_p99:.3} ms\n\
+         stomach:    step median {stomach_median:.3} ms ({:.2}× free), p99 {stomach_p99:.3} ms ({:.2}× free), contacts_median {contacts_median}, max {max_contacts}\n\
          steps with contact: {:.0} %, their median {touching_median:.3} ms ({:.2}× free)\n\
          {}",
         task.name(),
         stomach_median / free_median,
+        stomach_p99 / free_p99,
         100.0 * share,
         touching_median / free_median,
         unsure.text()

@@ -1,17 +1,20 @@
 """endonav: a tendon-driven flexible robotic endoscope simulated with FEM, as Gymnasium
 environments.
 
-Importing the package registers the paper's three environments and the Fig. 8 band:
+Importing the package registers the paper's three environments, the Fig. 8 band and the
+stomach task that can be won:
 
 - ``endonav/FreeCylinder-v0``: targets on the side of a cylinder reachable by bending (E_f1);
 - ``endonav/FreeSphere-v0``: targets in a ball holding the Fig. 8 circle (E_f2);
 - ``endonav/Stomach-v0``: targets on the reachable stomach wall, with contact (E_s);
 - ``endonav/FreeCircle-v0``: targets on a band about the 40 mm circle at z = -108 mm that
   the Fig. 8 policy traces, 2 mm tolerance (every ``reset`` starts at rest: ``endonav
-  train`` chains its episodes, Gymnasium's do not).
+  train`` chains its episodes, Gymnasium's do not);
+- ``endonav/StomachDeep-v0``: the stomach with insertion up to 200 mm, into the body of the
+  stomach, and targets the body's radius plus 1 mm off the reachable wall.
 
 Each takes ``tolerance_mm``, ``mesh`` (a Gmsh MSH 4.1 robot, mm), ``stomach`` (an OBJ or
-STL wall, mm; Stomach-v0 only), ``action_noise`` (percent), ``max_steps`` and
+STL wall, mm; the stomach environments only), ``action_noise`` (percent), ``max_steps`` and
 ``render_mode="rgb_array"``. ``gymnasium.make_vec(id, num_envs=N,
 vectorization_mode="vector_entry_point")`` gives :class:`NavigationVecEnv`, which steps
 the N simulators on Rust threads with the GIL released.
@@ -30,6 +33,7 @@ TASKS = {
     "endonav/FreeSphere-v0": "free-sphere",
     "endonav/Stomach-v0": "stomach",
     "endonav/FreeCircle-v0": "free-circle",
+    "endonav/StomachDeep-v0": "stomach-deep",
 }
 
 
