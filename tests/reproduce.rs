@@ -61,6 +61,24 @@ fn the_shipped_pi4_reproduces_its_first_two_updates() {
 }
 
 #[test]
+fn the_deep_stomach_pi3_reproduces_its_first_two_updates() {
+    reproduces(
+        "π3 (stomach-deep)",
+        "assets/policies/pi3-stomach-deep",
+        "src/rl/stomach_deep.rs",
+    );
+}
+
+#[test]
+fn the_deep_stomach_pi4_reproduces_its_first_two_updates() {
+    reproduces(
+        "π4 (stomach-deep)",
+        "assets/policies/pi4-stomach-deep",
+        "src/rl/stomach_deep.rs",
+    );
+}
+
+#[test]
 fn the_shipped_fig8_circle_policy_reproduces_its_first_two_updates() {
     reproduces("fig8", "assets/policies/fig8-free-circle", "src/rl/mod.rs");
 }

@@ -506,6 +506,14 @@
 //! ends at 31 % (mean of its last 10 updates); π4 starts at 0 % and ends at 23 %, with a
 //! return that never catches up (−25 700 against −18 100 over the last 10 updates; figure:
 //! `assets/figures/stomach-training.png`, π3 and π4 training in the stomach).
+//!
+//! ## The stomach task that can be won
+//!
+//! `--env stomach-deep` lets the robot 200 mm in, into the body of the stomach, where its
+//! back end lies along the wall, measures success against the wall target moved the body's
+//! radius plus 1 mm inward, and draws targets from a reachable set that has settled (34.4 %
+//! of the wall). Its definition, its reachable wall and the policies trained on it are in
+//! [`stomach_deep`]. The shipped π3 and π4 stay E_s's until they are retrained there.
 
 pub mod env;
 pub mod environment;
@@ -523,6 +531,7 @@ pub mod reach;
 pub mod recording;
 pub mod run_folder;
 pub mod shipped;
+pub mod stomach_deep;
 pub mod stomach_scene;
 pub mod tasks;
 pub mod trainer;

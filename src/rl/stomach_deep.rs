@@ -1,0 +1,117 @@
+//! The stomach task that can be won, `--env stomach-deep` (issue "Policies retrained",
+//! point 4): what it changes from E_s, its reachable wall, and the first policies trained
+//! on it, each with the command that made it and the figures it gave.
+//!
+//! # Why E_s could not be won at small tolerances
+//!
+//! E_s (`--env stomach`, [`crate::rl`]) measures the distance from the centre of the distal
+//! face to a point on the wall. The body is Ø11.8 mm, so with the robot beside the wall the
+//! centre stays at least 5.9 mm from it, and only a head-on touch gets within 3 mm: no
+//! policy ever did (0 % within 3 mm, π3 25.7 % within 5 mm). With insertion held to 80 mm
+//! the robot stays in the upper stomach, and its back end never meets the wall. And its
+//! reachable set, every triangle any sweep episode came within 5 mm of, kept growing with
+//! the sweep (about 3 points of the wall per doubling at 100 k steps).
+//!
+//! # The task
+//!
+//! [`StomachTask::Deep`](crate::rl::stomach_scene::StomachTask::Deep) changes three things
+//! and keeps the rest of E_s (observation, action, reward, 128 steps, 5 mm training
+//! tolerance, the wall, contact and friction):
+//!
+//! - **Success** is the distal face's centre within the tolerance of the wall target moved
+//!   R + 1 mm = 6.9 mm inward along the wall's normal (R the body's radius): where the face's
+//!   centre is when the body lies 1 mm from the wall at that point. A target whose moved
+//!   point comes within R of the wall elsewhere (a fold) is dropped; of 1000 drawn targets
+//!   (`tests/stomach_deep.rs`) every one has the body's room, and at least 90 % sit exactly
+//!   6.9 mm from the wall.
+//! - **Reach**: insertion 0–200 mm. Pushed straight in, the tip meets the stomach's floor
+//!   at about 110 mm and slides along the greater curvature toward the antrum; at 200 mm
+//!   the robot is held at 7 nodes spread over 208 mm of its length (1.09 N in all), with no
+//!   unsure contact solve and penetration under the 0.05 mm bound.
+//! - **The reachable set** is the triangles whose moved point comes within 5 mm of the tip
+//!   in at least 1 % of the sweep's episodes (the sweep of [`crate::rl::reach`]: random
+//!   waypoints at the MDP's action scale, episodes of 128 steps from the initial pose). That
+//!   estimates where a random episode gets with that probability, which settles as the
+//!   sweep grows; the union of every visit does not (E_s's: 8.6, 11.9, 15.3 and 18.3 % of
+//!   the wall at 25 k, 50 k, 100 k and 200 k steps, [`crate::rl`]).
+//!
+//! # The reachable wall
+//!
+//! ```sh
+//! endonav reach --env stomach-deep --stomach assets/stomach/stomach.obj --plot assets/figures/stomach-deep-coverage.png
+//! ```
+//!
+//! From the clean tree of commit `f10da6d`, 400 000 steps, 19 min 18 s on 2 threads:
+//! **12 128 of 35 144 triangles, 34.4 % of the wall's area** (E_s: 15.2 %). The share from
+//! the sweep's first 50 k, 100 k, 200 k and 400 k steps is 34.91, 34.11, 34.77 and
+//! 34.39 %: the last doubling changes the area by −1.07 % (it does not grow; the changes
+//! are sampling noise at the 1 % threshold). Figure: `assets/figures/stomach-deep-coverage.png`
+//! (its axis spans only 34.1–34.9 %). The cache ships as
+//! `assets/stomach/stomach.obj.reach-deep.json`.
+//!
+//! # π3 and π4 on `stomach-deep`
+//!
+//! From the clean tree of commit `d5e17f8`, both for 500 000 steps (501 760, 245 updates),
+//! on 2 threads, one after the other:
+//!
+//! ```sh
+//! endonav train --env stomach-deep --init-from assets/policies/pi2-free-sphere --config assets/configs/navigation.toml --steps 500000 --seed 5 --out runs/pi3-deep
+//! endonav train --env stomach-deep --config assets/configs/navigation.toml --steps 500000 --seed 6 --out runs/pi4-deep
+//! ```
+//!
+//! They ship as `assets/policies/pi3-stomach-deep` and `assets/policies/pi4-stomach-deep`
+//! (`tests/reproduce.rs` reruns their first 2 updates); they are not built into the app,
+//! whose stomach scene stays E_s with the shipped π3. Use them with `--policy`.
+//!
+//! **π3** (π2 retrained, seed 5): 24 min 39 s. Training success at 5 mm (stochastic, by
+//! episodes) 63.2 % over the first 10 updates, since π2 already reaches most targets off
+//! the wall, 94.3 % over updates 198–221 and 96.2 % over the last 24 (the last 10 % of the
+//! steps): +1.9 points, under the 2 points the issue takes as converged. No simulation
+//! error. Curves: `assets/policies/pi3-stomach-deep/training.png`.
+//!
+//! **π4** (from scratch, seed 6): 27 min 16 s. Training success 1.9 % over the first 10
+//! updates, 70.6 % over updates 198–221 and 77.3 % over the last 24: +6.7 points, so π4
+//! has **not converged** at 500 k steps, and the issue's "the same number of steps until
+//! converged" is not met: both want a longer run (the same command with a larger
+//! `--steps`), π4 until its success stops rising. No simulation error. Curves: `assets/policies/pi4-stomach-deep/training.png`.
+//!
+//! **On 300 fresh targets** of the deep task (seed 2026, noise 0, the build of `d5e17f8`;
+//! each tolerance its own episodes, so "within T" is the episode ending at T), with one
+//! standard error, √(p(1 − p)/300), beside each rate:
+//!
+//! ```sh
+//! endonav eval --policy assets/policies/pi3-stomach-deep --env stomach-deep --targets 300 --seed 2026 --noise 0 --tolerances 3,5,10,15,20 --tolerance-mm 3 --out assets/policies/pi3-stomach-deep/eval-stomach-deep
+//! ```
+//!
+//! (likewise π2, π4 and E_s's π3, each `--out` its folder's `eval-stomach-deep`)
+//!
+//! | success within | 3 mm | 5 mm | 10 mm | 15 mm | 20 mm | median final (3 mm episodes) |
+//! |---|---|---|---|---|---|---|
+//! | π2 (free space) | 15.3 ± 2.1 % | 43.3 ± 2.9 % | 89.3 ± 1.8 % | 96.7 ± 1.0 % | 98.3 ± 0.7 % | 17.0 mm |
+//! | **π3 (retrained on `stomach-deep`)** | **89.3 ± 1.8 %** | **95.3 ± 1.2 %** | **97.3 ± 0.9 %** | 98.3 ± 0.7 % | 99.0 ± 0.6 % | 2.69 mm |
+//! | π4 (direct on `stomach-deep`) | 34.3 ± 2.7 % | 68.3 ± 2.7 % | 94.7 ± 1.3 % | 100.0 % | 100.0 % | 14.8 mm |
+//! | E_s's shipped π3 | 50.7 ± 2.9 % | 76.0 ± 2.5 % | 94.3 ± 1.3 % | 96.7 ± 1.0 % | 97.7 ± 0.9 % | 3.00 mm |
+//!
+//! The issue's pass (π3 ≥ 60 % within 5 mm and ≥ 95 % within 10 mm) holds: 95.3 and
+//! 97.3 %. The paper's ordering π3 > π4 holds at 3, 5 and 10 mm (seeds 5 and 6, the only
+//! ones run), π4 ahead at 15 and 20 mm; but π4 had not converged (above). No simulation
+//! error. π2 and π3 keep off the wall on the way (a median 0 % of their steps touch it):
+//! with the targets off the wall there is no need to press on it; the contact solve stopped
+//! at its round cap in 3 of π3's 17 141 steps and 4 of π2's 35 143, at most 0.021 mm beyond
+//! the wall. π4 leans on it (a median 44 % of its steps in contact, peak node force up to
+//! 0.83 N), and there the solver is less sure: 311 of its 29 926 steps stopped at the round
+//! cap, 53 of them with a node more than the 0.05 mm bound beyond the wall (0.118 mm at
+//! most). `endonav bench --scene stomach-deep --steps 4096 --json >
+//! assets/measurements/bench-stomach-deep.json` (random waypoints pressing the robot on the
+//! wall, 17.6 % of the steps in contact, up to 12 nodes): median 4.27 ms against 3.04 in free
+//! space with the same 200 mm range (1.40×), p99 8.43 against 5.61 ms (1.50×), within the
+//! cost bounds of "The simulator, faithful" (2× and 5×); 14 of 4096 steps unsure, 3 over the
+//! penetration bound (0.073 mm at most).
+//!
+//! Figures: `assets/figures/fig7f-stomach-deep.png` (success against tolerance, the three
+//! policies) and `assets/figures/stomach-deep-training.png` (π3 and π4 training):
+//!
+//! ```sh
+//! endonav plot --compare "pi2 free space=assets/policies/pi2-free-sphere/eval-stomach-deep,pi3 retrained=assets/policies/pi3-stomach-deep/eval-stomach-deep,pi4 direct=assets/policies/pi4-stomach-deep/eval-stomach-deep" --out assets/figures/fig7f-stomach-deep.png
+//! endonav plot --metrics "pi3 retrained from pi2=assets/policies/pi3-stomach-deep/metrics.csv,pi4 trained directly=assets/policies/pi4-stomach-deep/metrics.csv" --out assets/figures/stomach-deep-training.png
+//! ```
