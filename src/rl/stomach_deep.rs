@@ -20,10 +20,10 @@
 //!
 //! - **Success** is the distal face's centre within the tolerance of the wall target moved
 //!   R + 1 mm = 6.9 mm inward along the wall's normal (R the body's radius): where the face's
-//!   centre is when the body lies 1 mm from the wall at that point. A target whose moved
-//!   point comes within R of the wall elsewhere (a fold) is dropped; of 1000 drawn targets
-//!   (`tests/stomach_deep.rs`) every one has the body's room, and at least 90 % sit exactly
-//!   6.9 mm from the wall.
+//!   centre is when the body lies 1 mm from the wall at that point. A triangle whose moved
+//!   centre comes within R of the wall elsewhere (a fold) is dropped; of 1000 drawn targets
+//!   (`tests/stomach_deep.rs`) every one is more than R − 1 mm from the wall, and at least
+//!   90 % sit 6.9 mm from it.
 //! - **Reach**: insertion 0–200 mm. Pushed straight in, the tip meets the stomach's floor
 //!   at about 110 mm and slides along the greater curvature toward the antrum; at 200 mm
 //!   the robot is held at 7 nodes spread over 208 mm of its length (1.09 N in all), with no
