@@ -63,15 +63,26 @@ pub fn run(args: &ReachArgs) -> Result<String, CliError> {
         .iter()
         .map(|c| (c.steps as f64, 100.0 * c.share_of_wall))
         .collect();
+    let any_visit: Vec<(f64, f64)> = cache
+        .coverage
+        .iter()
+        .map(|c| (c.steps as f64, 100.0 * c.any_visit_share))
+        .collect();
     if let Some(png) = &args.plot {
+        let top = any_visit.iter().map(|p| p.1).fold(0.0, f64::max);
+        let mut series = vec![("reached in any episode".to_string(), any_visit)];
+        if settings.min_episode_share > 0.0 {
+            let label = format!(
+                "reached in at least {} % of the episodes (the targets)",
+                100.0 * settings.min_episode_share
+            );
+            series.insert(0, (label, curve.clone()));
+        }
         super::charts::lines(
-            &[(
-                format!("{} (seed {})", task.name(), args.seed),
-                curve.clone(),
-            )],
-            "sweep length (steps)",
+            &series,
+            &format!("sweep length (steps), {}, seed {}", task.name(), args.seed),
             "reachable share of the wall (%)",
-            None,
+            Some((0.0, (1.2 * top).max(1.0))),
             true,
             png,
         )?;

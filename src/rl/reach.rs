@@ -182,24 +182,35 @@ impl WaypointDriver {
     }
 }
 
-/// The reachable triangles (ascending) from the first `episodes` of a sweep's episodes, as
-/// `settings` defines them (see the module docs).
-pub fn reachable_triangles(
+/// The triangles each episode of a sweep reached (ascending), as `settings` defines
+/// reaching: within `radius_mm` of a tip position after the inset.
+pub fn episode_triangles(
     surface: &TriSurface,
     episodes: &[Vec<[f64; 3]>],
     settings: &SweepSettings,
-) -> Vec<u32> {
+) -> Vec<Vec<u32>> {
     let (radius, inset) = (settings.radius_mm, settings.target_inset_mm);
-    if settings.min_episode_share <= 0.0 {
-        return triangles_near(surface, &episodes.concat(), radius, inset);
-    }
-    let mut count = vec![0_usize; surface.triangles.len()];
-    for tips in episodes {
-        for t in triangles_near(surface, tips, radius, inset) {
+    episodes
+        .iter()
+        .map(|tips| triangles_near(surface, tips, radius, inset))
+        .collect()
+}
+
+/// The triangles (ascending) that at least `min_episode_share` of the episodes reached,
+/// given each episode's triangles, of a wall of `triangles` triangles (a share of 0: at
+/// least one episode; see the module docs).
+pub fn reached_by_share(
+    per_episode: &[Vec<u32>],
+    triangles: usize,
+    min_episode_share: f64,
+) -> Vec<u32> {
+    let mut count = vec![0_usize; triangles];
+    for reached in per_episode {
+        for &t in reached {
             count[t as usize] += 1;
         }
     }
-    let need = ((settings.min_episode_share * episodes.len() as f64).ceil() as usize).max(1);
+    let need = ((min_episode_share.max(0.0) * per_episode.len() as f64).ceil() as usize).max(1);
     (0..count.len())
         .filter(|&t| count[t] >= need)
         .map(|t| t as u32)

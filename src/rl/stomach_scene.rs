@@ -16,7 +16,7 @@
 //! it (see [`super::shipped`]); `endonav reach` recomputes a cache.
 
 use super::RlError;
-use super::reach::{SweepSettings, WallTargets, reachable_triangles, sweep_tips};
+use super::reach::{SweepSettings, WallTargets, episode_triangles, reached_by_share, sweep_tips};
 use super::shipped::STOMACH_FILES;
 use crate::sim::contact::Obstacle;
 use crate::sim::model::RobotModel;
@@ -137,6 +137,10 @@ pub struct Coverage {
     pub steps: usize,
     /// Reachable share of the wall's area from that prefix.
     pub share_of_wall: f64,
+    /// The share that any one of the prefix's episodes reached (the `stomach` task's rule):
+    /// beside `share_of_wall`, it shows what the 1 % threshold of `stomach-deep` settles.
+    #[serde(default)]
+    pub any_visit_share: f64,
 }
 
 const REACH_FORMAT: &str = "endonav-reach-1";
@@ -263,12 +267,14 @@ pub fn compute(
         WallTargets::new(wall.surface(), triangles, settings.target_inset_mm)
             .map_or(0.0, |t| t.share())
     };
-    let reachable = |prefix: &[Vec<[f64; 3]>]| {
-        let mut triangles = reachable_triangles(wall.surface(), prefix, settings);
+    let per_episode = episode_triangles(wall.surface(), &episodes, settings);
+    let walls = wall.surface().triangles.len();
+    let reachable = |prefix: &[Vec<u32>], min_share: f64| {
+        let mut triangles = reached_by_share(prefix, walls, min_share);
         triangles.retain(|&t| body_fits(&wall, t, settings.target_inset_mm));
         triangles
     };
-    let triangles = reachable(&episodes);
+    let triangles = reachable(&per_episode, settings.min_episode_share);
     if triangles.is_empty() {
         return Err(RlError::Settings(format!(
             "no wall triangle came within {} mm of the tip in a {}-step sweep; sweep longer (endonav reach --steps N)",
@@ -276,11 +282,12 @@ pub fn compute(
         )));
     }
     let coverage = [8, 4, 2, 1]
-        .map(|d| &episodes[..episodes.len().div_ceil(d)])
+        .map(|d| episodes.len().div_ceil(d))
         .into_iter()
-        .map(|prefix| Coverage {
-            steps: prefix.iter().map(Vec::len).sum(),
-            share_of_wall: share(&reachable(prefix)),
+        .map(|n| Coverage {
+            steps: episodes[..n].iter().map(Vec::len).sum(),
+            share_of_wall: share(&reachable(&per_episode[..n], settings.min_episode_share)),
+            any_visit_share: share(&reachable(&per_episode[..n], 0.0)),
         })
         .collect();
     Ok(ReachCache {
