@@ -215,15 +215,28 @@ fn headless_autotest(script: &str, name: &str) -> (std::path::PathBuf, serde_jso
     (dir, serde_json::from_str(&text).unwrap())
 }
 
+/// The autotest log's first entry whose instruction starts with `prefix`.
+fn log_entry<'a>(log: &'a [serde_json::Value], prefix: &str) -> &'a serde_json::Value {
+    log.iter()
+        .find(|e| e["instruction"].as_str().unwrap().starts_with(prefix))
+        .unwrap_or_else(|| panic!("no log entry for {prefix}"))
+}
+
+/// How far (mm) an entry's target is from `point`.
+fn target_miss_mm(entry: &serde_json::Value, point: [f64; 3]) -> f64 {
+    point
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (entry["target_mm"][i].as_f64().unwrap() - p).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 #[test]
 fn the_headless_app_runs_the_autotest_script_with_every_effect() {
     let (dir, report) = headless_autotest("tests/autotest/smoke.txt", "autotest");
     let log = report["log"].as_array().unwrap();
-    let after = |prefix: &str| {
-        log.iter()
-            .find(|e| e["instruction"].as_str().unwrap().starts_with(prefix))
-            .unwrap_or_else(|| panic!("no log entry for {prefix}"))
-    };
+    let after = |prefix: &str| log_entry(log, prefix);
     // Holding W (tendon 1, at -y) bends the tip toward -y.
     let tip_y = after("hold W")["tip_mm"][1].as_f64().unwrap();
     assert!(tip_y < -10.0, "tip y after holding W: {tip_y}");
@@ -255,6 +268,37 @@ fn the_headless_app_runs_the_autotest_script_with_every_effect() {
 }
 
 #[test]
+fn a_click_in_the_deep_stomach_scene_sets_a_target_off_the_wall_that_its_policy_approaches() {
+    let (dir, report) = headless_autotest("tests/autotest/stomach-deep.txt", "autotest-deep");
+    let log = report["log"].as_array().unwrap();
+    let at = |prefix: &str| log_entry(log, prefix);
+    let clicked = at("click-point");
+    assert_eq!(clicked["scene"], "stomach-deep");
+    assert!(
+        clicked["status"]
+            .as_str()
+            .unwrap()
+            .contains("pi3-stomach-deep"),
+        "{clicked}"
+    );
+    // The target is the reachable triangle nearest the click, moved R + 1 = 6.9 mm inward
+    // along its normal: 6.9 mm from the clicked wall point, give or take the distance to
+    // that triangle's centre, within one edge of the wall mesh (median 2.2 mm).
+    let off_wall = target_miss_mm(clicked, [-45.48, 7.55, -189.31]);
+    assert!(
+        (off_wall - 6.9).abs() < 2.2,
+        "the target is {off_wall} mm from the clicked wall point"
+    );
+    let reached = at("wait-policy");
+    assert_eq!(reached["policy_running"], false, "{reached}");
+    assert!(
+        reached["distance_mm"].as_f64().unwrap() < clicked["distance_mm"].as_f64().unwrap(),
+        "the policy did not approach the target: {clicked} → {reached}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn the_browser_autotest_script_has_its_effects_in_the_headless_app_too() {
     // web/test.sh runs web/autotest.txt in Chromium and checks these effects there; the
     // same script runs here natively, so a change that breaks it fails without a browser.
@@ -272,12 +316,7 @@ fn the_browser_autotest_script_has_its_effects_in_the_headless_app_too() {
     assert!(num(at("bench 300"), "bench_steps_per_s") > 30.0);
     let clicked = at("click-point 10.71,-33.84,-133.21");
     assert_eq!(clicked["scene"], "stomach");
-    let miss: f64 = [10.71, -33.84, -133.21]
-        .iter()
-        .enumerate()
-        .map(|(i, p)| (clicked["target_mm"][i].as_f64().unwrap() - p).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let miss = target_miss_mm(clicked, [10.71, -33.84, -133.21]);
     assert!(
         miss < 3.0,
         "the click's target is {miss} mm from the wall point"

@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! size 1280 800          window size (headless; first line only)
-//! scene stomach          free-cylinder, free-sphere or stomach
+//! scene stomach          free-cylinder, free-sphere, stomach or stomach-deep
 //! mode policy            teleop, policy or training
 //! view cut               surface, tets or cut
 //! hold Q 30              hold keys (Q, or Q+ArrowUp) for 30 frames

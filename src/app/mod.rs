@@ -9,8 +9,9 @@
 //!
 //! # The app
 //!
-//! `cargo run --release` opens one window; `--scene free-sphere` or `--scene stomach` (and
-//! `--stomach PATH` for your own wall) open another scene first. One frame loop
+//! `cargo run --release` opens one window; `--scene free-sphere`, `--scene stomach` or
+//! `--scene stomach-deep` (the winnable stomach task of [`crate::rl::stomach_deep`], its π3
+//! built in; `--stomach PATH` for your own wall) open another scene first. One frame loop
 //! (`src/app/core/`, `AppCore::frame`) owns everything: each frame it applies the keys and
 //! clicks, advances the simulation by the control steps the elapsed time calls for (1/30 s
 //! each, times the speed), advances the PPO trainer within a per-frame time budget, and draws.

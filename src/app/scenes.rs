@@ -1,6 +1,7 @@
-//! The app's three scenes and what each loads on start: the environment (the same
+//! The app's four scenes and what each loads on start: the environment (the same
 //! [`NavEnv`] the headless commands build), its drawable statics and the shipped policy
-//! (free-cylinder π1, free-sphere π2, stomach π3).
+//! (free-cylinder π1, free-sphere π2, stomach π3 and stomach-deep its π3,
+//! [`crate::rl::stomach_deep`]).
 //!
 //! The shipped policies come from [`shipped`] (built into the desktop binary, fetched by
 //! the page: [`files_of`] names what a scene needs), so the app can drive clicked targets
@@ -37,11 +38,11 @@ pub fn files_of(kind: Task) -> Vec<String> {
     let mut files: Vec<String> = kind
         .shipped_policy()
         .into_iter()
-        .chain((kind != Task::Stomach).then_some("fig8-free-circle"))
+        .chain((!kind.is_stomach()).then_some("fig8-free-circle"))
         .flat_map(shipped::policy_files)
         .collect();
-    if kind == Task::Stomach {
-        files.extend(shipped::STOMACH_FILES.map(String::from));
+    if let Some(task) = kind.stomach_task() {
+        files.extend(task.shipped_files().map(String::from));
     }
     files
 }
@@ -61,7 +62,7 @@ pub fn assets_dir() -> PathBuf {
 /// missing policy is not an error (teleoperation still works), a bad scene is.
 pub fn load(kind: Task, stomach: Option<&Path>) -> Result<LoadedScene, AppError> {
     let tolerance = kind.default_tolerance_mm().unwrap_or(5.0);
-    let stomach = stomach.filter(|_| kind == Task::Stomach);
+    let stomach = stomach.filter(|_| kind.is_stomach());
     let mut env = nav_env(kind, tolerance, stomach)?;
     env.reset(0);
     let statics = SceneStatics::new(env.world(), Some(env.region()));
@@ -69,7 +70,7 @@ pub fn load(kind: Task, stomach: Option<&Path>) -> Result<LoadedScene, AppError>
         Ok((p, source)) => (Some(p), source),
         Err(e) => (None, format!("no policy: {e}")),
     };
-    let circle_policy = (kind != Task::Stomach)
+    let circle_policy = (!kind.is_stomach())
         .then(|| shipped_policy(Task::FreeCircle).ok().map(|(p, _)| p))
         .flatten();
     Ok(LoadedScene {

@@ -46,10 +46,10 @@ pub struct AppArgs {
     /// Run the autotest without a window (offscreen rendering).
     #[arg(long, requires = "autotest")]
     pub headless: bool,
-    /// Scene the app opens: free-cylinder, free-sphere or stomach.
+    /// Scene the app opens: free-cylinder, free-sphere, stomach or stomach-deep.
     #[arg(long, value_parser = Task::parse_scene, default_value = "free-cylinder")]
     pub scene: Task,
-    /// A stomach wall (OBJ or STL, mm) for the stomach scene instead of the shipped one.
+    /// A stomach wall (OBJ or STL, mm) for the stomach scenes instead of the shipped one.
     #[arg(long)]
     pub stomach: Option<PathBuf>,
 }

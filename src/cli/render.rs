@@ -20,13 +20,13 @@ use std::path::PathBuf;
 /// Options of `endonav render`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RenderArgs {
-    /// Scene: free-cylinder, free-sphere or stomach.
+    /// Scene: free-cylinder, free-sphere, stomach or stomach-deep.
     #[arg(long, value_parser = Task::parse_scene, default_value = "free-cylinder")]
     pub scene: Task,
     /// The world and its ramp (without `--target`).
     #[command(flatten)]
     pub world: WorldArgs,
-    /// A stomach wall (OBJ or STL, mm) for the stomach scene.
+    /// A stomach wall (OBJ or STL, mm) for the stomach scenes.
     #[arg(long)]
     pub stomach: Option<PathBuf>,
     /// Policy folder that drives to --target (default: the scene's shipped policy).
@@ -84,9 +84,9 @@ pub fn run(args: &RenderArgs) -> Result<String, CliError> {
             "--ui needs at least 640×400 pixels (the side panel alone is 270 wide)",
         ));
     }
-    if args.stomach.is_some() && args.scene != Task::Stomach {
+    if args.stomach.is_some() && !args.scene.is_stomach() {
         return Err(CliError::input(format!(
-            "--stomach only applies to --scene stomach, not {}",
+            "--stomach only applies to --scene stomach or stomach-deep, not {}",
             args.scene.name()
         )));
     }

@@ -57,6 +57,8 @@ static BUILT_IN: &[(&str, &[u8])] = built_in!(
     "policies/pi2-free-sphere/model.bpk",
     "policies/pi3-stomach-retrained/policy.json",
     "policies/pi3-stomach-retrained/model.bpk",
+    "policies/pi3-stomach-deep/policy.json",
+    "policies/pi3-stomach-deep/model.bpk",
     "policies/fig8-free-circle/policy.json",
     "policies/fig8-free-circle/model.bpk",
 );
@@ -101,6 +103,7 @@ mod tests {
             Task::FreeCylinder,
             Task::FreeSphere,
             Task::Stomach,
+            Task::StomachDeep,
             Task::FreeCircle,
         ];
         for name in tasks.iter().filter_map(|t| t.shipped_policy()) {

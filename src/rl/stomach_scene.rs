@@ -99,11 +99,17 @@ impl StomachTask {
 
     /// The shipped stomach's reachable-wall cache for this task.
     pub fn shipped_reach(self) -> Result<&'static str, RlError> {
-        let file = match self {
+        super::shipped::text(self.shipped_files()[1]).map_err(RlError::ShippedStomach)
+    }
+
+    /// The shipped wall and this task's reachable-wall cache, by their paths under
+    /// `assets/` (what the page fetches before it opens the scene).
+    pub fn shipped_files(self) -> [&'static str; 2] {
+        let reach = match self {
             Self::Upper => STOMACH_FILES[1],
             Self::Deep => super::shipped::STOMACH_DEEP_REACH,
         };
-        super::shipped::text(file).map_err(RlError::ShippedStomach)
+        [STOMACH_FILES[0], reach]
     }
 }
 /// Where the shipped stomach lives in the repository.

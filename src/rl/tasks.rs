@@ -36,7 +36,12 @@ pub const TASK_NAMES: &str =
 
 impl Task {
     /// The navigation tasks, which are also the app's scenes, in the selector's order.
-    pub const NAVIGATION: [Task; 3] = [Self::FreeCylinder, Self::FreeSphere, Self::Stomach];
+    pub const NAVIGATION: [Task; 4] = [
+        Self::FreeCylinder,
+        Self::FreeSphere,
+        Self::Stomach,
+        Self::StomachDeep,
+    ];
 
     /// Parses a `--env` value.
     pub fn parse(s: &str) -> Result<Self, String> {
@@ -63,6 +68,11 @@ impl Task {
             Self::StomachDeep => "stomach-deep",
             Self::Pendulum => "pendulum",
         }
+    }
+
+    /// Whether the task has the stomach's wall (E_s or `stomach-deep`).
+    pub fn is_stomach(self) -> bool {
+        self.stomach_task().is_some()
     }
 
     /// The stomach task of a task with a wall.
@@ -95,7 +105,9 @@ impl Task {
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| {
-                format!("unknown scene '{s}' (expected free-cylinder, free-sphere or stomach)")
+                format!(
+                    "unknown scene '{s}' (expected free-cylinder, free-sphere, stomach or stomach-deep)"
+                )
             })
     }
 
@@ -131,7 +143,8 @@ impl Task {
             Self::FreeSphere => Some("pi2-free-sphere"),
             Self::FreeCircle => Some("fig8-free-circle"),
             Self::Stomach => Some("pi3-stomach-retrained"),
-            Self::StomachDeep | Self::Pendulum => None,
+            Self::StomachDeep => Some("pi3-stomach-deep"),
+            Self::Pendulum => None,
         }
     }
 }

@@ -7,7 +7,7 @@
 use super::framing::pick;
 use super::{AppCore, FrameInput, HeldKeys, Mode, PolicyRun, RouteKind, TRAIL_LEN};
 use crate::app::error::AppError;
-use crate::rl::{StepResult, Task};
+use crate::rl::StepResult;
 use web_time::Instant;
 
 /// Most control steps one frame runs (a slow frame does not snowball).
@@ -237,7 +237,7 @@ impl AppCore {
 
     /// Starts the Fig. 8 circle: the policy drives to each of its points in turn.
     pub(super) fn circle(&mut self) -> Result<(), AppError> {
-        if self.scene.kind == Task::Stomach {
+        if self.scene.kind.is_stomach() {
             return Err(AppError::Refused(
                 "the Fig. 8 circle is a free-space task: open free-cylinder or free-sphere".into(),
             ));

@@ -93,7 +93,7 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--envs", type=int, default=8)
     p.add_argument("--threads", type=int, default=0, help="simulator threads (0: all cores)")
-    p.add_argument("--env", default="free-cylinder", help="free-cylinder, free-sphere or stomach")
+    p.add_argument("--env", default="free-cylinder", help="free-cylinder, free-sphere, stomach or stomach-deep")
     p.add_argument("--tolerance-mm", type=float, default=None)
     p.add_argument("--learning-rate", type=float, default=3e-4, help="annealed linearly to 0")
     a = p.parse_args()
