@@ -5,14 +5,16 @@
 use super::CliError;
 use super::charts;
 use super::eval::plot_eval;
-use crate::rl::metrics::read_csv;
+use crate::rl::metrics::{UpdateMetrics, join_chain, late_success_percent, read_csv};
 use crate::util::write_atomically;
 use std::path::{Path, PathBuf};
 
 /// Options of `endonav plot`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct PlotArgs {
-    /// metrics.csv of a run, or LABEL=CSV,LABEL=CSV for several runs in one figure.
+    /// metrics.csv of a run, or LABEL=CSV,LABEL=CSV for several runs in one figure; CSV+CSV
+    /// joins a chain of runs (each started from the one before) into one curve. Prints each
+    /// run's training success over the last tenth of its updates and the tenth before.
     #[arg(long)]
     pub metrics: Option<String>,
     /// PNG to write (with --metrics or --compare).
@@ -96,17 +98,54 @@ pub fn compare_evals(evals: &[(String, PathBuf)], out: &Path) -> Result<String, 
     Ok(table)
 }
 
-/// Training curves of the runs in "CSV" or "LABEL=CSV,LABEL=CSV", in one figure.
-fn training_curves(metrics: &str, out: &Path) -> Result<(), CliError> {
+/// Training curves of the runs in "CSV" or "LABEL=CSV,LABEL=CSV", in one figure; a run
+/// given as CSV+CSV is a chain, drawn as one curve. Returns, for each run, its training
+/// success over the last tenth of its updates and the tenth before.
+fn training_curves(metrics: &str, out: &Path) -> Result<String, CliError> {
     let runs = labelled_paths(metrics)
         .into_iter()
-        .map(|(label, path)| Ok((label, read_csv(&path)?)))
+        .map(|(label, path)| Ok((label, read_chain(&path)?)))
         .collect::<Result<Vec<_>, CliError>>()?;
     let refs: Vec<(&str, &[_])> = runs
         .iter()
         .map(|(label, rows)| (label.as_str(), rows.as_slice()))
         .collect();
-    charts::training_curves(&refs, out)
+    charts::training_curves(&refs, out)?;
+    Ok(runs
+        .iter()
+        .map(|(label, rows)| late_success_line(label, rows))
+        .collect())
+}
+
+/// A run's metrics; a path that is no file but CSV+CSV+... is a chain of runs, joined.
+fn read_chain(path: &Path) -> Result<Vec<UpdateMetrics>, CliError> {
+    if path.is_file() {
+        return Ok(read_csv(path)?);
+    }
+    let runs = path
+        .to_string_lossy()
+        .split('+')
+        .map(|part| read_csv(Path::new(part)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(join_chain(runs))
+}
+
+/// "LABEL: training success A % over the tenth of steps before the last, B % over the
+/// last (+C points)", the issue's convergence measure.
+fn late_success_line(label: &str, rows: &[UpdateMetrics]) -> String {
+    let name = if label.is_empty() { "run" } else { label };
+    match late_success_percent(rows) {
+        Some([before, last]) => format!(
+            "{name}: {} updates, training success {before:.1} % over the tenth before the last, \
+             {last:.1} % over the last ({:+.1} points)\n",
+            rows.len(),
+            last - before
+        ),
+        None => format!(
+            "{name}: {} updates, too few to judge convergence\n",
+            rows.len()
+        ),
+    }
 }
 
 /// Runs `endonav plot`.
@@ -119,8 +158,8 @@ pub fn run(args: &PlotArgs) -> Result<String, CliError> {
     } = args;
     match (metrics, out, eval, compare) {
         (Some(m), Some(o), None, None) => {
-            training_curves(m, o)?;
-            Ok(format!("wrote {}", o.display()))
+            let convergence = training_curves(m, o)?;
+            Ok(format!("wrote {}\n{}", o.display(), convergence.trim_end()))
         }
         (None, None, Some(dir), None) => {
             plot_eval(dir)?;

@@ -267,6 +267,49 @@ pub fn read_csv(path: &Path) -> Result<Vec<UpdateMetrics>, RlError> {
         .collect()
 }
 
+/// The runs of a chain, each started from the one before (`--init-from`), as one run:
+/// each later run's update, step, episode and time counters go on from the last row of
+/// the run before it.
+pub fn join_chain(runs: Vec<Vec<UpdateMetrics>>) -> Vec<UpdateMetrics> {
+    let mut joined: Vec<UpdateMetrics> = Vec::new();
+    for run in runs {
+        let last = joined.last().cloned().unwrap_or_default();
+        joined.extend(run.into_iter().map(|row| UpdateMetrics {
+            update: last.update + row.update,
+            global_step: last.global_step + row.global_step,
+            episodes: last.episodes + row.episodes,
+            wall_s: last.wall_s + row.wall_s,
+            ..row
+        }));
+    }
+    joined
+}
+
+/// Training success at the end of a run: the share of episodes that succeeded (in %)
+/// over the tenth of the updates before the last tenth, and over the last tenth. "Converged"
+/// in the issue "Policies retrained" is the second less than 2 points above the first.
+/// `None` for a run of fewer than 20 updates or a window where no episode ended.
+pub fn late_success_percent(rows: &[UpdateMetrics]) -> Option<[f64; 2]> {
+    if rows.len() < 20 {
+        return None;
+    }
+    let window = (rows.len() as f64 / 10.0).round() as usize;
+    let share = |from: usize, to: usize| {
+        let (mut episodes, mut successes) = (0.0, 0.0);
+        for k in from..to {
+            let before = if k == 0 { 0 } else { rows[k - 1].episodes };
+            let ended = rows[k].episodes.saturating_sub(before) as f64;
+            if ended > 0.0 && rows[k].success_rate.is_finite() {
+                episodes += ended;
+                successes += ended * rows[k].success_rate;
+            }
+        }
+        (episodes > 0.0).then(|| 100.0 * successes / episodes)
+    };
+    let n = rows.len();
+    Some([share(n - 2 * window, n - window)?, share(n - window, n)?])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,5 +345,42 @@ mod tests {
         assert_eq!(back[0].episodic_return, row.episodic_return);
         assert_eq!(back[0].approx_kl, 1e-14);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Rows of a run with `episodes` ended in each update, succeeding at `rates`.
+    fn run_of(rates: &[f64], episodes: u64) -> Vec<UpdateMetrics> {
+        (1..=rates.len() as u64)
+            .map(|k| UpdateMetrics {
+                update: k,
+                global_step: 2048 * k,
+                episodes: episodes * k,
+                wall_s: k as f64,
+                success_rate: rates[k as usize - 1],
+                ..UpdateMetrics::default()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_chain_counts_on_from_the_run_before_it() {
+        let joined = join_chain(vec![run_of(&[0.1, 0.2], 10), run_of(&[0.3], 5)]);
+        let last = joined.last().unwrap();
+        assert_eq!(
+            (last.update, last.global_step, last.episodes),
+            (3, 6144, 25)
+        );
+        assert_eq!((last.wall_s, last.success_rate), (3.0, 0.3));
+    }
+
+    #[test]
+    fn late_success_weighs_each_update_by_the_episodes_that_ended_in_it() {
+        // 20 updates, two to a tenth: the 17th and 18th succeed in 50 % of 10 episodes,
+        // the 19th in all of 10 and the 20th in none of 30, so 10 of the last 40.
+        let mut rows = run_of(&[0.5; 20], 10);
+        rows[18].success_rate = 1.0;
+        rows[19].episodes = rows[18].episodes + 30;
+        rows[19].success_rate = 0.0;
+        assert_eq!(late_success_percent(&rows), Some([50.0, 25.0]));
+        assert_eq!(late_success_percent(&rows[..19]), None);
     }
 }
