@@ -5,7 +5,7 @@
 use super::CliError;
 use super::charts;
 use super::eval::plot_eval;
-use crate::rl::metrics::{UpdateMetrics, join_chain, late_success_percent, read_csv};
+use crate::rl::metrics::{UpdateMetrics, join_chain, late_success, read_csv};
 use crate::util::write_atomically;
 use std::path::{Path, PathBuf};
 
@@ -130,16 +130,19 @@ fn read_chain(path: &Path) -> Result<Vec<UpdateMetrics>, CliError> {
     Ok(join_chain(runs))
 }
 
-/// "LABEL: training success A % over the tenth of steps before the last, B % over the
-/// last (+C points)", the issue's convergence measure.
+/// "LABEL: training success A % over the tenth of the updates before the last, B % over
+/// the last (+C ± SE points)", the issue's convergence measure.
 fn late_success_line(label: &str, rows: &[UpdateMetrics]) -> String {
     let name = if label.is_empty() { "run" } else { label };
-    match late_success_percent(rows) {
-        Some([before, last]) => format!(
-            "{name}: {} updates, training success {before:.1} % over the tenth before the last, \
-             {last:.1} % over the last ({:+.1} points)\n",
+    match late_success(rows) {
+        Some(late) => format!(
+            "{name}: {} updates, training success {:.1} % over the tenth before the last, \
+             {:.1} % over the last ({:+.1} ± {:.1} points)\n",
             rows.len(),
-            last - before
+            late.before_percent,
+            late.last_percent,
+            late.last_percent - late.before_percent,
+            late.standard_error_points
         ),
         None => format!(
             "{name}: {} updates, too few to judge convergence\n",

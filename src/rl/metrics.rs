@@ -285,15 +285,28 @@ pub fn join_chain(runs: Vec<Vec<UpdateMetrics>>) -> Vec<UpdateMetrics> {
     joined
 }
 
-/// Training success at the end of a run: the share of episodes that succeeded (in %)
-/// over the tenth of the updates before the last tenth, and over the last tenth. "Converged"
-/// in the issue "Policies retrained" is the second less than 2 points above the first.
-/// `None` for a run of fewer than 20 updates or a window where no episode ended.
-pub fn late_success_percent(rows: &[UpdateMetrics]) -> Option<[f64; 2]> {
+/// Training success at the end of a run: the share of episodes that succeeded over the
+/// tenth of the updates before the last tenth, and over the last tenth. "Converged" in the
+/// issue "Policies retrained" is the second less than 2 points above the first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LateSuccess {
+    /// Success (%) over the tenth of the updates before the last tenth.
+    pub before_percent: f64,
+    /// Success (%) over the last tenth.
+    pub last_percent: f64,
+    /// The standard error (points) of their difference, each window's episodes taken as
+    /// independent trials: √(p₁(1 − p₁)/n₁ + p₂(1 − p₂)/n₂).
+    pub standard_error_points: f64,
+}
+
+/// [`LateSuccess`] of a run; `None` for a run of fewer than 20 updates or a window where
+/// no episode ended.
+pub fn late_success(rows: &[UpdateMetrics]) -> Option<LateSuccess> {
     if rows.len() < 20 {
         return None;
     }
     let window = (rows.len() as f64 / 10.0).round() as usize;
+    // (success share, episodes) over updates from..to.
     let share = |from: usize, to: usize| {
         let (mut episodes, mut successes) = (0.0, 0.0);
         for k in from..to {
@@ -304,10 +317,16 @@ pub fn late_success_percent(rows: &[UpdateMetrics]) -> Option<[f64; 2]> {
                 successes += ended * rows[k].success_rate;
             }
         }
-        (episodes > 0.0).then(|| 100.0 * successes / episodes)
+        (episodes > 0.0).then(|| (successes / episodes, episodes))
     };
     let n = rows.len();
-    Some([share(n - 2 * window, n - window)?, share(n - window, n)?])
+    let (p1, n1) = share(n - 2 * window, n - window)?;
+    let (p2, n2) = share(n - window, n)?;
+    Some(LateSuccess {
+        before_percent: 100.0 * p1,
+        last_percent: 100.0 * p2,
+        standard_error_points: 100.0 * (p1 * (1.0 - p1) / n1 + p2 * (1.0 - p2) / n2).sqrt(),
+    })
 }
 
 #[cfg(test)]
@@ -380,7 +399,10 @@ mod tests {
         rows[18].success_rate = 1.0;
         rows[19].episodes = rows[18].episodes + 30;
         rows[19].success_rate = 0.0;
-        assert_eq!(late_success_percent(&rows), Some([50.0, 25.0]));
-        assert_eq!(late_success_percent(&rows[..19]), None);
+        let late = late_success(&rows).unwrap();
+        assert_eq!([late.before_percent, late.last_percent], [50.0, 25.0]);
+        let se = (0.25 / 20.0 + 0.1875 / 40.0_f64).sqrt();
+        assert!((late.standard_error_points - 100.0 * se).abs() < 1e-9);
+        assert_eq!(late_success(&rows[..19]), None);
     }
 }
