@@ -1,6 +1,6 @@
 //! The stomach task that can be won, `--env stomach-deep` (issue "Policies retrained",
-//! point 4): what it changes from E_s, its reachable wall, and the first policies trained
-//! on it, each with the command that made it and the figures it gave.
+//! point 4): what it changes from E_s, its reachable wall, and the policies trained on it,
+//! each with the command that made it and the figures it gave.
 //!
 //! # Why E_s could not be won at small tolerances
 //!
@@ -60,24 +60,21 @@
 //! ```
 //!
 //! They ship as `assets/policies/pi3-stomach-deep` and `assets/policies/pi4-stomach-deep`
-//! (`tests/reproduce.rs` reruns their first 2 updates); they are not built into the app,
-//! whose stomach scene stays E_s with the shipped π3. Use them with `--policy`.
+//! (`tests/reproduce.rs` reruns their first 2 updates), and each was trained on from there
+//! (the next section). Training success at 5 mm (stochastic, by episodes) over the tenth of
+//! the updates before the last and over the last, as `endonav plot --metrics` prints it:
 //!
-//! **π3** (π2 retrained, seed 5): 24 min 39 s. Training success at 5 mm (stochastic, by
-//! episodes) 63.2 % over the first 10 updates, since π2 already reaches most targets off
-//! the wall, 94.3 % over updates 198–221 and 96.2 % over the last 24 (the last 10 % of the
-//! steps): +1.9 points, under the 2 points the issue takes as converged. No simulation
-//! error. Curves: `assets/policies/pi3-stomach-deep/training.png`.
+//! - **π3** (π2 retrained, seed 5): 24 min 39 s. 63.2 % over the first 10 updates, since
+//!   π2 already reaches most targets off the wall; then 94.4 % and 96.0 % (+1.7 ± 0.9
+//!   points), under the 2 points the issue takes as converged.
+//! - **π4** (from scratch, seed 6): 27 min 16 s. 1.9 % over the first 10 updates; then
+//!   72.1 % and 76.8 % (+4.7 ± 2.3 points): **not converged** at 500 k steps.
 //!
-//! **π4** (from scratch, seed 6): 27 min 16 s. Training success 1.9 % over the first 10
-//! updates, 70.6 % over updates 198–221 and 77.3 % over the last 24: +6.7 points, so π4
-//! has **not converged** at 500 k steps, and the issue's "the same number of steps until
-//! converged" is not met: both want a longer run (the same command with a larger
-//! `--steps`), π4 until its success stops rising. No simulation error. Curves: `assets/policies/pi4-stomach-deep/training.png`.
+//! No simulation error in either. Curves: each folder's `training.png`.
 //!
 //! **On 300 fresh targets** of the deep task (seed 2026, noise 0, the build of `d5e17f8`;
 //! each tolerance its own episodes, so "within T" is the episode ending at T), with one
-//! standard error, √(p(1 − p)/300), beside each rate:
+//! standard error, √(p(1 − p)/300), beside each rate (the shipped pair trained on, below):
 //!
 //! ```sh
 //! endonav eval --policy assets/policies/pi3-stomach-deep --env stomach-deep --targets 300 --seed 2026 --noise 0 --tolerances 3,5,10,15,20 --tolerance-mm 3 --out assets/policies/pi3-stomach-deep/eval-stomach-deep
@@ -94,7 +91,8 @@
 //!
 //! The issue's pass (π3 ≥ 60 % within 5 mm and ≥ 95 % within 10 mm) holds: 95.3 and
 //! 97.3 %. The paper's ordering π3 > π4 holds at 3, 5 and 10 mm (seeds 5 and 6, the only
-//! ones run), π4 ahead at 15 and 20 mm; but π4 had not converged (above). No simulation
+//! ones run), π4 ahead at 15 and 20 mm; but π4 had not converged (above), so both were
+//! trained on (the next section). No simulation
 //! error. π2 and π3 keep off the wall on the way (a median 0 % of their steps touch it):
 //! with the targets off the wall there is no need to press on it; the contact solve stopped
 //! at its round cap in 3 of π3's 17 141 steps and 4 of π2's 35 143, at most 0.021 mm beyond
@@ -108,10 +106,65 @@
 //! cost bounds of "The simulator, faithful" (2× and 5×); 14 of 4096 steps unsure, 3 over the
 //! penetration bound (0.073 mm at most).
 //!
-//! Figures: `assets/figures/fig7f-stomach-deep.png` (success against tolerance, the three
-//! policies) and `assets/figures/stomach-deep-training.png` (π3 and π4 training):
+//! # Trained on to 1 M steps: the shipped pair
+//!
+//! From the clean tree of commit `ca2b173`, each policy above trained on for another
+//! 500 000 steps, on 2 threads, one after the other (π4 35 min 21 s, π3 53 min 1 s, both
+//! slowed by builds beside them):
 //!
 //! ```sh
-//! endonav plot --compare "pi2 free space=assets/policies/pi2-free-sphere/eval-stomach-deep,pi3 retrained=assets/policies/pi3-stomach-deep/eval-stomach-deep,pi4 direct=assets/policies/pi4-stomach-deep/eval-stomach-deep" --out assets/figures/fig7f-stomach-deep.png
-//! endonav plot --metrics "pi3 retrained from pi2=assets/policies/pi3-stomach-deep/metrics.csv,pi4 trained directly=assets/policies/pi4-stomach-deep/metrics.csv" --out assets/figures/stomach-deep-training.png
+//! endonav train --env stomach-deep --init-from assets/policies/pi4-stomach-deep --config assets/configs/navigation.toml --steps 500000 --seed 8 --out runs/pi4-deep-1m
+//! endonav train --env stomach-deep --init-from assets/policies/pi3-stomach-deep --config assets/configs/navigation.toml --steps 500000 --seed 7 --out runs/pi3-deep-1m
+//! ```
+//!
+//! `--init-from` carries the weights and the observation and reward statistics; the
+//! optimiser starts afresh and the learning rate anneals again from 3·10⁻⁴ (the checkpoints
+//! `--resume` would have continued stayed in the first runs' folders, which did not ship).
+//! So each policy had 1 003 520 steps (490 updates) in all, π3 after π2, π4 from scratch:
+//! the issue's "same number of steps". They ship as `assets/policies/pi3-stomach-deep-1m`
+//! and `assets/policies/pi4-stomach-deep-1m` (`tests/reproduce.rs` reruns their first 2
+//! updates from the committed first-run policies), and the 1 M π3 is the app's
+//! `stomach-deep` scene policy, built in and fetched by the page.
+//!
+//! The two chains drawn as one curve each, with the convergence figures printed:
+//!
+//! ```sh
+//! endonav plot --metrics "pi3 retrained from pi2=assets/policies/pi3-stomach-deep/metrics.csv+assets/policies/pi3-stomach-deep-1m/metrics.csv,pi4 trained directly=assets/policies/pi4-stomach-deep/metrics.csv+assets/policies/pi4-stomach-deep-1m/metrics.csv" --out assets/figures/stomach-deep-training.png
+//! ```
+//!
+//! - **π3**: 94.7 % over the tenth of the updates before the last, 95.1 % over the last
+//!   (+0.3 ± 0.7 points): **converged**.
+//! - **π4**: 91.6 % and 93.8 % (+2.2 ± 0.9 points): 0.2 points above the issue's 2, well
+//!   within the windows' sampling error (each about 800 episodes), but not under it; its
+//!   curve (`assets/figures/stomach-deep-training.png`) is still creeping up, toward π3's
+//!   level, by about 2 points per 100 k steps.
+//!
+//! No simulation error in either. On the same 300 targets as above (seed 2026, noise 0,
+//! the build of `ca2b173`; `--out` each folder's `eval-stomach-deep`):
+//!
+//! ```sh
+//! endonav eval --policy assets/policies/pi3-stomach-deep-1m --env stomach-deep --targets 300 --seed 2026 --noise 0 --tolerances 3,5,10,15,20 --tolerance-mm 3 --out assets/policies/pi3-stomach-deep-1m/eval-stomach-deep
+//! endonav eval --policy assets/policies/pi4-stomach-deep-1m --env stomach-deep --targets 300 --seed 2026 --noise 0 --tolerances 3,5,10,15,20 --tolerance-mm 3 --out assets/policies/pi4-stomach-deep-1m/eval-stomach-deep
+//! ```
+//!
+//! | success within | 3 mm | 5 mm | 10 mm | 15 mm | 20 mm | median final (3 mm episodes) |
+//! |---|---|---|---|---|---|---|
+//! | π2 (free space, above) | 15.3 ± 2.1 % | 43.3 ± 2.9 % | 89.3 ± 1.8 % | 96.7 ± 1.0 % | 98.3 ± 0.7 % | 17.0 mm |
+//! | **π3, 1 M steps** | **88.3 ± 1.9 %** | **96.3 ± 1.1 %** | **99.7 ± 0.3 %** | 99.7 ± 0.3 % | 100.0 % | 2.68 mm |
+//! | π4, 1 M steps | 77.0 ± 2.4 % | 96.7 ± 1.0 % | 100.0 % | 100.0 % | 100.0 % | 2.84 mm |
+//!
+//! The issue's pass holds for π3 (96.3 % within 5 mm, 99.7 % within 10 mm; the 500 k π3
+//! had 95.3 and 97.3 %), and π4 passes it too. The paper's ordering π3 > π4 holds at 3 mm
+//! (88.3 against 77.0 %, seeds 5 then 7 and 6 then 8, the only ones run); at 5 mm and above
+//! the two are level within a standard error. π3 keeps off the wall (a median 0 % of its
+//! steps touching, 10 of 16 585 steps at the contact solve's round cap, at most 0.039 mm
+//! beyond the wall). π4 has learnt to lean on it less (a median 5.5 % of its steps in
+//! contact, from 44 %), but where it presses the solver is still less sure: 42 of its 19 618
+//! steps at the round cap, 8 of them with a node more than the 0.05 mm bound beyond the wall
+//! (0.125 mm at most).
+//!
+//! Success against tolerance of π2 and the 1 M π3 and π4, `assets/figures/fig7f-stomach-deep.png`:
+//!
+//! ```sh
+//! endonav plot --compare "pi2 free space=assets/policies/pi2-free-sphere/eval-stomach-deep,pi3 retrained=assets/policies/pi3-stomach-deep-1m/eval-stomach-deep,pi4 direct=assets/policies/pi4-stomach-deep-1m/eval-stomach-deep" --out assets/figures/fig7f-stomach-deep.png
 //! ```
