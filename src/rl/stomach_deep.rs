@@ -41,12 +41,14 @@
 //! endonav reach --env stomach-deep --stomach assets/stomach/stomach.obj --plot assets/figures/stomach-deep-coverage.png
 //! ```
 //!
-//! From the clean tree of commit `f10da6d`, 400 000 steps, 19 min 18 s on 2 threads:
+//! From the clean tree of commit `f10da6d`, 400 000 steps, 19 min 18 s on 2 threads (swept
+//! again by the build of `23fec04`, 26 min beside other work: the same triangles):
 //! **12 128 of 35 144 triangles, 34.4 % of the wall's area** (E_s: 15.2 %). The share from
 //! the sweep's first 50 k, 100 k, 200 k and 400 k steps is 34.91, 34.11, 34.77 and
 //! 34.39 %: the last doubling changes the area by −1.07 % (it does not grow; the changes
-//! are sampling noise at the 1 % threshold). Figure: `assets/figures/stomach-deep-coverage.png`
-//! (its axis spans only 34.1–34.9 %). The cache ships as
+//! are sampling noise at the 1 % threshold). The union of every visit, by contrast, covers
+//! 48.8, 52.9, 57.6 and 60.4 % and still grows (+4.9 % of its area on the last doubling).
+//! Figure, both curves: `assets/figures/stomach-deep-coverage.png`. The cache ships as
 //! `assets/stomach/stomach.obj.reach-deep.json`.
 //!
 //! # π3 and π4 on `stomach-deep`
