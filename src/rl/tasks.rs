@@ -105,9 +105,8 @@ impl Task {
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| {
-                format!(
-                    "unknown scene '{s}' (expected free-cylinder, free-sphere, stomach or stomach-deep)"
-                )
+                let names = Self::NAVIGATION.map(Self::name).join(", ");
+                format!("unknown scene '{s}' (expected one of {names})")
             })
     }
 

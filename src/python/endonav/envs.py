@@ -15,10 +15,11 @@ class NavigationEnv(gym.Env):
     """The paper's navigation MDP on one simulated robot.
 
     Keyword arguments: ``task`` (free-cylinder, free-sphere, stomach or stomach-deep),
-    ``tolerance_mm`` (default: the task's, 3 / 20 / 5 mm), ``mesh`` (Gmsh MSH 4.1 robot, mm), ``stomach``
-    (OBJ or STL wall, mm), ``action_noise`` (the paper's disturbance, percent of the
-    action range, drawn per step from the episode's seed), ``max_steps`` (default 128),
-    ``render_mode`` (None or "rgb_array") and ``width``/``height`` of rendered frames.
+    ``tolerance_mm`` (default: the task's, 3 / 20 / 5 mm), ``mesh`` (Gmsh MSH 4.1 robot,
+    mm), ``stomach`` (OBJ or STL wall, mm), ``action_noise`` (the paper's disturbance,
+    percent of the action range, drawn per step from the episode's seed), ``max_steps``
+    (default 128), ``render_mode`` (None or "rgb_array") and ``width``/``height`` of
+    rendered frames.
 
     ``info`` holds ``distance_mm``, ``success``, the wall load (``wall_force_n``,
     ``wall_max_force_n``, ``wall_contacts``) and, when the simulation failed, ``error``:
