@@ -292,7 +292,12 @@ pub fn compute(
         .into_iter()
         .map(|n| Coverage {
             steps: episodes[..n].iter().map(Vec::len).sum(),
-            share_of_wall: share(&reachable(&per_episode[..n], settings.min_episode_share)),
+            // The whole sweep's set is `triangles`: filtering the wall again costs seconds.
+            share_of_wall: if n == episodes.len() {
+                share(&triangles)
+            } else {
+                share(&reachable(&per_episode[..n], settings.min_episode_share))
+            },
             any_visit_share: share(&reachable(&per_episode[..n], 0.0)),
         })
         .collect();
