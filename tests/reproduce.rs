@@ -97,6 +97,24 @@ fn the_deep_stomach_pi4_trained_on_to_1m_steps_reproduces_its_first_two_updates(
 }
 
 #[test]
+fn the_deep_stomach_pi3_trained_on_to_1_5m_steps_reproduces_its_first_two_updates() {
+    reproduces(
+        "π3 (stomach-deep, 1.5 M)",
+        "assets/policies/pi3-stomach-deep-1.5m",
+        "src/rl/stomach_deep.rs",
+    );
+}
+
+#[test]
+fn the_deep_stomach_pi4_trained_on_to_1_5m_steps_reproduces_its_first_two_updates() {
+    reproduces(
+        "π4 (stomach-deep, 1.5 M)",
+        "assets/policies/pi4-stomach-deep-1.5m",
+        "src/rl/stomach_deep.rs",
+    );
+}
+
+#[test]
 fn the_shipped_fig8_circle_policy_reproduces_its_first_two_updates() {
     reproduces("fig8", "assets/policies/fig8-free-circle", "src/rl/mod.rs");
 }

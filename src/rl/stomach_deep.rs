@@ -108,7 +108,7 @@
 //! cost bounds of "The simulator, faithful" (2× and 5×); 14 of 4096 steps unsure, 3 over the
 //! penetration bound (0.073 mm at most).
 //!
-//! # Trained on to 1 M steps: the shipped pair
+//! # Trained on to 1 M steps
 //!
 //! From the clean tree of commit `ca2b173`, each policy above trained on for another
 //! 500 000 steps, on 2 threads, one after the other (π4 35 min 21 s, π3 53 min 1 s, both
@@ -125,10 +125,11 @@
 //! So each policy had 1 003 520 steps (490 updates) in all, π3 after π2, π4 from scratch:
 //! the issue's "same number of steps". They ship as `assets/policies/pi3-stomach-deep-1m`
 //! and `assets/policies/pi4-stomach-deep-1m` (`tests/reproduce.rs` reruns their first 2
-//! updates from the committed first-run policies), and the 1 M π3 is the app's
-//! `stomach-deep` scene policy, built in and fetched by the page.
+//! updates from the committed first-run policies); the 1.5 M pair below supersedes them as
+//! the shipped pair.
 //!
-//! The two chains drawn as one curve each, with the convergence figures printed:
+//! The two chains drawn as one curve each, with the convergence figures printed (the
+//! figure is now drawn with the 1.5 M runs below added):
 //!
 //! ```sh
 //! endonav plot --metrics "pi3 retrained from pi2=assets/policies/pi3-stomach-deep/metrics.csv+assets/policies/pi3-stomach-deep-1m/metrics.csv,pi4 trained directly=assets/policies/pi4-stomach-deep/metrics.csv+assets/policies/pi4-stomach-deep-1m/metrics.csv" --out assets/figures/stomach-deep-training.png
@@ -165,8 +166,63 @@
 //! steps at the round cap, 8 of them with a node more than the 0.05 mm bound beyond the wall
 //! (0.125 mm at most).
 //!
-//! Success against tolerance of π2 and the 1 M π3 and π4, `assets/figures/fig7f-stomach-deep.png`:
+//! # Trained on to 1.5 M steps: converged, the shipped pair
+//!
+//! From the clean tree of commit `14808f5`, each 1 M policy trained on for another
+//! 500 000 steps, on 2 threads, one after the other (π4 28 min 1 s, π3 27 min 58 s; a
+//! 300-target evaluation of π4 ran beside π3 for 87 s):
 //!
 //! ```sh
-//! endonav plot --compare "pi2 free space=assets/policies/pi2-free-sphere/eval-stomach-deep,pi3 retrained=assets/policies/pi3-stomach-deep-1m/eval-stomach-deep,pi4 direct=assets/policies/pi4-stomach-deep-1m/eval-stomach-deep" --out assets/figures/fig7f-stomach-deep.png
+//! endonav train --env stomach-deep --init-from assets/policies/pi4-stomach-deep-1m --config assets/configs/navigation.toml --steps 500000 --seed 10 --out runs/pi4-deep-1.5m
+//! endonav train --env stomach-deep --init-from assets/policies/pi3-stomach-deep-1m --config assets/configs/navigation.toml --steps 500000 --seed 9 --out runs/pi3-deep-1.5m
+//! ```
+//!
+//! Each has 1 505 280 steps (735 updates) in all, π3 after π2. They ship as
+//! `assets/policies/pi3-stomach-deep-1.5m` and `assets/policies/pi4-stomach-deep-1.5m`
+//! (`tests/reproduce.rs` reruns their first 2 updates from the committed 1 M policies), and
+//! the 1.5 M π3 is now the app's `stomach-deep` scene policy, built in and fetched by the
+//! page. The three runs of each chain drawn as one curve, with the convergence figures
+//! printed (`assets/figures/stomach-deep-training.png`):
+//!
+//! ```sh
+//! endonav plot --metrics "pi3 retrained from pi2=assets/policies/pi3-stomach-deep/metrics.csv+assets/policies/pi3-stomach-deep-1m/metrics.csv+assets/policies/pi3-stomach-deep-1.5m/metrics.csv,pi4 trained directly=assets/policies/pi4-stomach-deep/metrics.csv+assets/policies/pi4-stomach-deep-1m/metrics.csv+assets/policies/pi4-stomach-deep-1.5m/metrics.csv" --out assets/figures/stomach-deep-training.png
+//! ```
+//!
+//! - **π3**: 97.0 % over the tenth of the updates before the last, 97.0 % over the last
+//!   (+0.0 ± 0.4 points): **converged** (+0.3 ± 0.7 at 1 M).
+//! - **π4**: 94.6 % over the tenth of the updates before the last, 94.9 % over the last
+//!   (+0.2 ± 0.6 points): **converged** (+2.2 ± 0.9 at 1 M); its curve is flat from
+//!   about 1 M steps on, a few points under π3's.
+//!
+//! Both rise by less than the issue's 2 points over the last tenth of their steps. No
+//! simulation error in either. On the same 300 targets (seed 2026, noise 0, the build of
+//! `14808f5`):
+//!
+//! ```sh
+//! endonav eval --policy assets/policies/pi3-stomach-deep-1.5m --env stomach-deep --targets 300 --seed 2026 --noise 0 --tolerances 3,5,10,15,20 --tolerance-mm 3 --out assets/policies/pi3-stomach-deep-1.5m/eval-stomach-deep
+//! endonav eval --policy assets/policies/pi4-stomach-deep-1.5m --env stomach-deep --targets 300 --seed 2026 --noise 0 --tolerances 3,5,10,15,20 --tolerance-mm 3 --out assets/policies/pi4-stomach-deep-1.5m/eval-stomach-deep
+//! ```
+//!
+//! | success within | 3 mm | 5 mm | 10 mm | 15 mm | 20 mm | median final (3 mm episodes) |
+//! |---|---|---|---|---|---|---|
+//! | π2 (free space, above) | 15.3 ± 2.1 % | 43.3 ± 2.9 % | 89.3 ± 1.8 % | 96.7 ± 1.0 % | 98.3 ± 0.7 % | 17.0 mm |
+//! | **π3, 1.5 M steps** | **89.0 ± 1.8 %** | **97.7 ± 0.9 %** | **100.0 %** | 100.0 % | 100.0 % | 2.69 mm |
+//! | π4, 1.5 M steps | 84.3 ± 2.1 % | 95.0 ± 1.3 % | 99.7 ± 0.3 % | 100.0 % | 100.0 % | 2.75 mm |
+//!
+//! The issue's pass holds for both (π3 97.7 % within 5 mm and 100 % within 10 mm, π4 95.0
+//! and 99.7 %). The paper's ordering π3 > π4 holds at 3 and 5 mm (89.0 against 84.3 %, 97.7
+//! against 95.0 %, each gap under two combined standard errors; seeds 5, 7, 9 for π3 and 6,
+//! 8, 10 for π4, the only ones run), and both are level from 10 mm on. From 1 M steps π4
+//! gained 7.3 points at 3 mm, π3 0.7. π4 now leans on the wall little (a median 2.3 % of its
+//! steps in contact, 7 of 17 037 steps at the contact solve's round cap, none over the
+//! 0.05 mm penetration bound, 0.049 mm at most). π3 touches in a median 0 % of its steps,
+//! but where it does it presses harder than at 1 M (0.49 N at one node at most): 55 of its
+//! 16 029 steps at the round cap, 18 of them over the bound (0.167 mm at most, from 0.039 mm
+//! at 1 M). That is the contact solve's accuracy under load, the open point of "The
+//! simulator, faithful", not a figure of the policy's.
+//!
+//! Success against tolerance of π2 and the 1.5 M π3 and π4, `assets/figures/fig7f-stomach-deep.png`:
+//!
+//! ```sh
+//! endonav plot --compare "pi2 free space=assets/policies/pi2-free-sphere/eval-stomach-deep,pi3 retrained=assets/policies/pi3-stomach-deep-1.5m/eval-stomach-deep,pi4 direct=assets/policies/pi4-stomach-deep-1.5m/eval-stomach-deep" --out assets/figures/fig7f-stomach-deep.png
 //! ```
