@@ -278,7 +278,7 @@ fn a_click_in_the_deep_stomach_scene_sets_a_target_off_the_wall_that_its_policy_
         clicked["status"]
             .as_str()
             .unwrap()
-            .contains("pi3-stomach-deep-1m"),
+            .contains("pi3-stomach-deep-1.5m"),
         "{clicked}"
     );
     // The target is the reachable triangle nearest the click, moved R + 1 = 6.9 mm inward

@@ -57,8 +57,8 @@ static BUILT_IN: &[(&str, &[u8])] = built_in!(
     "policies/pi2-free-sphere/model.bpk",
     "policies/pi3-stomach-retrained/policy.json",
     "policies/pi3-stomach-retrained/model.bpk",
-    "policies/pi3-stomach-deep-1m/policy.json",
-    "policies/pi3-stomach-deep-1m/model.bpk",
+    "policies/pi3-stomach-deep-1.5m/policy.json",
+    "policies/pi3-stomach-deep-1.5m/model.bpk",
     "policies/fig8-free-circle/policy.json",
     "policies/fig8-free-circle/model.bpk",
 );

@@ -142,7 +142,7 @@ impl Task {
             Self::FreeSphere => Some("pi2-free-sphere"),
             Self::FreeCircle => Some("fig8-free-circle"),
             Self::Stomach => Some("pi3-stomach-retrained"),
-            Self::StomachDeep => Some("pi3-stomach-deep-1m"),
+            Self::StomachDeep => Some("pi3-stomach-deep-1.5m"),
             Self::Pendulum => None,
         }
     }
