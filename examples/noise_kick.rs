@@ -1,0 +1,150 @@
+//! How far one step of the paper's action disturbance moves the tip once it is inside the
+//! 1 mm tolerance: the bound that episodes going on inside the ball meet at 30 % noise
+//! (`rl::precise`, "What the disturbance allows").
+//!
+//! For each fresh free-cylinder target the given policy drives the tip, without noise, to
+//! its first step within 1 mm. From that state it takes one more step `draws` times: once
+//! with its own action, then with that action disturbed as `eval --noise N` disturbs it (a
+//! uniform draw in ±N % on each component, clipped). The kick is where the disturbed step
+//! leaves the tip less where the undisturbed one does. The policy chooses its action before
+//! the draw, so no policy can keep the tip inside the ball after that step more often than
+//! the best-centred kick cloud fits in it: the mean over the targets of the share of kicks
+//! within 1 mm of their own mean bounds the success of a one-step settle from above.
+//!
+//! ```sh
+//! cargo run --release --example noise_kick -- assets/policies/pi1-precise 200 64 30
+//! ```
+//! (policy folder, targets, draws per target, noise in percent).
+
+use endonav::rl::environment::disturb;
+use endonav::rl::tasks::nav_env;
+use endonav::rl::{NavEnv, Policy, Task};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, default: &str| args.get(i).cloned().unwrap_or(default.into());
+    let policy_dir = arg(0, "assets/policies/pi1-precise");
+    let (targets, draws, noise): (usize, usize, f64) = match (
+        arg(1, "200").parse(),
+        arg(2, "64").parse(),
+        arg(3, "30").parse(),
+    ) {
+        (Ok(t), Ok(d), Ok(n)) => (t, d, n),
+        _ => {
+            eprintln!("usage: noise_kick [POLICY] [TARGETS] [DRAWS] [NOISE_PERCENT]");
+            std::process::exit(2);
+        }
+    };
+    let policy = match Policy::load(Path::new(&policy_dir)) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("{policy_dir}: {e}");
+            std::process::exit(2);
+        }
+    };
+    let mut env = match nav_env(Task::FreeCylinder, 1.0, None) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(0x4B1C_0001);
+    let mut kicks = Vec::new();
+    let (mut fits, mut own_inside, mut landed) = (0.0, 0.0, 0usize);
+    for i in 0..targets {
+        env.reset(10_000 + i as u64);
+        let Some(obs) = first_step_inside(&mut env, &policy) else {
+            continue;
+        };
+        landed += 1;
+        let action = policy.act(&obs);
+        let undisturbed = tip_after(&env, &action);
+        let ends: Vec<[f64; 3]> = (0..draws)
+            .map(|_| {
+                let mut a = action.clone();
+                disturb(&mut a, noise, &mut rng);
+                tip_after(&env, &a)
+            })
+            .collect();
+        let mean = centroid(&ends);
+        fits += share_within(&ends, mean, 1.0);
+        own_inside += share_within(&ends, env.target_mm(), 1.0);
+        kicks.extend(ends.iter().map(|p| dist(*p, undisturbed)));
+    }
+    kicks.sort_by(f64::total_cmp);
+    let q = |f: f64| kicks[((kicks.len() - 1) as f64 * f) as usize];
+    let n = landed.max(1) as f64;
+    println!(
+        "policy {policy_dir}, noise {noise} %, {landed} of {targets} targets reached within 1 mm, {draws} draws each"
+    );
+    println!(
+        "kick (mm): median {:.3}, quartiles {:.3}-{:.3}, 95th percentile {:.3}",
+        q(0.5),
+        q(0.25),
+        q(0.75),
+        q(0.95)
+    );
+    println!(
+        "share of kicks within 1 mm of their mean (the bound on a one-step settle): {:.1} %",
+        100.0 * fits / n
+    );
+    println!(
+        "share of disturbed steps that end within 1 mm of the target (this policy): {:.1} %",
+        100.0 * own_inside / n
+    );
+}
+
+/// Drives the policy without noise to the first step within the tolerance; the
+/// observation there, or `None` when the step limit or an error came first.
+fn first_step_inside(env: &mut NavEnv, policy: &Policy) -> Option<Vec<f32>> {
+    let mut obs = env.observation().to_vec();
+    loop {
+        let a = to_action(&policy.act(&obs));
+        let r = env.step(&a);
+        if r.error.is_some() || r.truncated {
+            return None;
+        }
+        obs = r.observation.to_vec();
+        if r.terminated {
+            return Some(obs);
+        }
+    }
+}
+
+/// The tip (mm) after one step with `action` from a copy of `env`.
+fn tip_after(env: &NavEnv, action: &[f32]) -> [f64; 3] {
+    let mut copy = env.clone();
+    copy.step(&to_action(action));
+    copy.world().tip_mm()
+}
+
+fn to_action(a: &[f32]) -> [f32; 5] {
+    let mut out = [0.0; 5];
+    out.iter_mut().zip(a).for_each(|(d, s)| *d = *s);
+    out
+}
+
+fn centroid(points: &[[f64; 3]]) -> [f64; 3] {
+    let n = points.len() as f64;
+    let mut c = [0.0; 3];
+    for p in points {
+        (0..3).for_each(|k| c[k] += p[k] / n);
+    }
+    c
+}
+
+fn share_within(points: &[[f64; 3]], centre: [f64; 3], radius_mm: f64) -> f64 {
+    let inside = points
+        .iter()
+        .filter(|p| dist(**p, centre) <= radius_mm)
+        .count();
+    inside as f64 / points.len() as f64
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+}
