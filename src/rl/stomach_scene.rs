@@ -287,6 +287,7 @@ pub fn compute(
             settings.radius_mm, settings.steps
         )));
     }
+    let whole_share = share(&triangles);
     let coverage = [8, 4, 2, 1]
         .map(|d| episodes.len().div_ceil(d))
         .into_iter()
@@ -294,7 +295,7 @@ pub fn compute(
             steps: episodes[..n].iter().map(Vec::len).sum(),
             // The whole sweep's set is `triangles`: filtering the wall again costs seconds.
             share_of_wall: if n == episodes.len() {
-                share(&triangles)
+                whole_share
             } else {
                 share(&reachable(&per_episode[..n], settings.min_episode_share))
             },
@@ -307,7 +308,7 @@ pub fn compute(
         sweep: *settings,
         coverage,
         visited_tips: episodes.iter().map(Vec::len).sum(),
-        share_of_wall: share(&triangles),
+        share_of_wall: whole_share,
         triangles,
     })
 }
