@@ -53,7 +53,8 @@ fn main() {
         }
     };
     let mut rng = ChaCha8Rng::seed_from_u64(0x4B1C_0001);
-    let mut kicks = Vec::new();
+    let (mut kicks, mut drifts, mut aims, mut best) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut fits, mut own_inside, mut landed) = (0.0, 0.0, 0usize);
     for i in 0..targets {
         env.reset(10_000 + i as u64);
@@ -70,13 +71,16 @@ fn main() {
                 tip_after(&env, &a)
             })
             .collect();
+        let here = env.world().tip_mm();
+        drifts.push(dist(tip_after(&env, &[0.0; 5]), here));
+        aims.push(dist(undisturbed, env.target_mm()));
+        best.push(best_step_distance(&env, &action));
         let mean = centroid(&ends);
         fits += share_within(&ends, mean, 1.0);
         own_inside += share_within(&ends, env.target_mm(), 1.0);
         kicks.extend(ends.iter().map(|p| dist(*p, undisturbed)));
     }
-    kicks.sort_by(f64::total_cmp);
-    let q = |f: f64| kicks[((kicks.len() - 1) as f64 * f) as usize];
+    let q = |f: f64| quantile(&kicks, f);
     let n = landed.max(1) as f64;
     println!(
         "policy {policy_dir}, noise {noise} %, {landed} of {targets} targets reached within 1 mm, {draws} draws each"
@@ -89,6 +93,12 @@ fn main() {
         q(0.95)
     );
     println!(
+        "undisturbed step from there (mm from the target): median {:.3}; best single action (Gauss-Newton on the step): median {:.3}; the tip's own motion in a step with the controls held: median {:.3}",
+        quantile(&aims, 0.5),
+        quantile(&best, 0.5),
+        quantile(&drifts, 0.5)
+    );
+    println!(
         "share of kicks within 1 mm of their mean (the bound on a one-step settle): {:.1} %",
         100.0 * fits / n
     );
@@ -96,6 +106,49 @@ fn main() {
         "share of disturbed steps that end within 1 mm of the target (this policy): {:.1} %",
         100.0 * own_inside / n
     );
+}
+
+/// The smallest tip-target distance (mm) one step from `env` reaches, starting from the
+/// policy's `action`: three Gauss-Newton iterations on the 5-d action, the Jacobian by
+/// forward differences, the action kept in [-1, 1].
+fn best_step_distance(env: &NavEnv, action: &[f32]) -> f64 {
+    let target = env.target_mm();
+    let residual = |a: &[f32]| {
+        let tip = tip_after(env, a);
+        nalgebra::Vector3::from_fn(|k, _| tip[k] - target[k])
+    };
+    let mut a: Vec<f32> = action.to_vec();
+    let mut r = residual(&a);
+    for _ in 0..3 {
+        let h = 0.02f32;
+        let jac = nalgebra::Matrix3x5::from_fn(|k, j| {
+            let mut b = a.clone();
+            b[j] += h;
+            (residual(&b)[k] - r[k]) / f64::from(h)
+        });
+        // Minimum-norm least-squares step: 3 equations, 5 unknowns.
+        let Some(inv) = (jac * jac.transpose()).try_inverse() else {
+            break;
+        };
+        let da = -(jac.transpose() * inv * r);
+        let next: Vec<f32> = a
+            .iter()
+            .zip(da.iter())
+            .map(|(x, d)| (f64::from(*x) + d).clamp(-1.0, 1.0) as f32)
+            .collect();
+        let rn = residual(&next);
+        if rn.norm() >= r.norm() {
+            break;
+        }
+        (a, r) = (next, rn);
+    }
+    r.norm()
+}
+
+fn quantile(values: &[f64], f: f64) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * f) as usize]
 }
 
 /// Drives the policy without noise to the first step within the tolerance; the

@@ -184,3 +184,53 @@
 //! 0.61 mm at noise 0, 76.6 % at 30 %; `--settle-steps 2` 94.4 % and 0.66 mm, 47.0 %.
 //! The disturbance's tendon and insertion increments stay until the policy takes them
 //! back, so each step under it starts the tip swinging anew.
+//!
+//! **What holds the settle back under noise** (`examples/noise_kick.rs`, commit `fa3c718`
+//! and after, measured on the shipped policy):
+//!
+//! ```sh
+//! cargo run --release --example noise_kick -- assets/policies/pi1-precise 200 64 30
+//! ```
+//!
+//! From the first step inside 1 mm without noise (199 of 200 fresh targets), one more
+//! step, 64 disturbance draws each: the 30 % disturbance moves the tip a median 0.33 mm
+//! from where the undisturbed step leaves it (quartiles 0.20–0.48, 95th percentile
+//! 0.70 mm), and every draw lies within 1 mm of its target's mean, so the kick alone would
+//! let a well-aimed policy stay in the ball. The policy's own undisturbed step lands a
+//! median 0.72 mm from the target, where the best single action (Gauss–Newton on the step,
+//! from the true state) lands 0.30 mm from it; with the controls held the tip moves on by
+//! a median 0.74 mm in that step. The tip is still swinging when it enters the ball, and
+//! the 12-d observation (Eq. 5) holds its position but not its velocity, so the policy
+//! cannot tell where the swing will carry it; of the disturbed steps, 64.0 % end inside
+//! 1 mm. The gap between 0.72 and 0.30 mm is what an observation with the tip's velocity
+//! (or its previous position) could close: a departure from the paper's state, not tried.
+//!
+//! **Retrained on that settle under the disturbance** (`assets/configs/precise-settle1-disturbed.toml`:
+//! one settle step, the paper's 30 % disturbance on the training environments, std
+//! e^-3.5; commit `fa3c718`, clean tree, 18 min 33 s on 2 threads, 401 408 steps):
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-precise --config assets/configs/precise-settle1-disturbed.toml --tolerance-mm 1 --steps 400000 --seed 23 --out runs/pi1-settle1-disturbed
+//! endonav eval --policy runs/pi1-settle1-disturbed/policy --targets 1000 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1 --settle-steps 1
+//! ```
+//!
+//! Training success (stochastic, settled, disturbed) was 78 % over the first tenth of the
+//! updates and 76 % over the last (52–94 % per update). On the 1000 development targets, settled one step: 92.5 % within
+//! 1 mm at noise 0 and 76.7 % at 30 %, 100 % within 3 mm at both, median final distance
+//! 0.64 / 0.81 mm; the shipped policy the same way: 99.1 / 76.6 %, 0.61 mm at noise 0.
+//! Nothing gained at 30 %, 6.6 points lost at 0: not shipped.
+//!
+//! **A smaller stopping tolerance** (the shipped policy, episodes that end at 0.6 mm, its
+//! training tolerance; commit `0b39d95`):
+//!
+//! ```sh
+//! endonav eval --policy assets/policies/pi1-precise --targets 1000 --seed 77 --noise 0,30 --tolerances 0.6,1,3 --tolerance-mm 0.6 --settle-steps 0 --out DIR
+//! ```
+//!
+//! Median final distance 0.48 mm at noise 0 and 0.53 mm at 30 %, but the episode ends
+//! within 1 mm of the target (the share of `final_distance_mm` ≤ 1 in
+//! `DIR/final_distance.csv`) in only 95.8 % and 71.6 % of the targets: those that do not
+//! reach 0.6 mm in 128 steps swing away from it. The paper's success at 1 mm is that of
+//! the 1 mm episode (99.6 / 96.1 %, the same trajectories up to 1 mm); quoting it beside
+//! the 0.6 mm episode's median would pass the aim on paper only, so neither this nor the
+//! settle is counted as meeting it.
