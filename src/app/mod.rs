@@ -26,12 +26,15 @@
 //! | `02-teleop.png` | teleoperation: tendons 0 and 1 pulled, inserted, with the tip trail |
 //! | `03-tets.png` | `V`: every tet edge of the deforming mesh |
 //! | `04-cut.png` | `V` again: the tets behind a plane through the centreline, coloured by von Mises strain |
-//! | `05-policy-clicked-target.png` | a click on the cylinder; π1 reaches it in 18 steps (1.8 mm) |
-//! | `07-stomach-clicked-target.png` | π3 drives the tip to a clicked point on the stomach's inner wall |
+//! | `05-policy-clicked-target.png` | a click on the cylinder; π1 reaches it in 21 steps (3.0 mm) |
+//! | `06-circle.png` | `C`: the Fig. 8 circle traced by its policy, the planned points and the trail |
+//! | `07-stomach-clicked-target.png` | the E_s stomach: π3 drives the tip toward a clicked point on the inner wall (7.7 mm off after 128 steps) |
+//! | `08-help.png` | `F1`: the keys |
 //! | `09-training.png` | PPO training from scratch, live, with its plots |
 //! | `10-browser.png` | endonav in headless Chromium: π3 at a clicked stomach wall point |
 //! | `11-tip-camera.png` | `I`: the tip camera's picture of the stomach wall, lit by its lamp (made by `tests/autotest/views.txt`) |
 //! | `12-mouse-spring.png` | Ctrl+drag: the mouse spring pulls the robot, its force in newtons (`tests/autotest/views.txt`) |
+//! | `13-stomach-deep-clicked-target.png` | `stomach-deep`: a click low in the body of the stomach; the 1.5 M π3 reaches the point 6.9 mm inside the wall in 60 steps (4.7 mm) |
 //!
 //! ## What is drawn
 //!
