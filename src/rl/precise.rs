@@ -3,7 +3,11 @@
 //! ([`crate::rl`], "The shipped policies"); the best 1 mm policy ships beside it as
 //! `assets/policies/pi1-precise` (the last section): on 5000 fresh targets 99.56 % within
 //! 1 mm at noise 0 and 96.52 % at 30 %, 100 % within 3 mm at both, median final distance
-//! 0.78 mm, which misses the aim of ≤ 0.7 mm.
+//! 0.78 mm, which misses the aim of ≤ 0.7 mm. The last sections measure why: the tip is
+//! still moving when it enters the ball, the 12-d observation has no velocity, and the
+//! policy's step lands a median 0.72 mm from the target where the best single action would
+//! land 0.30 mm from it; neither a settle under the disturbance nor a stronger approach
+//! term changed that.
 //!
 //! The aim: ≥ 95 % within 1 mm and ≥ 99.8 % within 3 mm at noise 0 and 30 % on fresh
 //! targets, median final distance ≤ 0.7 mm at noise 0. Every evaluation below is
@@ -234,3 +238,20 @@
 //! the 1 mm episode (99.6 / 96.1 %, the same trajectories up to 1 mm); quoting it beside
 //! the 0.6 mm episode's median would pass the aim on paper only, so neither this nor the
 //! settle is counted as meeting it.
+//!
+//! **A stronger approach term on the paper's episode** (`assets/configs/precise-landing.toml`:
+//! 10 000 per mm instead of 3000, std e^-3.5; commit `6e8c641`, clean tree, 16 min 17 s on
+//! 2 threads, 401 408 steps):
+//!
+//! ```sh
+//! endonav train --env free-cylinder --init-from assets/policies/pi1-precise --config assets/configs/precise-landing.toml --tolerance-mm 1 --steps 400000 --seed 24 --out runs/pi1-landing
+//! endonav eval --policy runs/pi1-landing/policy --targets 1000 --seed 77 --noise 0,30 --tolerances 1,3 --tolerance-mm 1 --settle-steps 0
+//! ```
+//!
+//! Training success at 1 mm 98–100 % per update throughout, its mean final distance
+//! 0.76 mm over the first tenth of the updates and 0.77 mm over the last. On the 1000
+//! development targets: within 1 mm 99.6 % at noise 0 and 93.7 % at 30 %, within 3 mm
+//! 100 % at both, median final distance 0.755 mm at noise 0 (0.81 at 30 %); the shipped
+//! policy: 99.6 / 96.1 %, 0.78 mm. The landing moved by 0.02 mm and the 30 % success fell
+//! under the aim: the step that enters the ball is as precise as the policy's step is
+//! (above), whatever it is paid. Not shipped.
