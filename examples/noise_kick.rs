@@ -99,6 +99,10 @@ fn main() {
         quantile(&drifts, 0.5)
     );
     println!(
+        "correlation over the targets between that motion and the undisturbed step's miss: {:.2}",
+        correlation(&drifts, &aims)
+    );
+    println!(
         "share of kicks within 1 mm of their mean (the bound on a one-step settle): {:.1} %",
         100.0 * fits / n
     );
@@ -143,6 +147,16 @@ fn best_step_distance(env: &NavEnv, action: &[f32]) -> f64 {
         (a, r) = (next, rn);
     }
     r.norm()
+}
+
+/// Pearson's correlation coefficient of two equally long samples.
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt()
 }
 
 fn quantile(values: &[f64], f: f64) -> f64 {

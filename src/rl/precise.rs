@@ -189,8 +189,8 @@
 //! The disturbance's tendon and insertion increments stay until the policy takes them
 //! back, so each step under it starts the tip swinging anew.
 //!
-//! **What holds the settle back under noise** (`examples/noise_kick.rs`, commit `fa3c718`
-//! and after, measured on the shipped policy):
+//! **What holds the settle back under noise** (`examples/noise_kick.rs`, run at commit
+//! `8f244d0`, on the shipped policy):
 //!
 //! ```sh
 //! cargo run --release --example noise_kick -- assets/policies/pi1-precise 200 64 30
@@ -203,10 +203,11 @@
 //! let a well-aimed policy stay in the ball. The policy's own undisturbed step lands a
 //! median 0.72 mm from the target, where the best single action (Gauss–Newton on the step,
 //! from the true state) lands 0.30 mm from it; with the controls held the tip moves on by
-//! a median 0.74 mm in that step. The tip is still swinging when it enters the ball, and
-//! the 12-d observation (Eq. 5) holds its position but not its velocity, so the policy
-//! cannot tell where the swing will carry it; of the disturbed steps, 64.0 % end inside
-//! 1 mm. The gap between 0.72 and 0.30 mm is what an observation with the tip's velocity
+//! a median 0.74 mm in that step, and the more it moves on its own, the more the policy's
+//! step misses (correlation 0.66 over the targets). The tip is still swinging when it
+//! enters the ball, and the 12-d observation (Eq. 5) holds its position but not its
+//! velocity, so the policy cannot tell where the swing will carry it; of the disturbed
+//! steps, 64.0 % end inside 1 mm. The gap between 0.72 and 0.30 mm is what an observation with the tip's velocity
 //! (or its previous position) could close: a departure from the paper's state, not tried.
 //!
 //! **Retrained on that settle under the disturbance** (`assets/configs/precise-settle1-disturbed.toml`:
