@@ -190,7 +190,7 @@
 //! back, so each step under it starts the tip swinging anew.
 //!
 //! **What holds the settle back under noise** (`examples/noise_kick.rs`, run at commit
-//! `8f244d0`, on the shipped policy):
+//! `9ad0220` (the same code), on the shipped policy):
 //!
 //! ```sh
 //! cargo run --release --example noise_kick -- assets/policies/pi1-precise 200 64 30
