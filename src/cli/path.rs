@@ -2,8 +2,17 @@
 //! from a CSV file, one point per line as x,y,z in mm in the world frame (the insertion
 //! axis is z, the box at z = 0, the workspace below it), separated by commas, semicolons
 //! or spaces; a first line that is not numbers is a header, and blank lines and lines
-//! starting with `#` are skipped. The policy is the
-//! shipped free-space one (π2) unless `--policy` names another.
+//! starting with `#` are skipped. The policy is the shipped π1 (3 mm, the app's first
+//! policy) unless `--policy` names another free-space one.
+//!
+//! Why π1 and not π2: a policy moves on to the next point at its training tolerance, so
+//! π2 (20 mm) leaves every point up to 20 mm off. On `assets/paths/square.csv` (a 60 mm
+//! square at z = −150 mm) π1 follows at a median error of 2.7 mm (max 11.1 mm, 6 of 8
+//! points within 3 mm) where π2 follows at 17.5 mm (max 18.5), measured at commit
+//! `6ac5aaa` with `endonav path --points assets/paths/square.csv --policy
+//! assets/policies/pi1-free-cylinder` (and `pi2-free-sphere`). π1 was trained on the side
+//! of a cylinder (25 mm radius, z from −190 to −115 mm) and carries over to points near
+//! it; points far from it (the square's corners, 42 mm off the axis) are where it misses.
 
 use super::CliError;
 use super::follow::{follow, free_space_policy};
@@ -17,7 +26,7 @@ pub struct PathArgs {
     /// CSV file of points, x,y,z in mm per line, followed in order.
     #[arg(long)]
     pub points: PathBuf,
-    /// Policy folder (default: the shipped free-sphere policy).
+    /// Policy folder (default: the shipped π1, `assets/policies/pi1-free-cylinder`).
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// Folder for path.json, path.csv and path.png.
@@ -32,7 +41,7 @@ pub struct PathArgs {
 pub fn run(args: &PathArgs) -> Result<String, CliError> {
     let planned = read_points(&args.points)?;
     let dir = args.policy.clone().unwrap_or_else(|| {
-        let name = Task::FreeSphere.shipped_policy().unwrap_or_default();
+        let name = Task::FreeCylinder.shipped_policy().unwrap_or_default();
         crate::app::scenes::assets_dir().join("policies").join(name)
     });
     let policy = free_space_policy(&dir)?;

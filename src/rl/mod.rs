@@ -182,8 +182,9 @@
 //!   `max_error_mm` and every point; `--out` writes `circle.{json,csv,png}`.
 //! - **path.** Any path, followed as the circle is: the points of a CSV file (x,y,z in mm,
 //!   world frame, separated by commas, semicolons or spaces; a header line and `#` comments
-//!   are skipped), in order, by the shipped free-sphere policy unless `--policy` names
-//!   another. The same report and files (`path.{json,csv,png}`, the PNG a top view).
+//!   are skipped), in order, by the shipped π1 (3 mm) unless `--policy` names another
+//!   (`cli::path` says why not π2, whose 20 mm tolerance leaves each point up to 20 mm
+//!   off). The same report and files (`path.{json,csv,png}`, the PNG a top view).
 //! - **Recordings and replay** ([`recording`]). `eval --record DIR` writes every episode as
 //!   `noise-N-target-I.json`; the app's record button writes `recordings/SCENE-SECONDS.json`
 //!   (from rest: the robot is reset when it starts); every autotest writes
