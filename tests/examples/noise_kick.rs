@@ -14,7 +14,8 @@
 //! ```sh
 //! cargo run --release --example noise_kick -- assets/policies/pi1-precise 200 64 30
 //! ```
-//! (policy folder, targets, draws per target, noise in percent).
+//! (policy folder, targets, draws per target, noise in percent; the file lives under
+//! `tests/` so that the top level stays as mandated, see `Cargo.toml`).
 
 use endonav::rl::environment::disturb;
 use endonav::rl::tasks::nav_env;
