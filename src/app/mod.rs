@@ -34,7 +34,7 @@
 //! | `10-browser.png` | endonav in headless Chromium: π3 at a clicked stomach wall point |
 //! | `11-tip-camera.png` | `I`: the tip camera's picture of the stomach wall, lit by its lamp (made by `tests/autotest/views.txt`) |
 //! | `12-mouse-spring.png` | Ctrl+drag: the mouse spring pulls the robot, its force in newtons (`tests/autotest/views.txt`) |
-//! | `13-stomach-deep-clicked-target.png` | `stomach-deep`: a click low in the body of the stomach; the 1.5 M π3 reaches the point 6.9 mm inside the wall in 60 steps (4.7 mm) |
+//! | `13-stomach-deep-clicked-target.png` | `stomach-deep`: a click at the bottom of the stomach; the 1.5 M π3 inserts 136 mm and reaches the point 6.9 mm inside the wall in 69 steps (4.7 mm), one node on the wall (0.011 N) |
 //!
 //! ## What is drawn
 //!
