@@ -1,7 +1,7 @@
 //! `endonav path` as a user drives it: a points file as spreadsheets and other tools write
 //! them (header, semicolons, CRLF, comments) is followed in order, every error is the
 //! distance from the point in the file to the tip, and bad files are named with exit
-//! code 2.
+//! code 2. The default policy (π1) follows the README's square within its tolerance.
 
 mod common;
 use common::{endonav, scratch};
@@ -98,4 +98,20 @@ fn bad_points_files_are_named_with_exit_code_2() {
     ]);
     assert!(code == 2 && err.contains("no/such/policy"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The README's example with the default policy: π1 moves on at its 3 mm tolerance, so at
+/// least half of the square's points must be reached within it (a median error inside
+/// the tolerance). With π2, the old default, every point was left up to 20 mm off.
+#[test]
+fn the_default_policy_follows_the_readme_square_within_its_tolerance() {
+    let (code, out, err) = endonav(&["path", "--points", "assets/paths/square.csv", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let policy = report["policy"].as_str().unwrap();
+    assert!(policy.ends_with("pi1-free-cylinder"), "{policy}");
+    let tolerance = report["tolerance_mm"].as_f64().unwrap();
+    assert_eq!(tolerance, 3.0);
+    let median = report["median_error_mm"].as_f64().unwrap();
+    assert!(median <= tolerance, "median error {median} mm");
 }
