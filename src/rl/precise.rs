@@ -189,8 +189,9 @@
 //! The disturbance's tendon and insertion increments stay until the policy takes them
 //! back, so each step under it starts the tip swinging anew.
 //!
-//! **What holds the settle back under noise** (`tests/examples/noise_kick.rs`, run as
-//! `examples/noise_kick.rs` at commit `9ad0220`, the same code, on the shipped policy):
+//! **What holds the settle back under noise** (`tests/examples/noise_kick.rs`, first run as
+//! `examples/noise_kick.rs` at commit `9ad0220`, the same figures since, on the shipped
+//! policy):
 //!
 //! ```sh
 //! cargo run --release --example noise_kick -- assets/policies/pi1-precise 200 64 30

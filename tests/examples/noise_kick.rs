@@ -20,6 +20,7 @@
 use endonav::rl::environment::disturb;
 use endonav::rl::tasks::nav_env;
 use endonav::rl::{NavEnv, Policy, Task};
+use endonav::util::stats::{median, quantile};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
@@ -95,9 +96,9 @@ fn main() {
     );
     println!(
         "undisturbed step from there (mm from the target): median {:.3}; best single action (Gauss-Newton on the step): median {:.3}; the tip's own motion in a step with the controls held: median {:.3}",
-        quantile(&aims, 0.5),
-        quantile(&best, 0.5),
-        quantile(&drifts, 0.5)
+        median(&aims),
+        median(&best),
+        median(&drifts)
     );
     println!(
         "correlation over the targets between that motion and the undisturbed step's miss: {:.2}",
@@ -158,12 +159,6 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
     let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
     let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
     cov / (va * vb).sqrt()
-}
-
-fn quantile(values: &[f64], f: f64) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * f) as usize]
 }
 
 /// Drives the policy without noise to the first step within the tolerance; the
